@@ -1,0 +1,12 @@
+//! Core types of rascal-nav, shared by every domain crate: the costmap and its
+//! grid geometry, grid cells, and the errors of building them.
+//!
+//! Conventions (see docs/architecture.md): SI units, world frame local ENU
+//! (x east, y north), costmap cells row-major `(row, col)` with rows along +y
+//! and columns along +x, cell values in the Nav2 convention (see [`cost`]).
+
+pub mod costmap;
+pub mod error;
+
+pub use costmap::{Cell, Costmap, CostmapView, GridGeometry, cost};
+pub use error::CoreError;

@@ -1,0 +1,20 @@
+//! Python bindings of rascal-nav: the only crate that knows pyo3. Each binding
+//! converts its inputs, calls one Rust function with the GIL released, and
+//! converts the output; errors map one variant to one exception (errors.rs).
+
+mod costmap;
+mod detach;
+mod errors;
+mod planning;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<costmap::PyCostmap>()?;
+    m.add_class::<planning::PyPlanner>()?;
+    m.add_function(wrap_pyfunction!(planning::plan, m)?)?;
+    errors::register(m)?;
+    Ok(())
+}

@@ -1,0 +1,49 @@
+"""Every error rascal-nav raises, in one stable place.
+
+The classes are defined by the Rust extension (one per Rust error variant) and
+re-exported here; catch ``RascalError`` for all of them.
+
+    RascalError
+    +-- InvalidConfig          a parameter out of range (the message names the key)
+    +-- InvalidCostmap         unusable costmap shape, resolution or origin
+    +-- BadFile                an input file that cannot be read (names file and line)
+    +-- PlanningError
+        +-- OutOfBounds        StartOutOfBounds, GoalOutOfBounds
+        +-- Occupied           StartOccupied, GoalOccupied
+        +-- NoPath
+"""
+
+from rascal_nav._core import (
+    GoalOccupied,
+    GoalOutOfBounds,
+    InvalidConfig,
+    InvalidCostmap,
+    NoPath,
+    Occupied,
+    OutOfBounds,
+    PlanningError,
+    RascalError,
+    StartOccupied,
+    StartOutOfBounds,
+)
+
+
+class BadFile(RascalError):
+    """An input file is missing, unreadable or malformed; the message names the file
+    and, where it applies, the line."""
+
+
+__all__ = [
+    "BadFile",
+    "GoalOccupied",
+    "GoalOutOfBounds",
+    "InvalidConfig",
+    "InvalidCostmap",
+    "NoPath",
+    "Occupied",
+    "OutOfBounds",
+    "PlanningError",
+    "RascalError",
+    "StartOccupied",
+    "StartOutOfBounds",
+]
