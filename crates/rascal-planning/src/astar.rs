@@ -1,13 +1,13 @@
-//! Exact A* on a costmap with a Euclidean heuristic and a radix-heap priority queue.
+//! Exact A* on a costmap with a Euclidean heuristic and a bucketed priority queue.
 //!
 //! Exactness: every step costs at least `L * s_min`, where `s_min` is the cheapest
 //! unit-step cost of any cell value present in the map, so `h = s_min * euclid`
 //! is admissible and consistent; the first time the goal is popped its cost is least.
-//! The queue is a radix heap (f is monotone under a consistent heuristic); ties on
-//! `f` go to the most recently pushed node, the deeper one, which keeps open,
-//! uniform maps from flooding.
+//! The queue is a two-level bucket queue, exact in its order ([`BucketQueue`]); ties
+//! on `f` go to the larger `g`, the deeper node, which keeps open uniform maps from
+//! flooding.
 
-use crate::queue::RadixHeap;
+use crate::queue::{BucketQueue, Entry};
 use crate::{CostModel, PlanError, PlannerConfig};
 use rascal_core::{Cell, CoreError, CostmapView, cost};
 
@@ -31,7 +31,7 @@ const MOVES: [(i64, i64); 8] = [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (-1,
 const DIAGONAL_SIDES: [(usize, usize); 4] = [(0, 2), (0, 3), (1, 2), (1, 3)];
 
 /// A reusable A* search. It works on a copy of the map with a one-cell border
-/// whose cells are marked closed, so the hot loop needs no bounds checks; it keeps
+/// that no relaxation can enter, so the hot loop needs no bounds checks; it keeps
 /// its buffers between plans on maps of one size and resets only the cells the
 /// last search touched.
 #[derive(Debug, Default)]
@@ -45,7 +45,7 @@ pub struct AStar {
     /// CLOSED flag | index into MOVES of the move that reached the cell (NO_PARENT when none).
     state: Vec<u8>,
     touched: Vec<u32>,
-    heap: RadixHeap,
+    heap: BucketQueue,
 }
 
 /// Plans once; see [`AStar::plan`].
@@ -113,14 +113,14 @@ impl AStar {
             self.cells = vec![cost::LETHAL; n];
             self.g = vec![f64::INFINITY; n];
             self.state = vec![NO_PARENT; n];
-            // The border is closed: never entered, never expanded.
+            // The border is never entered: g = -inf fails every relaxation.
             for c in 0..pcols {
-                self.state[c] = CLOSED;
-                self.state[(prows - 1) * pcols + c] = CLOSED;
+                self.g[c] = f64::NEG_INFINITY;
+                self.g[(prows - 1) * pcols + c] = f64::NEG_INFINITY;
             }
             for r in 0..prows {
-                self.state[r * pcols] = CLOSED;
-                self.state[r * pcols + pcols - 1] = CLOSED;
+                self.g[r * pcols] = f64::NEG_INFINITY;
+                self.g[r * pcols + pcols - 1] = f64::NEG_INFINITY;
             }
             self.shape = (rows, cols);
             self.touched.clear();
@@ -129,7 +129,6 @@ impl AStar {
             let start = (r + 1) * pcols + 1;
             self.cells[start..start + cols].copy_from_slice(row);
         }
-        self.heap.clear();
         Ok(())
     }
 
@@ -139,7 +138,6 @@ impl AStar {
             self.state[i as usize] = NO_PARENT;
         }
         self.touched.clear();
-        self.heap.clear();
     }
 
     fn search(&mut self, map: &CostmapView<'_>, model: &CostModel, start: Cell, goal: Cell) -> Result<Plan, PlanError> {
@@ -157,17 +155,19 @@ impl AStar {
         let diagonal = model.diagonal;
         let check_corners = !model.corner_cutting;
         let step = &model.step;
+        let max_step = step.iter().copied().filter(|s| s.is_finite()).fold(0.0, f64::max);
+        self.heap.reset(0.0005 * h_scale.max(f64::MIN_POSITIVE), 2.0 * SQRT_2 * max_step);
 
         let (cells, g, state, heap, touched) =
             (&self.cells[..], &mut self.g[..], &mut self.state[..], &mut self.heap, &mut self.touched);
         g[start_p] = 0.0;
         touched.push(start_p as u32);
-        heap.push(heuristic(start.row + 1, start.col + 1), start_p as u32);
+        heap.push(Entry { f: heuristic(start.row + 1, start.col + 1), g: 0.0, item: start_p as u32, tag: (start.row + 1) as u32 });
         let mut expansions = 0usize;
         let mut reached = false;
 
-        while let Some((_, index)) = heap.pop() {
-            let u = index as usize;
+        while let Some(Entry { g: g_u, item, tag: row, .. }) = heap.pop() {
+            let u = item as usize;
             if state[u] & CLOSED != 0 {
                 continue; // a stale queue entry
             }
@@ -177,31 +177,34 @@ impl AStar {
                 reached = true;
                 break;
             }
-            let g_u = g[u];
-            let (row, col) = (u / pcols, u % pcols);
-            let mut relax = |k: usize, cost: f64| {
-                let v = u.wrapping_add_signed(offsets[k]);
-                if state[v] & CLOSED != 0 {
-                    return;
-                }
-                let g_v = g_u + cost;
-                if g_v < g[v] {
-                    if g[v] == f64::INFINITY {
-                        touched.push(v as u32);
+            let row = row as usize;
+            let col = u - row * pcols;
+            // Relax the edge u -> v by move k. A closed cell needs no check of its own:
+            // under a consistent heuristic its g is already least, so the test fails.
+            macro_rules! relax {
+                ($k:expr, $cost:expr) => {{
+                    let v = u.wrapping_add_signed(offsets[$k]);
+                    let g_v = g_u + $cost;
+                    let g_old = g[v];
+                    if g_v < g_old {
+                        if g_old == f64::INFINITY {
+                            touched.push(v as u32);
+                        }
+                        g[v] = g_v;
+                        state[v] = $k as u8;
+                        let (dr, dc) = MOVES[$k];
+                        let row_v = (row as i64 + dr) as usize;
+                        let h = heuristic(row_v, (col as i64 + dc) as usize);
+                        heap.push(Entry { f: g_v + h, g: g_v, item: v as u32, tag: row_v as u32 });
                     }
-                    g[v] = g_v;
-                    state[v] = k as u8;
-                    let (dr, dc) = MOVES[k];
-                    let h = heuristic((row as i64 + dr) as usize, (col as i64 + dc) as usize);
-                    heap.push(g_v + h, v as u32);
-                }
-            };
+                }};
+            }
             let mut side_free = [false; 4];
             for k in 0..4 {
                 let s = step[cells[u.wrapping_add_signed(offsets[k])] as usize];
                 side_free[k] = s != f64::INFINITY;
                 if side_free[k] {
-                    relax(k, s);
+                    relax!(k, s);
                 }
             }
             if diagonal {
@@ -213,7 +216,7 @@ impl AStar {
                     }
                     let s = step[cells[u.wrapping_add_signed(offsets[k])] as usize];
                     if s != f64::INFINITY {
-                        relax(k, SQRT_2 * s);
+                        relax!(k, SQRT_2 * s);
                     }
                 }
             }
