@@ -82,6 +82,7 @@ def plan(
     unknown_cost: int | None = 128,
     diagonal: bool = True,
     corner_cutting: bool = False,
+    bidirectional: bool = True,
     shorten: bool = False,
 ) -> Plan:
     """The least-cost path from ``start`` to ``goal``, both ``(row, col)``.
@@ -90,6 +91,9 @@ def plan(
     with L = 1 (side) or sqrt(2) (diagonal). Cells with cost >= ``lethal`` are blocked;
     unknown cells (255) cost ``unknown_cost``, or are blocked when it is None. Without
     ``corner_cutting`` a diagonal move needs both side neighbours traversable.
+    ``bidirectional`` searches from both ends at once (same cost, fewer expansions);
+    False gives the paper's one-directional A*. ``shorten`` adds a line-of-sight
+    shortened path that crosses no blocked cell and costs no more.
 
     >>> import numpy as np, rascal_nav
     >>> p = rascal_nav.plan(np.zeros((3, 4), np.uint8), (0, 0), (2, 3))
@@ -109,6 +113,7 @@ def plan(
         unknown_cost=None if unknown_cost is None else int(unknown_cost),
         diagonal=bool(diagonal),
         corner_cutting=bool(corner_cutting),
+        bidirectional=bool(bidirectional),
         shorten=bool(shorten),
     )
     return Plan._from_core(d)
@@ -131,8 +136,11 @@ class Planner:
         unknown_cost: int | None = 128,
         diagonal: bool = True,
         corner_cutting: bool = False,
+        bidirectional: bool = True,
     ):
-        self._core = _core.Planner(cost_weight, lethal, unknown_cost, diagonal, corner_cutting)
+        self._core = _core.Planner(
+            cost_weight, lethal, unknown_cost, diagonal, corner_cutting, bidirectional
+        )
 
     def plan(self, costs, start, goal, *, resolution=None, shorten: bool = False) -> Plan:
         """As :func:`plan`, with this planner's parameters."""

@@ -25,5 +25,11 @@ fn main() {
     }
     times.sort_by(f64::total_cmp);
     let p = last.unwrap();
-    println!("min {:.1} ms, median {:.1} ms, {} expansions, cost {:.3}", times[0], times[times.len() / 2], p.expansions, p.cost);
+    println!(
+        "min {:.1} ms, median {:.1} ms, {} expansions, cost {:.3}",
+        times[0],
+        times[times.len() / 2],
+        p.expansions,
+        p.cost
+    );
 }

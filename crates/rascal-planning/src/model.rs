@@ -21,6 +21,8 @@ pub struct PlannerConfig {
     pub diagonal: bool,
     /// Allow a diagonal move past a blocked side neighbour (MovingAI forbids it).
     pub corner_cutting: bool,
+    /// Search from both ends at once (same paths and costs, fewer expansions).
+    pub bidirectional: bool,
 }
 
 impl Default for PlannerConfig {
@@ -31,6 +33,7 @@ impl Default for PlannerConfig {
             unknown_cost: Some(128),
             diagonal: true,
             corner_cutting: false,
+            bidirectional: true,
         }
     }
 }

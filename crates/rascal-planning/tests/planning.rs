@@ -67,8 +67,11 @@ fn straight_and_diagonal_paths_have_exact_lengths() {
     assert_eq!(p.cost, 4.0);
     let p = plan(&m.view(), (0, 0), (4, 4), &config).unwrap();
     assert!((p.cost - 4.0 * std::f64::consts::SQRT_2).abs() < 1e-12);
-    // Ties go to the deeper node: an open map expands only the path itself.
-    assert_eq!(p.expansions, 5);
+    // Ties go to the deeper node: an open map expands little more than the path itself.
+    assert!(p.expansions <= 5, "{}", p.expansions);
+    let one_way = PlannerConfig { bidirectional: false, ..config };
+    // One-directional A* expands the path but the goal: it stops once the goal's key is least.
+    assert_eq!(plan(&m.view(), (0, 0), (4, 4), &one_way).unwrap().expansions, 4);
 }
 
 #[test]
@@ -148,8 +151,8 @@ fn reused_planner_gives_the_same_answers() {
 }
 
 fn random_map() -> impl Strategy<Value = (Costmap, PlannerConfig)> {
-    (4usize..24, 4usize..24, any::<u64>(), 0.0f64..3.0, any::<bool>(), any::<bool>(), any::<bool>()).prop_map(
-        |(rows, cols, seed, weight, diagonal, corner_cutting, unknown)| {
+    (4usize..24, 4usize..24, any::<u64>(), 0.0f64..3.0, any::<bool>(), any::<bool>(), any::<bool>(), any::<bool>())
+        .prop_map(|(rows, cols, seed, weight, diagonal, corner_cutting, unknown, bidirectional)| {
             // Small LCG: obstacles, unknown cells and graded costs.
             let mut s = seed | 1;
             let cells = (0..rows * cols)
@@ -167,16 +170,16 @@ fn random_map() -> impl Strategy<Value = (Costmap, PlannerConfig)> {
                 cost_weight: weight,
                 diagonal,
                 corner_cutting,
+                bidirectional,
                 unknown_cost: if unknown { Some(128) } else { None },
                 ..Default::default()
             };
             (map(rows, cols, cells), config)
-        },
-    )
+        })
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(400))]
+    #![proptest_config(ProptestConfig::with_cases(1000))]
 
     #[test]
     fn paths_are_legal_and_optimal((m, config) in random_map(), s in any::<(u16, u16, u16, u16)>()) {

@@ -77,6 +77,9 @@ impl PyCostmap {
 
     fn __repr__(&self) -> String {
         let g = &self.geometry;
-        format!("Costmap({} x {}, resolution={} m, origin=({}, {}))", g.rows, g.cols, g.resolution_m, g.origin.0, g.origin.1)
+        format!(
+            "Costmap({} x {}, resolution={} m, origin=({}, {}))",
+            g.rows, g.cols, g.resolution_m, g.origin.0, g.origin.1
+        )
     }
 }

@@ -9,8 +9,18 @@ use rascal_core::CoreError;
 use rascal_planning::PlanError;
 
 create_exception!(rascal_nav.errors, RascalError, PyException, "Base class of every rascal-nav error.");
-create_exception!(rascal_nav.errors, InvalidConfig, RascalError, "A parameter is out of its range; the message names the key.");
-create_exception!(rascal_nav.errors, InvalidCostmap, RascalError, "A costmap's shape, resolution or origin is unusable.");
+create_exception!(
+    rascal_nav.errors,
+    InvalidConfig,
+    RascalError,
+    "A parameter is out of its range; the message names the key."
+);
+create_exception!(
+    rascal_nav.errors,
+    InvalidCostmap,
+    RascalError,
+    "A costmap's shape, resolution or origin is unusable."
+);
 create_exception!(rascal_nav.errors, PlanningError, RascalError, "Base class of planning failures.");
 create_exception!(rascal_nav.errors, OutOfBounds, PlanningError, "A start or goal lies outside the costmap.");
 create_exception!(rascal_nav.errors, StartOutOfBounds, OutOfBounds, "The start lies outside the costmap.");

@@ -7,7 +7,14 @@ use pyo3::types::PyDict;
 use rascal_core::{Cell, GridGeometry};
 use rascal_planning::{AStar, CostModel, PlannerConfig, shorten_path};
 
-fn config(cost_weight: f64, lethal: i64, unknown_cost: Option<i64>, diagonal: bool, corner_cutting: bool) -> PyResult<PlannerConfig> {
+fn config(
+    cost_weight: f64,
+    lethal: i64,
+    unknown_cost: Option<i64>,
+    diagonal: bool,
+    corner_cutting: bool,
+    bidirectional: bool,
+) -> PyResult<PlannerConfig> {
     let lethal = u8::try_from(lethal)
         .ok()
         .filter(|&l| l >= 1)
@@ -20,7 +27,7 @@ fn config(cost_weight: f64, lethal: i64, unknown_cost: Option<i64>, diagonal: bo
                 .ok_or_else(|| invalid_config("unknown_cost", u, "must be a graded cost in 0..=252, or None"))?,
         ),
     };
-    let config = PlannerConfig { cost_weight, lethal, unknown_cost, diagonal, corner_cutting };
+    let config = PlannerConfig { cost_weight, lethal, unknown_cost, diagonal, corner_cutting, bidirectional };
     config.validate().map_err(Error::from)?;
     Ok(config)
 }
@@ -84,7 +91,7 @@ fn run<'py>(
 ///
 /// Exact A* from `start` to `goal` (`(row, col)`), GIL released while searching.
 #[pyfunction]
-#[pyo3(signature = (costmap, start, goal, cost_weight = 1.0, lethal = 253, unknown_cost = Some(128), diagonal = true, corner_cutting = false, shorten = false))]
+#[pyo3(signature = (costmap, start, goal, cost_weight = 1.0, lethal = 253, unknown_cost = Some(128), diagonal = true, corner_cutting = false, bidirectional = true, shorten = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn plan<'py>(
     py: Python<'py>,
@@ -96,10 +103,17 @@ pub fn plan<'py>(
     unknown_cost: Option<i64>,
     diagonal: bool,
     corner_cutting: bool,
+    bidirectional: bool,
     shorten: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let config = config(cost_weight, lethal, unknown_cost, diagonal, corner_cutting)?;
-    run(py, &mut AStar::new(), &costmap, start, goal, config, shorten)
+    let config = config(cost_weight, lethal, unknown_cost, diagonal, corner_cutting, bidirectional)?;
+    // One planner per thread keeps its buffers between calls: a fresh 1000 x 1000 search
+    // would otherwise fault in ~20 MB of new pages every time.
+    THREAD_PLANNER.with_borrow_mut(|astar| run(py, astar, &costmap, start, goal, config, shorten))
+}
+
+thread_local! {
+    static THREAD_PLANNER: std::cell::RefCell<AStar> = std::cell::RefCell::new(AStar::new());
 }
 
 /// A planner that keeps its search buffers between calls: many plans on maps of
@@ -113,9 +127,17 @@ pub struct PyPlanner {
 #[pymethods]
 impl PyPlanner {
     #[new]
-    #[pyo3(signature = (cost_weight = 1.0, lethal = 253, unknown_cost = Some(128), diagonal = true, corner_cutting = false))]
-    fn new(cost_weight: f64, lethal: i64, unknown_cost: Option<i64>, diagonal: bool, corner_cutting: bool) -> PyResult<Self> {
-        Ok(Self { astar: AStar::new(), config: config(cost_weight, lethal, unknown_cost, diagonal, corner_cutting)? })
+    #[pyo3(signature = (cost_weight = 1.0, lethal = 253, unknown_cost = Some(128), diagonal = true, corner_cutting = false, bidirectional = true))]
+    fn new(
+        cost_weight: f64,
+        lethal: i64,
+        unknown_cost: Option<i64>,
+        diagonal: bool,
+        corner_cutting: bool,
+        bidirectional: bool,
+    ) -> PyResult<Self> {
+        let config = config(cost_weight, lethal, unknown_cost, diagonal, corner_cutting, bidirectional)?;
+        Ok(Self { astar: AStar::new(), config })
     }
 
     #[pyo3(signature = (costmap, start, goal, shorten = false))]
