@@ -182,3 +182,4 @@ mod tests {
         assert_eq!(order, vec![3, 2, 1]);
     }
 }
+
