@@ -82,7 +82,7 @@ def plan(
     unknown_cost: int | None = 128,
     diagonal: bool = True,
     corner_cutting: bool = False,
-    bidirectional: bool = True,
+    bidirectional: bool | None = None,
     shorten: bool = False,
 ) -> Plan:
     """The least-cost path from ``start`` to ``goal``, both ``(row, col)``.
@@ -91,8 +91,10 @@ def plan(
     with L = 1 (side) or sqrt(2) (diagonal). Cells with cost >= ``lethal`` are blocked;
     unknown cells (255) cost ``unknown_cost``, or are blocked when it is None. Without
     ``corner_cutting`` a diagonal move needs both side neighbours traversable.
-    ``bidirectional`` searches from both ends at once (same cost, fewer expansions);
-    False gives the paper's one-directional A*. ``shorten`` adds a line-of-sight
+    ``bidirectional``: True searches from both ends at once, False is the paper's
+    one-directional A*, None (default) picks per map: one-way where most cells share
+    the cheapest cost (the heuristic is then nearly exact), else both ways. All three
+    return a least-cost path. ``shorten`` adds a line-of-sight
     shortened path that crosses no blocked cell and costs no more.
 
     >>> import numpy as np, rascal_nav
@@ -113,7 +115,7 @@ def plan(
         unknown_cost=None if unknown_cost is None else int(unknown_cost),
         diagonal=bool(diagonal),
         corner_cutting=bool(corner_cutting),
-        bidirectional=bool(bidirectional),
+        bidirectional=None if bidirectional is None else bool(bidirectional),
         shorten=bool(shorten),
     )
     return Plan._from_core(d)
@@ -136,7 +138,7 @@ class Planner:
         unknown_cost: int | None = 128,
         diagonal: bool = True,
         corner_cutting: bool = False,
-        bidirectional: bool = True,
+        bidirectional: bool | None = None,
     ):
         self._core = _core.Planner(
             cost_weight, lethal, unknown_cost, diagonal, corner_cutting, bidirectional

@@ -1,19 +1,21 @@
 //! Exact A* on a costmap with Euclidean heuristics and a bucketed priority queue.
 //!
-//! By default the search runs from both ends at once, bidirectional A* with the
-//! average potential of Ikeda et al. (1994): `p(v) = (h_goal(v) - h_start(v)) / 2`,
+//! Two searches, chosen per map by [`Search`]. Bidirectional A* runs from both ends at
+//! once with the average potential of Ikeda et al. (1994): `p(v) = (h_goal(v) - h_start(v)) / 2`,
 //! where each `h` is the Euclidean distance scaled by the cheapest unit-step cost
 //! present in the map. Every step costs at least `L * s_min`, so both heuristics
 //! are consistent, the reduced edge costs `c(u, v) - p(u) + p(v)` are never
 //! negative, and the search stops, exact, as soon as the two queues' least keys add
-//! up to the best meeting cost found. With `bidirectional = false` it is the
-//! paper's one-directional A* with `h = h_goal`.
+//! up to the best meeting cost found. One-way A* is the paper's, with `h = h_goal`.
+//! On maps of nearly uniform cost the Euclidean heuristic is nearly exact and one-way
+//! A* expands least; where costs vary it is weak, and halving the radius of each
+//! search wins (Auto picks by the share of cells at the cheapest cost).
 //!
 //! Ties on a key go to the larger `g` (the deeper node), which keeps open uniform
 //! maps from flooding. The queue is exact in its order ([`BucketQueue`]).
 
 use crate::queue::{BucketQueue, Entry};
-use crate::{CostModel, PlanError, PlannerConfig};
+use crate::{CostModel, PlanError, PlannerConfig, Search};
 use rascal_core::{Cell, CoreError, CostmapView, cost};
 
 /// A least-cost path.
@@ -140,7 +142,7 @@ impl AStar {
             return Err(PlanError::GoalOccupied { cell: goal, cost: map.get(goal) });
         }
         self.prepare(map)?;
-        let result = self.search(map, &model, config.bidirectional, start, goal);
+        let result = self.search(map, &model, config.search, start, goal);
         self.reset_touched();
         result
     }
@@ -190,12 +192,17 @@ impl AStar {
         &mut self,
         map: &CostmapView<'_>,
         model: &CostModel,
-        bidirectional: bool,
+        search: Search,
         start: Cell,
         goal: Cell,
     ) -> Result<Plan, PlanError> {
         let pcols = map.geometry.cols + 2;
         let h_scale = model.cheapest_unit_cost(map.cells);
+        let bidirectional = match search {
+            Search::OneWay => false,
+            Search::Bidirectional => true,
+            Search::Auto => model.cheapest_share(map.cells, h_scale) < 0.5,
+        };
         let padded = |c: Cell| (c.row + 1) * pcols + c.col + 1;
         let (start_p, goal_p) = (padded(start), padded(goal));
         let start_rc = ((start.row + 1) as f64, (start.col + 1) as f64);

@@ -14,5 +14,5 @@ pub mod shorten;
 
 pub use astar::{AStar, Plan, plan};
 pub use error::PlanError;
-pub use model::{CostModel, PlannerConfig};
+pub use model::{CostModel, PlannerConfig, Search};
 pub use shorten::{ShortenedPath, shorten_path};

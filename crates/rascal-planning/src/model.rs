@@ -21,8 +21,21 @@ pub struct PlannerConfig {
     pub diagonal: bool,
     /// Allow a diagonal move past a blocked side neighbour (MovingAI forbids it).
     pub corner_cutting: bool,
-    /// Search from both ends at once (same paths and costs, fewer expansions).
-    pub bidirectional: bool,
+    /// One-directional or bidirectional search (same costs; they differ in speed).
+    pub search: Search,
+}
+
+/// Which A* to run. Both return a least-cost path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Search {
+    /// Bidirectional where the heuristic is weak (most traversable cells cost more than
+    /// the cheapest one), one-directional where it is strong (mostly uniform cost).
+    #[default]
+    Auto,
+    /// The paper's A* from the start, `h = h_goal`.
+    OneWay,
+    /// A* from both ends with the average potential.
+    Bidirectional,
 }
 
 impl Default for PlannerConfig {
@@ -33,7 +46,7 @@ impl Default for PlannerConfig {
             unknown_cost: Some(128),
             diagonal: true,
             corner_cutting: false,
-            bidirectional: true,
+            search: Search::Auto,
         }
     }
 }
@@ -74,6 +87,8 @@ pub struct CostModel {
     pub step: [f64; 256],
     pub diagonal: bool,
     pub corner_cutting: bool,
+    /// Cells at or above this value, except unknown (255), are blocked.
+    pub lethal: u8,
 }
 
 impl CostModel {
@@ -100,7 +115,7 @@ impl CostModel {
                 factor(value)
             };
         }
-        Ok(Self { step, diagonal: config.diagonal, corner_cutting: config.corner_cutting })
+        Ok(Self { step, diagonal: config.diagonal, corner_cutting: config.corner_cutting, lethal: config.lethal })
     }
 
     #[inline]
@@ -115,13 +130,36 @@ impl CostModel {
     }
 
     /// Cheapest unit-step cost over the values present in `cells`: the heuristic's scale,
-    /// which keeps Euclidean distance admissible and consistent.
+    /// which keeps Euclidean distance admissible and consistent. +inf when nothing is
+    /// traversable.
     pub fn cheapest_unit_cost(&self, cells: &[u8]) -> f64 {
-        let mut present = [false; 256];
-        // Chunked scan: a histogram of 1M cells costs well under a millisecond.
-        for &c in cells {
-            present[c as usize] = true;
+        // Below `lethal` the step cost grows with the value (cost_weight >= 0), so the cheapest
+        // graded cell is the least value below lethal: a vectorised min, stopped at 0.
+        let mut least = u8::MAX;
+        for chunk in cells.chunks(1 << 14) {
+            least = chunk.iter().fold(least, |m, &c| if c < self.lethal { m.min(c) } else { m });
+            if least == 0 {
+                break;
+            }
         }
-        (0..256).filter(|&v| present[v]).map(|v| self.step[v]).fold(f64::INFINITY, f64::min)
+        let mut cheapest = if least < self.lethal { self.step[least as usize] } else { f64::INFINITY };
+        let unknown = self.step[cost::UNKNOWN as usize];
+        if unknown < cheapest && cells.contains(&cost::UNKNOWN) {
+            cheapest = unknown;
+        }
+        cheapest
+    }
+
+    /// Share of traversable cells, estimated from an even sample of about 4096, whose unit
+    /// step costs exactly `cheapest`: near 1 the Euclidean heuristic is nearly exact.
+    pub fn cheapest_share(&self, cells: &[u8], cheapest: f64) -> f64 {
+        let stride = (cells.len() / 4096).max(1);
+        let (mut traversable, mut at_cheapest) = (0usize, 0usize);
+        for &c in cells.iter().step_by(stride) {
+            let s = self.step[c as usize];
+            traversable += usize::from(s.is_finite());
+            at_cheapest += usize::from(s == cheapest);
+        }
+        if traversable == 0 { 1.0 } else { at_cheapest as f64 / traversable as f64 }
     }
 }

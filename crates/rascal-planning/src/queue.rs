@@ -182,4 +182,3 @@ mod tests {
         assert_eq!(order, vec![3, 2, 1]);
     }
 }
-

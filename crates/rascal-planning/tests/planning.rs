@@ -2,7 +2,7 @@ use proptest::prelude::*;
 use rascal_core::{Cell, Costmap, GridGeometry, cost};
 use rascal_planning::astar::path_cost;
 use rascal_planning::shorten::segment_cost;
-use rascal_planning::{AStar, CostModel, PlanError, PlannerConfig, plan, shorten_path};
+use rascal_planning::{AStar, CostModel, PlanError, PlannerConfig, Search, plan, shorten_path};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -69,7 +69,9 @@ fn straight_and_diagonal_paths_have_exact_lengths() {
     assert!((p.cost - 4.0 * std::f64::consts::SQRT_2).abs() < 1e-12);
     // Ties go to the deeper node: an open map expands little more than the path itself.
     assert!(p.expansions <= 5, "{}", p.expansions);
-    let one_way = PlannerConfig { bidirectional: false, ..config };
+    let one_way = PlannerConfig { search: Search::OneWay, ..config };
+    let both = PlannerConfig { search: Search::Bidirectional, ..config };
+    assert!(plan(&m.view(), (0, 0), (4, 4), &both).unwrap().expansions <= 5);
     // One-directional A* expands the path but the goal: it stops once the goal's key is least.
     assert_eq!(plan(&m.view(), (0, 0), (4, 4), &one_way).unwrap().expansions, 4);
 }
@@ -151,8 +153,8 @@ fn reused_planner_gives_the_same_answers() {
 }
 
 fn random_map() -> impl Strategy<Value = (Costmap, PlannerConfig)> {
-    (4usize..24, 4usize..24, any::<u64>(), 0.0f64..3.0, any::<bool>(), any::<bool>(), any::<bool>(), any::<bool>())
-        .prop_map(|(rows, cols, seed, weight, diagonal, corner_cutting, unknown, bidirectional)| {
+    (4usize..24, 4usize..24, any::<u64>(), 0.0f64..3.0, any::<bool>(), any::<bool>(), any::<bool>(), 0..3u8).prop_map(
+        |(rows, cols, seed, weight, diagonal, corner_cutting, unknown, search)| {
             // Small LCG: obstacles, unknown cells and graded costs.
             let mut s = seed | 1;
             let cells = (0..rows * cols)
@@ -170,12 +172,13 @@ fn random_map() -> impl Strategy<Value = (Costmap, PlannerConfig)> {
                 cost_weight: weight,
                 diagonal,
                 corner_cutting,
-                bidirectional,
+                search: [Search::Auto, Search::OneWay, Search::Bidirectional][search as usize],
                 unknown_cost: if unknown { Some(128) } else { None },
                 ..Default::default()
             };
             (map(rows, cols, cells), config)
-        })
+        },
+    )
 }
 
 proptest! {

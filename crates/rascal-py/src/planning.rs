@@ -5,7 +5,7 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rascal_core::{Cell, GridGeometry};
-use rascal_planning::{AStar, CostModel, PlannerConfig, shorten_path};
+use rascal_planning::{AStar, CostModel, PlannerConfig, Search, shorten_path};
 
 fn config(
     cost_weight: f64,
@@ -13,7 +13,7 @@ fn config(
     unknown_cost: Option<i64>,
     diagonal: bool,
     corner_cutting: bool,
-    bidirectional: bool,
+    bidirectional: Option<bool>,
 ) -> PyResult<PlannerConfig> {
     let lethal = u8::try_from(lethal)
         .ok()
@@ -27,7 +27,12 @@ fn config(
                 .ok_or_else(|| invalid_config("unknown_cost", u, "must be a graded cost in 0..=252, or None"))?,
         ),
     };
-    let config = PlannerConfig { cost_weight, lethal, unknown_cost, diagonal, corner_cutting, bidirectional };
+    let search = match bidirectional {
+        None => Search::Auto,
+        Some(false) => Search::OneWay,
+        Some(true) => Search::Bidirectional,
+    };
+    let config = PlannerConfig { cost_weight, lethal, unknown_cost, diagonal, corner_cutting, search };
     config.validate().map_err(Error::from)?;
     Ok(config)
 }
@@ -91,7 +96,7 @@ fn run<'py>(
 ///
 /// Exact A* from `start` to `goal` (`(row, col)`), GIL released while searching.
 #[pyfunction]
-#[pyo3(signature = (costmap, start, goal, cost_weight = 1.0, lethal = 253, unknown_cost = Some(128), diagonal = true, corner_cutting = false, bidirectional = true, shorten = false))]
+#[pyo3(signature = (costmap, start, goal, cost_weight = 1.0, lethal = 253, unknown_cost = Some(128), diagonal = true, corner_cutting = false, bidirectional = None, shorten = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn plan<'py>(
     py: Python<'py>,
@@ -103,7 +108,7 @@ pub fn plan<'py>(
     unknown_cost: Option<i64>,
     diagonal: bool,
     corner_cutting: bool,
-    bidirectional: bool,
+    bidirectional: Option<bool>,
     shorten: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let config = config(cost_weight, lethal, unknown_cost, diagonal, corner_cutting, bidirectional)?;
@@ -127,14 +132,14 @@ pub struct PyPlanner {
 #[pymethods]
 impl PyPlanner {
     #[new]
-    #[pyo3(signature = (cost_weight = 1.0, lethal = 253, unknown_cost = Some(128), diagonal = true, corner_cutting = false, bidirectional = true))]
+    #[pyo3(signature = (cost_weight = 1.0, lethal = 253, unknown_cost = Some(128), diagonal = true, corner_cutting = false, bidirectional = None))]
     fn new(
         cost_weight: f64,
         lethal: i64,
         unknown_cost: Option<i64>,
         diagonal: bool,
         corner_cutting: bool,
-        bidirectional: bool,
+        bidirectional: Option<bool>,
     ) -> PyResult<Self> {
         let config = config(cost_weight, lethal, unknown_cost, diagonal, corner_cutting, bidirectional)?;
         Ok(Self { astar: AStar::new(), config })
