@@ -81,7 +81,10 @@ def read_map(path: str | Path) -> GridMap:
         raise BadFile(f"{path}: header needs integer 'height' and 'width', got {header}") from None
     if header.get("type", "octile") != "octile":
         raise BadFile(f"{path}: map type {header['type']!r} is not 'octile'")
-    rows = lines[i + 1 : i + 1 + height]
+    body = lines[i + 1 :]
+    while body and not body[-1]:
+        body.pop()  # the file's final newline
+    rows = body[:height]
     if len(rows) < height:
         raise BadFile(f"{path}: header says {height} rows, file has {len(rows)}")
     passable = np.zeros((height, width), dtype=bool)

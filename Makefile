@@ -1,0 +1,55 @@
+# rascal-nav: `make run` runs the main job, `make test` runs every test.
+SHELL := /bin/bash
+.DEFAULT_GOAL := help
+
+VENV ?= .venv
+PY := $(VENV)/bin/python
+DEPS_STAMP := $(VENV)/.deps-installed
+EXT_STAMP := $(VENV)/.extension-built
+RUST_SOURCES := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml Cargo.lock pyproject.toml
+RUN_OUT ?= runs/demo
+
+.PHONY: help build run test test-rust test-python bench lint clean
+
+help: ## list the targets
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-12s %s\n", $$1, $$2}'
+
+$(PY):
+	python3 -m venv $(VENV)
+
+$(DEPS_STAMP): requirements-dev.txt | $(PY)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -r requirements-dev.txt
+	touch $@
+
+$(EXT_STAMP): $(DEPS_STAMP) $(RUST_SOURCES)
+	VIRTUAL_ENV=$(abspath $(VENV)) $(VENV)/bin/maturin develop --release --quiet
+	touch $@
+
+build: $(EXT_STAMP) ## create .venv, install pinned dependencies, build the extension (release)
+
+run: build ## the main job (for now: plan across the shipped rock-yard costmap -> runs/demo/plan.png)
+	$(VENV)/bin/rascal plan python/rascal_nav/data/rockyard_costmap.png \
+		--start 30,30 --goal 370,370 --shorten --out $(RUN_OUT)
+
+test: build test-rust test-python ## every test, Rust and Python
+
+test-rust:
+	cargo test --release --workspace --exclude rascal-py --quiet
+
+test-python: build
+	$(PY) -m pytest -q
+
+bench: build ## benchmarks beside the peers (criterion, then the Python harness)
+	cargo bench -p rascal-planning --bench astar -- --quiet
+	$(PY) benches/planners.py
+
+lint: build ## rustfmt, clippy, ruff
+	cargo fmt --all --check
+	cargo clippy --workspace --all-targets --release -- -D warnings
+	$(VENV)/bin/ruff check python tests benches scripts
+	$(VENV)/bin/ruff format --check python tests benches scripts
+
+clean: ## remove build outputs (keeps .venv)
+	cargo clean
+	rm -f $(EXT_STAMP)

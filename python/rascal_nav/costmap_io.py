@@ -1,0 +1,86 @@
+"""Reading costmaps from files: MovingAI ``.map``, numpy ``.npy``, grayscale ``.png``.
+
+Orientation: a costmap's row 0 is its southern edge (rows run north, as in Nav2 and
+Foxglove). A PNG is an image, row 0 at the top, so it is flipped on reading and
+flipped back on writing: the file looks like the map seen from above, north up.
+MovingAI maps keep the benchmark's own rows (y down), so its scenario coordinates
+hold as published.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from rascal_nav.errors import BadFile
+from rascal_nav.planning import Costmap
+
+SUFFIXES = (".map", ".npy", ".png")
+
+
+def load_costmap(path: str | Path, resolution: float = 1.0, origin=(0.0, 0.0)) -> Costmap:
+    """Loads a costmap from ``.map``, ``.npy`` (2-D uint8) or ``.png`` (8-bit grayscale).
+
+    A ``.npy`` or ``.png`` with a sidecar ``.json`` holding ``resolution`` and ``origin``
+    (as written by :func:`save_costmap`) takes its geometry from there. Raises BadFile
+    naming the file and the problem.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise BadFile(f"{path}: no such file")
+    suffix = path.suffix.lower()
+    meta = path.with_suffix(".json")
+    if suffix in (".npy", ".png") and meta.exists():
+        try:
+            info = json.loads(meta.read_text())
+            resolution, origin = float(info["resolution"]), tuple(float(v) for v in info["origin"][:2])
+        except (ValueError, KeyError, TypeError) as e:
+            raise BadFile(f"{meta}: needs 'resolution' and 'origin' [x, y]: {e}") from None
+    if suffix == ".map":
+        from rascal_nav.movingai import read_map
+
+        return read_map(path).costmap
+    if suffix == ".npy":
+        try:
+            cells = np.load(path, allow_pickle=False)
+        except (ValueError, OSError) as e:
+            raise BadFile(f"{path}: not a readable .npy array: {e}") from None
+        if cells.ndim != 2 or cells.dtype != np.uint8:
+            raise BadFile(f"{path}: costmap must be a 2-D uint8 array, got {cells.ndim}-D {cells.dtype}")
+        return Costmap(np.ascontiguousarray(cells), resolution, origin)
+    if suffix == ".png":
+        from PIL import Image, UnidentifiedImageError
+
+        try:
+            with Image.open(path) as image:
+                if image.mode not in ("L", "P", "1"):
+                    raise BadFile(f"{path}: costmap PNG must be 8-bit grayscale, got mode {image.mode}")
+                cells = np.asarray(image.convert("L"), dtype=np.uint8)
+        except (UnidentifiedImageError, OSError) as e:
+            raise BadFile(f"{path}: not a readable PNG: {e}") from None
+        return Costmap(np.ascontiguousarray(cells[::-1]), resolution, origin)
+    raise BadFile(f"{path}: unknown costmap format {suffix!r}; expected one of {', '.join(SUFFIXES)}")
+
+
+def save_costmap(costmap: Costmap, path: str | Path, frame: str = "map") -> None:
+    """Writes ``path`` (.npy or .png) and a sidecar .json with the geometry."""
+    path = Path(path)
+    if path.suffix not in (".npy", ".png"):
+        raise ValueError(f"cannot save a costmap as {path.suffix!r}; use .npy or .png")
+    if path.suffix == ".npy":
+        np.save(path, costmap.cells)
+    else:
+        from PIL import Image
+
+        Image.fromarray(np.ascontiguousarray(costmap.cells[::-1]), mode="L").save(path)
+    info = {
+        "resolution": costmap.resolution,
+        "origin": list(costmap.origin),
+        "frame": frame,
+        "shape": list(costmap.shape),
+        "convention": "nav2: 0 free, 1-252 graded, 253 inscribed, 254 lethal, 255 unknown; "
+        "cells[row, col], rows along +y, columns along +x, origin = corner of cell (0, 0)",
+    }
+    path.with_suffix(".json").write_text(json.dumps(info, indent=2) + "\n")

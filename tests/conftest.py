@@ -1,0 +1,20 @@
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT.parent / "shared" / "data"
+
+
+def data_dir(sub: str) -> Path:
+    """A folder of ../shared/data, or skip the test with a clear message."""
+    path = DATA / sub
+    if not path.is_dir():
+        pytest.skip(f"reference data {path} is not present (see ../shared/data/README.md)")
+    return path
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20261213)
