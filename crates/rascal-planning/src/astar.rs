@@ -249,9 +249,9 @@ impl AStar {
                 break;
             }
             let expanded = if !bidirectional || top_f <= top_b {
-                expand::<FORWARD>(&problem, forward, &mut labels, &mut best)
+                expand::<FORWARD>(&problem, forward, top_b, &mut labels, &mut best)
             } else {
-                expand::<BACKWARD>(&problem, backward, &mut labels, &mut best)
+                expand::<BACKWARD>(&problem, backward, top_f, &mut labels, &mut best)
             };
             expansions += usize::from(expanded);
         }
@@ -288,10 +288,16 @@ struct Labels<'a> {
 /// Pops and expands one node of direction `D`; false when the popped entry was stale.
 /// Forward, the edge into neighbour `y` costs `L * step(y)`; backward, `y` is a
 /// predecessor of the expanded `x` and the edge `y -> x` costs `L * step(x)`.
+///
+/// `other_top` is the other queue's least key (the goal's key when one-way). A neighbour
+/// whose new key plus `other_top` (less the offsets) reaches the best meeting cost is
+/// labelled but not queued: any path through it on this label costs at least that much,
+/// because the rest of it must pass a node still queued on the other side.
 #[inline(always)]
 fn expand<const D: usize>(
     p: &Problem<'_>,
     queue: &mut BucketQueue,
+    other_top: f64,
     labels: &mut Labels<'_>,
     best: &mut Meeting,
 ) -> bool {
@@ -330,11 +336,13 @@ fn expand<const D: usize>(
                 }
                 let (dr, dc) = MOVES[k];
                 let row_y = (row as i64 + dr) as usize;
-                let key = g_y + sign * p.potential(row_y, (col as i64 + dc) as usize) + p.key_offset;
-                queue.push(Entry { f: key.max(0.0), g: g_y, item: y as u32, tag: row_y as u32 });
                 let through = g_y + pair[1 - D];
                 if through < best.cost {
                     *best = Meeting { cost: through, cell: y };
+                }
+                let key = g_y + sign * p.potential(row_y, (col as i64 + dc) as usize) + p.key_offset;
+                if key + other_top - 2.0 * p.key_offset < best.cost {
+                    queue.push(Entry { f: key.max(0.0), g: g_y, item: y as u32, tag: row_y as u32 });
                 }
             }
         }};
