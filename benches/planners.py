@@ -75,6 +75,7 @@ def planners(cells):
 
     return {
         "rascal-nav": lambda: rascal_nav.plan(costmap, (0, 0), (n, n)),
+        "rascal-nav, 1 thread": lambda: rascal_nav.plan(costmap, (0, 0), (n, n), threads=1),
         "rascal-nav one-way": lambda: rascal_nav.plan(costmap, (0, 0), (n, n), bidirectional=False),
         "pyastar2d": lambda: pyastar2d.astar_path(weights, (0, 0), (n, n), allow_diagonal=True),
         "scikit-image MCP_Geometric": skimage_mcp,

@@ -206,3 +206,19 @@ def test_search_releases_the_gil():
     finally:
         sys.setswitchinterval(previous)
     assert ticks > 10_000
+
+
+def test_two_threads_return_the_one_thread_plan_and_it_is_least(rng):
+    """Long bidirectional searches run their two directions on two threads; the plan
+    must not depend on it, and must still be least (scipy oracle)."""
+    for _ in range(2):
+        cells = random_costmap(rng, (400, 420), blobs=10, unknown=0.02)
+        cells[:3, :3] = cells[-3:, -3:] = 0
+        start, goal = (1, 1), (398, 418)
+        one = rascal_nav.plan(cells, start, goal, bidirectional=True, threads=1)
+        two = rascal_nav.plan(cells, start, goal, bidirectional=True, threads=2)
+        np.testing.assert_array_equal(one.cells, two.cells)
+        assert one.cost == two.cost and one.expansions == two.expansions
+        assert one.cost == pytest.approx(least_cost(cells, start, goal), rel=1e-9)
+    with pytest.raises(errors.InvalidConfig, match="threads"):
+        rascal_nav.plan(cells, start, goal, threads=0)

@@ -83,6 +83,7 @@ def plan(
     diagonal: bool = True,
     corner_cutting: bool = False,
     bidirectional: bool | None = None,
+    threads: int = 2,
     shorten: bool = False,
 ) -> Plan:
     """The least-cost path from ``start`` to ``goal``, both ``(row, col)``.
@@ -94,8 +95,10 @@ def plan(
     ``bidirectional``: True searches from both ends at once, False is the paper's
     one-directional A*, None (default) picks per map: one-way where most cells share
     the cheapest cost (the heuristic is then nearly exact), else both ways. All three
-    return a least-cost path. ``shorten`` adds a line-of-sight
-    shortened path that crosses no blocked cell and costs no more.
+    return a least-cost path. ``threads``: a long bidirectional search runs its two
+    directions on two threads; the result is the same, bit for bit, with 1.
+    ``shorten`` adds a line-of-sight shortened path that crosses no blocked cell and
+    costs no more.
 
     >>> import numpy as np, rascal_nav
     >>> p = rascal_nav.plan(np.zeros((3, 4), np.uint8), (0, 0), (2, 3))
@@ -116,6 +119,7 @@ def plan(
         diagonal=bool(diagonal),
         corner_cutting=bool(corner_cutting),
         bidirectional=None if bidirectional is None else bool(bidirectional),
+        threads=int(threads),
         shorten=bool(shorten),
     )
     return Plan._from_core(d)
@@ -139,9 +143,10 @@ class Planner:
         diagonal: bool = True,
         corner_cutting: bool = False,
         bidirectional: bool | None = None,
+        threads: int = 2,
     ):
         self._core = _core.Planner(
-            cost_weight, lethal, unknown_cost, diagonal, corner_cutting, bidirectional
+            cost_weight, lethal, unknown_cost, diagonal, corner_cutting, bidirectional, threads
         )
 
     def plan(self, costs, start, goal, *, resolution=None, shorten: bool = False) -> Plan:

@@ -22,7 +22,9 @@ fn corner_to_corner(c: &mut Criterion) {
     let map = uniform_random(n);
     let mut group = c.benchmark_group("corner_to_corner_1000");
     group.sample_size(20);
-    for (name, search) in [("auto", Search::Auto), ("one_way", Search::OneWay), ("bidirectional", Search::Bidirectional)] {
+    for (name, search) in
+        [("auto", Search::Auto), ("one_way", Search::OneWay), ("bidirectional", Search::Bidirectional)]
+    {
         let config = PlannerConfig { search, ..Default::default() };
         let mut planner = AStar::new();
         group.bench_function(name, |b| {

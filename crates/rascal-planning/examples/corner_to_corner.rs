@@ -14,7 +14,8 @@ fn main() {
         })
         .collect();
     let map = Costmap::from_cells(GridGeometry::new(n, n, 1.0, (0.0, 0.0)).unwrap(), cells).unwrap();
-    let config = PlannerConfig::default();
+    let threads = std::env::var("THREADS").ok().and_then(|t| t.parse().ok()).unwrap_or(2);
+    let config = PlannerConfig { threads, ..Default::default() };
     let mut times = Vec::new();
     let mut planner = AStar::new();
     let mut last = None;

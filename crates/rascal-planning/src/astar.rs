@@ -1,15 +1,21 @@
 //! Exact A* on a costmap with Euclidean heuristics and a bucketed priority queue.
 //!
-//! Two searches, chosen per map by [`Search`]. Bidirectional A* runs from both ends at
-//! once with the average potential of Ikeda et al. (1994): `p(v) = (h_goal(v) - h_start(v)) / 2`,
-//! where each `h` is the Euclidean distance scaled by the cheapest unit-step cost
-//! present in the map. Every step costs at least `L * s_min`, so both heuristics
-//! are consistent, the reduced edge costs `c(u, v) - p(u) + p(v)` are never
-//! negative, and the search stops, exact, as soon as the two queues' least keys add
-//! up to the best meeting cost found. One-way A* is the paper's, with `h = h_goal`.
-//! On maps of nearly uniform cost the Euclidean heuristic is nearly exact and one-way
-//! A* expands least; where costs vary it is weak, and halving the radius of each
-//! search wins (Auto picks by the share of cells at the cheapest cost).
+//! Two searches, chosen per map by [`Search`]. One-way A* is the paper's, with
+//! `h = h_goal`. Bidirectional A* runs from both ends with the average potential of
+//! Ikeda et al. (1994), `p(v) = (h_goal(v) - h_start(v)) / 2`. Each `h` is the Euclidean
+//! distance scaled by the cheapest unit-step cost present in the map; every step costs
+//! at least `L * s_min`, so both heuristics are consistent, the reduced edge costs
+//! `c(u, v) - p(u) + p(v)` are never negative, and the search is exact. On maps of
+//! nearly uniform cost the heuristic is nearly exact and one-way A* expands least;
+//! where costs vary it is weak, and two half-radius searches win (Auto picks by the
+//! share of cells at the cheapest cost).
+//!
+//! The bidirectional search runs in rounds: each direction expands a batch of nodes on
+//! its own labels only, then the two meet at a barrier, where the cells either side
+//! improved are checked for a cheaper meeting and the stopping rule is applied (the
+//! least keys of the two queues add up to the best meeting cost). A round's work
+//! depends only on the state at the last barrier, so the result is the same bit for bit
+//! whether the two directions run one after the other or on two threads at once.
 //!
 //! Ties on a key go to the larger `g` (the deeper node), which keeps open uniform
 //! maps from flooding. The queue is exact in its order ([`BucketQueue`]).
@@ -17,6 +23,8 @@
 use crate::queue::{BucketQueue, Entry};
 use crate::{CostModel, PlanError, PlannerConfig, Search};
 use rascal_core::{Cell, CoreError, CostmapView, cost};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// A least-cost path.
 #[derive(Debug, Clone, PartialEq)]
@@ -33,10 +41,60 @@ const NO_PARENT: u8 = 0xff;
 const SQRT_2: f64 = std::f64::consts::SQRT_2;
 /// (d_row, d_col) of the 8 moves: 4 side moves (up, down, left, right), then 4 diagonals.
 const MOVES: [(i64, i64); 8] = [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (-1, 1), (1, -1), (1, 1)];
-
-/// Index of the forward (from the start) and backward (from the goal) search in per-cell pairs.
 const FORWARD: usize = 0;
 const BACKWARD: usize = 1;
+/// Expansions per direction in the first round; each round doubles it up to the last.
+/// Short searches stay short; long ones meet at a barrier a few dozen times.
+const FIRST_ROUND: usize = 16;
+const LAST_ROUND: usize = 4096;
+/// Two threads for a bidirectional search only when it is likely to be long enough to
+/// repay starting one (about 50 us) [cells of start-goal distance].
+const THREAD_DISTANCE: f64 = 200.0;
+
+/// One search direction: its labels, queue and bookkeeping. Each direction writes only
+/// its own, so the two can run on two threads; the alignment keeps their counters and
+/// vector lengths off each other's cache lines (and the adjacent-line prefetcher's pair).
+#[derive(Debug, Default)]
+#[repr(align(128))]
+struct Side {
+    /// Cost from this side's root (start forward, goal backward); +inf unreached, -inf on
+    /// the border (so no relaxation enters it).
+    g: Vec<f64>,
+    /// Index into MOVES of the move from the parent (NO_PARENT when none).
+    parent: Vec<u8>,
+    queue: BucketQueue,
+    /// Cells first labelled by this search (reset afterwards).
+    touched: Vec<u32>,
+    /// Cells whose g improved in this round (checked for a meeting at the barrier).
+    improved: Vec<u32>,
+    expansions: usize,
+}
+
+impl Side {
+    fn lay_out(&mut self, n: usize, prows: usize, pcols: usize) {
+        self.g = vec![f64::INFINITY; n];
+        self.parent = vec![NO_PARENT; n];
+        for c in 0..pcols {
+            self.g[c] = f64::NEG_INFINITY;
+            self.g[(prows - 1) * pcols + c] = f64::NEG_INFINITY;
+        }
+        for r in 0..prows {
+            self.g[r * pcols] = f64::NEG_INFINITY;
+            self.g[r * pcols + pcols - 1] = f64::NEG_INFINITY;
+        }
+        self.touched.clear();
+    }
+
+    fn reset_touched(&mut self) {
+        for &i in &self.touched {
+            self.g[i as usize] = f64::INFINITY;
+            self.parent[i as usize] = NO_PARENT;
+        }
+        self.touched.clear();
+        self.improved.clear();
+        self.expansions = 0;
+    }
+}
 
 /// A reusable A* search. It works on a copy of the map with a one-cell border
 /// that no relaxation can enter, so the hot loop needs no bounds checks; it keeps
@@ -48,13 +106,7 @@ pub struct AStar {
     shape: (usize, usize),
     /// The map's cells inside a one-cell border (padded index = (row + 1) * (cols + 2) + col + 1).
     cells: Vec<u8>,
-    /// Per cell, per direction: cost from that direction's root (+inf unreached, -inf on the
-    /// border). The pair shares a cache line, so the meeting test costs no extra miss.
-    g: Vec<[f64; 2]>,
-    /// Per cell, per direction: index into MOVES of the move from the parent (NO_PARENT when none).
-    state: Vec<[u8; 2]>,
-    queues: [BucketQueue; 2],
-    touched: Vec<u32>,
+    sides: [Side; 2],
 }
 
 /// Plans once; see [`AStar::plan`].
@@ -84,6 +136,8 @@ struct Problem<'a> {
     goal_rc: (f64, f64),
     /// Added to every key so that keys are never negative (|p| <= this).
     key_offset: f64,
+    /// One-way only: the goal's padded index (the search meets it, not another side).
+    goal: usize,
 }
 
 impl Problem<'_> {
@@ -102,9 +156,18 @@ impl Problem<'_> {
 }
 
 /// Best meeting found so far: its cost and cell (padded index).
+#[derive(Debug, Clone, Copy)]
 struct Meeting {
     cost: f64,
     cell: usize,
+}
+
+/// What both directions know at a barrier: the least keys and the best meeting.
+#[derive(Debug, Clone, Copy)]
+struct Snapshot {
+    top: [Option<f64>; 2],
+    best: f64,
+    round: usize,
 }
 
 impl AStar {
@@ -142,8 +205,8 @@ impl AStar {
             return Err(PlanError::GoalOccupied { cell: goal, cost: map.get(goal) });
         }
         self.prepare(map)?;
-        let result = self.search(map, &model, config.search, start, goal);
-        self.reset_touched();
+        let result = self.search(map, &model, config, start, goal);
+        self.sides.iter_mut().for_each(Side::reset_touched);
         result
     }
 
@@ -158,20 +221,8 @@ impl AStar {
                 max: u32::MAX as usize,
             })?;
             self.cells = vec![cost::LETHAL; n];
-            self.g = vec![[f64::INFINITY; 2]; n];
-            self.state = vec![[NO_PARENT; 2]; n];
-            // The border is never entered: g = -inf fails every relaxation.
-            let border = [f64::NEG_INFINITY; 2];
-            for c in 0..pcols {
-                self.g[c] = border;
-                self.g[(prows - 1) * pcols + c] = border;
-            }
-            for r in 0..prows {
-                self.g[r * pcols] = border;
-                self.g[r * pcols + pcols - 1] = border;
-            }
+            self.sides.iter_mut().for_each(|s| s.lay_out(n, prows, pcols));
             self.shape = (rows, cols);
-            self.touched.clear();
         }
         for (r, row) in map.cells.chunks_exact(cols).enumerate() {
             let start = (r + 1) * pcols + 1;
@@ -180,25 +231,17 @@ impl AStar {
         Ok(())
     }
 
-    fn reset_touched(&mut self) {
-        for &i in &self.touched {
-            self.g[i as usize] = [f64::INFINITY; 2];
-            self.state[i as usize] = [NO_PARENT; 2];
-        }
-        self.touched.clear();
-    }
-
     fn search(
         &mut self,
         map: &CostmapView<'_>,
         model: &CostModel,
-        search: Search,
+        config: &PlannerConfig,
         start: Cell,
         goal: Cell,
     ) -> Result<Plan, PlanError> {
         let pcols = map.geometry.cols + 2;
         let h_scale = model.cheapest_unit_cost(map.cells);
-        let bidirectional = match search {
+        let bidirectional = match config.search {
             Search::OneWay => false,
             Search::Bidirectional => true,
             Search::Auto => model.cheapest_share(map.cells, h_scale) < 0.5,
@@ -220,41 +263,32 @@ impl AStar {
             start_rc,
             goal_rc,
             key_offset: if bidirectional { 0.5 * h_scale * distance } else { 0.0 },
+            goal: goal_p,
         };
         // Keys move by at most 2 * (largest edge cost) per step: the queues' spread.
         let max_step = model.step.iter().copied().filter(|s| s.is_finite()).fold(0.0, f64::max);
         let spread = 2.0 * SQRT_2 * max_step;
         let delta = 0.002 * h_scale.max(f64::MIN_POSITIVE);
-        let mut labels = Labels { g: &mut self.g, state: &mut self.state, touched: &mut self.touched };
         for (dir, root, root_cell, sign) in [(FORWARD, start_p, start, 1.0), (BACKWARD, goal_p, goal, -1.0)] {
-            let queue = &mut self.queues[dir];
-            queue.reset(delta, spread);
-            labels.g[root][dir] = 0.0;
+            let side = &mut self.sides[dir];
+            side.queue.reset(delta, spread);
+            side.g[root] = 0.0;
+            side.touched.push(root as u32);
+            side.improved.push(root as u32);
             let key = sign * problem.potential(root_cell.row + 1, root_cell.col + 1) + problem.key_offset;
-            queue.push(Entry { f: key.max(0.0), g: 0.0, item: root as u32, tag: (root_cell.row + 1) as u32 });
-            labels.touched.push(root as u32);
+            side.queue.push(Entry { f: key.max(0.0), g: 0.0, item: root as u32, tag: (root_cell.row + 1) as u32 });
         }
-        let mut best = Meeting { cost: f64::INFINITY, cell: usize::MAX };
-        if start_p == goal_p {
-            best = Meeting { cost: 0.0, cell: start_p };
-        }
-        let [forward, backward] = &mut self.queues;
-        let mut expansions = 0usize;
-        loop {
-            let top_f = forward.peek_key();
-            let top_b = if bidirectional { backward.peek_key() } else { Some(problem.key_offset) };
-            let (Some(top_f), Some(top_b)) = (top_f, top_b) else { break };
-            // Every undiscovered path costs at least the sum of the least keys (less the offsets).
-            if top_f + top_b - 2.0 * problem.key_offset >= best.cost {
-                break;
-            }
-            let expanded = if !bidirectional || top_f <= top_b {
-                expand::<FORWARD>(&problem, forward, top_b, &mut labels, &mut best)
-            } else {
-                expand::<BACKWARD>(&problem, backward, top_f, &mut labels, &mut best)
-            };
-            expansions += usize::from(expanded);
-        }
+        let best = if start_p == goal_p {
+            Meeting { cost: 0.0, cell: start_p }
+        } else if bidirectional {
+            let threads = config.threads.min(2).max(1);
+            let threaded = threads == 2 && distance >= THREAD_DISTANCE;
+            search_bidirectional(&problem, &mut self.sides, threaded)
+        } else {
+            search_one_way(&problem, &mut self.sides)
+        };
+        let [forward, backward] = &self.sides;
+        let expansions = forward.expansions + backward.expansions;
         if !best.cost.is_finite() {
             return Err(PlanError::NoPath { start, goal, expansions });
         }
@@ -264,57 +298,186 @@ impl AStar {
         let mut path = vec![cell_of(best.cell)];
         let mut v = best.cell;
         while v != start_p {
-            v = v.wrapping_add_signed(-offsets[self.state[v][FORWARD] as usize]);
+            v = v.wrapping_add_signed(-offsets[forward.parent[v] as usize]);
             path.push(cell_of(v));
         }
         path.reverse();
         let mut v = best.cell;
         while v != goal_p {
-            v = v.wrapping_add_signed(-offsets[self.state[v][BACKWARD] as usize]);
+            v = v.wrapping_add_signed(-offsets[backward.parent[v] as usize]);
             path.push(cell_of(v));
         }
-        let cost = self.g[best.cell][FORWARD] + self.g[best.cell][BACKWARD];
+        let cost = forward.g[best.cell] + backward.g[best.cell];
         Ok(Plan { cells: path, cost, expansions })
     }
 }
 
-/// The per-cell labels of both directions, borrowed for one search.
-struct Labels<'a> {
-    g: &'a mut [[f64; 2]],
-    state: &'a mut [[u8; 2]],
-    touched: &'a mut Vec<u32>,
+/// The paper's A*: forward only; the backward side holds just the goal (g = 0), so a
+/// relaxation into the goal is the meeting.
+fn search_one_way(p: &Problem<'_>, sides: &mut [Side; 2]) -> Meeting {
+    let [forward, _] = sides;
+    let mut best = Meeting { cost: f64::INFINITY, cell: usize::MAX };
+    forward.improved.clear();
+    while let Some(top) = forward.queue.peek_key() {
+        if top >= best.cost {
+            break;
+        }
+        expand::<FORWARD, true>(p, forward, 0.0, &mut best);
+    }
+    best
 }
 
-/// Pops and expands one node of direction `D`; false when the popped entry was stale.
+/// Expands up to `budget` nodes of one direction, given the other's least key and the
+/// best meeting cost at the last barrier.
+fn round<const D: usize>(p: &Problem<'_>, side: &mut Side, other_top: f64, bound: f64, budget: usize) {
+    let mut meeting = Meeting { cost: bound, cell: usize::MAX };
+    let mut pops = 0;
+    while pops < budget {
+        let Some(top) = side.queue.peek_key() else { break };
+        // Nothing this side could still expand would beat the bound.
+        if top + other_top - 2.0 * p.key_offset >= bound {
+            break;
+        }
+        expand::<D, false>(p, side, other_top, &mut meeting);
+        pops += 1;
+    }
+}
+
+/// At a barrier: checks the cells improved since the last one for a cheaper meeting, in a
+/// fixed order, and takes the new snapshot.
+fn meet(forward: &mut Side, backward: &mut Side, best: &mut Meeting, round: usize) -> Snapshot {
+    fn check(this: &mut Side, other: &Side, best: &mut Meeting) {
+        for &y in &this.improved {
+            let y = y as usize;
+            let through = this.g[y] + other.g[y];
+            if through < best.cost {
+                *best = Meeting { cost: through, cell: y };
+            }
+        }
+        this.improved.clear();
+    }
+    check(forward, backward, best);
+    check(backward, forward, best);
+    Snapshot { top: [forward.queue.peek_key(), backward.queue.peek_key()], best: best.cost, round }
+}
+
+/// A two-thread barrier that spins (then yields): a round lasts about a millisecond, and
+/// a futex sleep and wake-up costs tens of microseconds on a shared VM.
+#[derive(Default)]
+struct SpinBarrier {
+    arrived: AtomicUsize,
+    generation: AtomicUsize,
+}
+
+impl SpinBarrier {
+    fn wait(&self) {
+        let generation = self.generation.load(Ordering::Acquire);
+        if self.arrived.fetch_add(1, Ordering::AcqRel) == 1 {
+            self.arrived.store(0, Ordering::Relaxed);
+            self.generation.fetch_add(1, Ordering::AcqRel);
+            return;
+        }
+        let mut spins = 0u32;
+        while self.generation.load(Ordering::Acquire) == generation {
+            if spins < 1 << 14 {
+                std::hint::spin_loop();
+                spins += 1;
+            } else {
+                std::thread::yield_now();
+            }
+        }
+    }
+}
+
+fn done(p: &Problem<'_>, s: &Snapshot) -> bool {
+    match s.top {
+        [Some(f), Some(b)] => f + b - 2.0 * p.key_offset >= s.best,
+        _ => true,
+    }
+}
+
+fn budget(round: usize) -> usize {
+    (FIRST_ROUND << round.min(16)).min(LAST_ROUND)
+}
+
+fn search_bidirectional(p: &Problem<'_>, sides: &mut [Side; 2], threaded: bool) -> Meeting {
+    let mut best = Meeting { cost: f64::INFINITY, cell: usize::MAX };
+    let [forward, backward] = sides;
+    let mut snap = meet(forward, backward, &mut best, 0);
+    if !threaded {
+        while !done(p, &snap) {
+            let (top_f, top_b) = (snap.top[0].unwrap(), snap.top[1].unwrap());
+            round::<FORWARD>(p, forward, top_b, snap.best, budget(snap.round));
+            round::<BACKWARD>(p, backward, top_f, snap.best, budget(snap.round));
+            snap = meet(forward, backward, &mut best, snap.round + 1);
+        }
+        return best;
+    }
+    // The same rounds, the backward ones on a second thread. Each side is locked by the
+    // thread working on it; at the barrier the main thread locks both to meet them.
+    let forward = Mutex::new(forward);
+    let backward = Mutex::new(backward);
+    let shared = Mutex::new(snap);
+    let barrier = SpinBarrier::default();
+    std::thread::scope(|scope| {
+        scope.spawn(|| {
+            loop {
+                barrier.wait(); // a round starts (or the search is over)
+                let s = *shared.lock().unwrap();
+                if done(p, &s) {
+                    break;
+                }
+                let mut side = backward.lock().unwrap();
+                round::<BACKWARD>(p, &mut side, s.top[0].unwrap(), s.best, budget(s.round));
+                drop(side);
+                barrier.wait(); // the round is over
+            }
+        });
+        loop {
+            barrier.wait();
+            if done(p, &snap) {
+                break;
+            }
+            {
+                let mut side = forward.lock().unwrap();
+                round::<FORWARD>(p, &mut side, snap.top[1].unwrap(), snap.best, budget(snap.round));
+            }
+            barrier.wait();
+            let mut f = forward.lock().unwrap();
+            let mut b = backward.lock().unwrap();
+            snap = meet(&mut f, &mut b, &mut best, snap.round + 1);
+            *shared.lock().unwrap() = snap;
+        }
+    });
+    best
+}
+
+/// Pops and expands one node of direction `D`; does nothing for a stale entry.
 /// Forward, the edge into neighbour `y` costs `L * step(y)`; backward, `y` is a
 /// predecessor of the expanded `x` and the edge `y -> x` costs `L * step(x)`.
 ///
-/// `other_top` is the other queue's least key (the goal's key when one-way). A neighbour
-/// whose new key plus `other_top` (less the offsets) reaches the best meeting cost is
-/// labelled but not queued: any path through it on this label costs at least that much,
-/// because the rest of it must pass a node still queued on the other side.
+/// `INLINE` (one-way): a relaxation into the goal is a meeting, recorded in `best` at
+/// once. Otherwise improved cells are listed for the barrier and `best` only bounds.
+/// A neighbour whose new key plus `other_top` (less the offsets) reaches the best cost
+/// is labelled but not queued: any path through it on this label costs at least that
+/// much, because the rest of it must pass a node still queued on the other side.
 #[inline(always)]
-fn expand<const D: usize>(
-    p: &Problem<'_>,
-    queue: &mut BucketQueue,
-    other_top: f64,
-    labels: &mut Labels<'_>,
-    best: &mut Meeting,
-) -> bool {
-    let Some(Entry { g: g_x, item, tag: row, .. }) = queue.pop() else { return false };
+fn expand<const D: usize, const INLINE: bool>(p: &Problem<'_>, side: &mut Side, other_top: f64, best: &mut Meeting) {
+    let Some(Entry { g: g_x, item, tag: row, .. }) = side.queue.pop() else { return };
     let x = item as usize;
-    assert!(x >= p.pcols + 1 && x + p.pcols + 1 < p.cells.len() && labels.g.len() == p.cells.len());
+    assert!(x > p.pcols && x + p.pcols + 1 < p.cells.len() && side.g.len() == p.cells.len());
     // SAFETY (every unchecked index below): x is an interior cell of the padded grid (only
     // interior cells are ever queued: the border's g of -inf fails every relaxation), so x
-    // and its 8 neighbours, at most pcols + 1 away, lie inside `cells`, `g` and `state`,
+    // and its 8 neighbours, at most pcols + 1 away, lie inside `cells`, `g` and `parent`,
     // which have one length (asserted above).
     let cell = |i: usize| unsafe { *p.cells.get_unchecked(i) };
     // A cell is queued again only when its g strictly improves, so an entry whose g is no
     // longer the cell's is stale; the live entry is popped once (its key is then least and
     // final), so no closed flag is needed.
-    if g_x != unsafe { labels.g.get_unchecked(x)[D] } {
-        return false;
+    if g_x != unsafe { *side.g.get_unchecked(x) } {
+        return;
     }
+    side.expansions += 1;
     let row = row as usize;
     let col = x - row * p.pcols;
     let step_x = p.step[p.cells[x] as usize];
@@ -325,31 +488,34 @@ fn expand<const D: usize>(
         ($k:expr, $y:expr, $cost:expr) => {{
             let (k, y): (usize, usize) = ($k, $y);
             let g_y = g_x + $cost;
-            let pair = unsafe { *labels.g.get_unchecked(y) };
-            if g_y < pair[D] {
-                if pair[D] == f64::INFINITY {
-                    labels.touched.push(y as u32);
+            let g_old = unsafe { *side.g.get_unchecked(y) };
+            if g_y < g_old {
+                if g_old == f64::INFINITY {
+                    side.touched.push(y as u32);
                 }
                 unsafe {
-                    labels.g.get_unchecked_mut(y)[D] = g_y;
-                    labels.state.get_unchecked_mut(y)[D] = k as u8;
+                    *side.g.get_unchecked_mut(y) = g_y;
+                    *side.parent.get_unchecked_mut(y) = k as u8;
+                }
+                if INLINE {
+                    if y == p.goal && g_y < best.cost {
+                        *best = Meeting { cost: g_y, cell: y };
+                    }
+                } else {
+                    side.improved.push(y as u32);
                 }
                 let (dr, dc) = MOVES[k];
                 let row_y = (row as i64 + dr) as usize;
-                let through = g_y + pair[1 - D];
-                if through < best.cost {
-                    *best = Meeting { cost: through, cell: y };
-                }
                 let key = g_y + sign * p.potential(row_y, (col as i64 + dc) as usize) + p.key_offset;
                 if key + other_top - 2.0 * p.key_offset < best.cost {
-                    queue.push(Entry { f: key.max(0.0), g: g_y, item: y as u32, tag: row_y as u32 });
+                    side.queue.push(Entry { f: key.max(0.0), g: g_y, item: y as u32, tag: row_y as u32 });
                 }
             }
         }};
     }
     // Side moves; bit k of `free` set when side move k leads to a traversable cell.
     let mut free = 0u8;
-    macro_rules! side {
+    macro_rules! side_move {
         ($k:literal) => {{
             let y = x.wrapping_add_signed(p.offsets[$k]);
             let s = p.step[cell(y) as usize];
@@ -361,7 +527,7 @@ fn expand<const D: usize>(
     }
     // Diagonal moves, with the bits of the two side moves each passes between: without
     // corner cutting both must be traversable.
-    macro_rules! diagonal {
+    macro_rules! diagonal_move {
         ($k:literal, $sides:literal) => {{
             if !p.check_corners || free & $sides == $sides {
                 let y = x.wrapping_add_signed(p.offsets[$k]);
@@ -372,17 +538,16 @@ fn expand<const D: usize>(
             }
         }};
     }
-    side!(0);
-    side!(1);
-    side!(2);
-    side!(3);
+    side_move!(0);
+    side_move!(1);
+    side_move!(2);
+    side_move!(3);
     if p.moves == 8 {
-        diagonal!(4, 0b0101); // up-left: up, left
-        diagonal!(5, 0b1001); // up-right: up, right
-        diagonal!(6, 0b0110); // down-left: down, left
-        diagonal!(7, 0b1010); // down-right: down, right
+        diagonal_move!(4, 0b0101); // up-left: up, left
+        diagonal_move!(5, 0b1001); // up-right: up, right
+        diagonal_move!(6, 0b0110); // down-left: down, left
+        diagonal_move!(7, 0b1010); // down-right: down, right
     }
-    true
 }
 
 /// Sum of the edge costs of a cell path under `model`; +inf if any step is not a

@@ -23,6 +23,9 @@ pub struct PlannerConfig {
     pub corner_cutting: bool,
     /// One-directional or bidirectional search (same costs; they differ in speed).
     pub search: Search,
+    /// Threads for a bidirectional search: 1, or 2 and more (one per direction; the
+    /// result is the same bit for bit) [-].
+    pub threads: usize,
 }
 
 /// Which A* to run. Both return a least-cost path.
@@ -47,6 +50,7 @@ impl Default for PlannerConfig {
             diagonal: true,
             corner_cutting: false,
             search: Search::Auto,
+            threads: 2,
         }
     }
 }
@@ -61,6 +65,9 @@ impl PlannerConfig {
                 value: self.cost_weight.to_string(),
                 reason: "must be finite and >= 0",
             });
+        }
+        if self.threads == 0 {
+            return Err(PlanError::InvalidConfig { key: "threads", value: "0".into(), reason: "must be >= 1" });
         }
         if self.lethal == 0 {
             return Err(PlanError::InvalidConfig { key: "lethal", value: "0".into(), reason: "must be in 1..=255" });

@@ -14,7 +14,12 @@ fn config(
     diagonal: bool,
     corner_cutting: bool,
     bidirectional: Option<bool>,
+    threads: i64,
 ) -> PyResult<PlannerConfig> {
+    let threads = usize::try_from(threads)
+        .ok()
+        .filter(|&t| t >= 1)
+        .ok_or_else(|| invalid_config("threads", threads, "must be >= 1"))?;
     let lethal = u8::try_from(lethal)
         .ok()
         .filter(|&l| l >= 1)
@@ -32,7 +37,7 @@ fn config(
         Some(false) => Search::OneWay,
         Some(true) => Search::Bidirectional,
     };
-    let config = PlannerConfig { cost_weight, lethal, unknown_cost, diagonal, corner_cutting, search };
+    let config = PlannerConfig { cost_weight, lethal, unknown_cost, diagonal, corner_cutting, search, threads };
     config.validate().map_err(Error::from)?;
     Ok(config)
 }
@@ -96,7 +101,7 @@ fn run<'py>(
 ///
 /// Exact A* from `start` to `goal` (`(row, col)`), GIL released while searching.
 #[pyfunction]
-#[pyo3(signature = (costmap, start, goal, cost_weight = 1.0, lethal = 253, unknown_cost = Some(128), diagonal = true, corner_cutting = false, bidirectional = None, shorten = false))]
+#[pyo3(signature = (costmap, start, goal, cost_weight = 1.0, lethal = 253, unknown_cost = Some(128), diagonal = true, corner_cutting = false, bidirectional = None, threads = 2, shorten = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn plan<'py>(
     py: Python<'py>,
@@ -109,9 +114,10 @@ pub fn plan<'py>(
     diagonal: bool,
     corner_cutting: bool,
     bidirectional: Option<bool>,
+    threads: i64,
     shorten: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let config = config(cost_weight, lethal, unknown_cost, diagonal, corner_cutting, bidirectional)?;
+    let config = config(cost_weight, lethal, unknown_cost, diagonal, corner_cutting, bidirectional, threads)?;
     // One planner per thread keeps its buffers between calls: a fresh 1000 x 1000 search
     // would otherwise fault in ~20 MB of new pages every time.
     THREAD_PLANNER.with_borrow_mut(|astar| run(py, astar, &costmap, start, goal, config, shorten))
@@ -132,7 +138,7 @@ pub struct PyPlanner {
 #[pymethods]
 impl PyPlanner {
     #[new]
-    #[pyo3(signature = (cost_weight = 1.0, lethal = 253, unknown_cost = Some(128), diagonal = true, corner_cutting = false, bidirectional = None))]
+    #[pyo3(signature = (cost_weight = 1.0, lethal = 253, unknown_cost = Some(128), diagonal = true, corner_cutting = false, bidirectional = None, threads = 2))]
     fn new(
         cost_weight: f64,
         lethal: i64,
@@ -140,8 +146,9 @@ impl PyPlanner {
         diagonal: bool,
         corner_cutting: bool,
         bidirectional: Option<bool>,
+        threads: i64,
     ) -> PyResult<Self> {
-        let config = config(cost_weight, lethal, unknown_cost, diagonal, corner_cutting, bidirectional)?;
+        let config = config(cost_weight, lethal, unknown_cost, diagonal, corner_cutting, bidirectional, threads)?;
         Ok(Self { astar: AStar::new(), config })
     }
 
