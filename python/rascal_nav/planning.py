@@ -93,9 +93,9 @@ def plan(
     unknown cells (255) cost ``unknown_cost``, or are blocked when it is None. Without
     ``corner_cutting`` a diagonal move needs both side neighbours traversable.
     ``bidirectional``: True searches from both ends at once, False is the paper's
-    one-directional A*, None (default) picks per map: one-way where most cells share
-    the cheapest cost (the heuristic is then nearly exact), else both ways. All three
-    return a least-cost path. ``threads``: a long bidirectional search runs its two
+    one-directional A*, None (default) searches both ways where costs vary (the
+    heuristic is then weak) or start and goal are at least 200 cells apart, else
+    one way. All three return a least-cost path. ``threads``: a long bidirectional search runs its two
     directions on two threads; the result is the same, bit for bit, with 1.
     ``shorten`` adds a line-of-sight shortened path that crosses no blocked cell and
     costs no more.

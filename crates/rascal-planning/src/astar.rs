@@ -7,8 +7,9 @@
 //! at least `L * s_min`, so both heuristics are consistent, the reduced edge costs
 //! `c(u, v) - p(u) + p(v)` are never negative, and the search is exact. On maps of
 //! nearly uniform cost the heuristic is nearly exact and one-way A* expands least;
-//! where costs vary it is weak, and two half-radius searches win (Auto picks by the
-//! share of cells at the cheapest cost).
+//! where costs vary it is weak, and two half-radius searches win. Auto picks
+//! bidirectional when most cells cost more than the cheapest one, or when start and
+//! goal are far enough apart for the two directions to run on two threads.
 //!
 //! The bidirectional search runs in rounds: each direction expands a batch of nodes on
 //! its own labels only, then the two meet at a barrier, where the cells either side
@@ -241,16 +242,19 @@ impl AStar {
     ) -> Result<Plan, PlanError> {
         let pcols = map.geometry.cols + 2;
         let h_scale = model.cheapest_unit_cost(map.cells);
-        let bidirectional = match config.search {
-            Search::OneWay => false,
-            Search::Bidirectional => true,
-            Search::Auto => model.cheapest_share(map.cells, h_scale) < 0.5,
-        };
         let padded = |c: Cell| (c.row + 1) * pcols + c.col + 1;
         let (start_p, goal_p) = (padded(start), padded(goal));
         let start_rc = ((start.row + 1) as f64, (start.col + 1) as f64);
         let goal_rc = ((goal.row + 1) as f64, (goal.col + 1) as f64);
         let distance = ((start_rc.0 - goal_rc.0).powi(2) + (start_rc.1 - goal_rc.1).powi(2)).sqrt();
+        // Bidirectional where the heuristic is weak (costs vary) or the search is long enough
+        // for two threads; one-way for short searches on uniform ground. Never on `threads`,
+        // so that the thread count cannot change the path.
+        let bidirectional = match config.search {
+            Search::OneWay => false,
+            Search::Bidirectional => true,
+            Search::Auto => distance >= THREAD_DISTANCE || model.cheapest_share(map.cells, h_scale) < 0.5,
+        };
         let problem = Problem {
             cells: &self.cells,
             step: &model.step,

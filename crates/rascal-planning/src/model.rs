@@ -32,7 +32,8 @@ pub struct PlannerConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Search {
     /// Bidirectional where the heuristic is weak (most traversable cells cost more than
-    /// the cheapest one), one-directional where it is strong (mostly uniform cost).
+    /// the cheapest one) or start and goal are far apart (two threads pay off), else
+    /// one-directional. Never depends on the thread count.
     #[default]
     Auto,
     /// The paper's A* from the start, `h = h_goal`.
