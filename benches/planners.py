@@ -108,7 +108,10 @@ def boston(sample: int):
     out = {}
     for name, run in (
         ("rascal-nav", lambda s: planner.plan(costmap, s.start, s.goal)),
-        ("pyastar2d", lambda s: pyastar2d.astar_path(weights, s.start, s.goal, allow_diagonal=True)),
+        (
+            "pyastar2d",
+            lambda s: pyastar2d.astar_path(weights, s.start, s.goal, allow_diagonal=True),
+        ),
     ):
         t0 = time.perf_counter()
         for s in picked:

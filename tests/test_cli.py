@@ -11,8 +11,12 @@ from rascal_nav.costmap_io import load_costmap, save_costmap
 
 
 def rascal(*args, check=False):
-    return subprocess.run([sys.executable, "-m", "rascal_nav.cli", *map(str, args)],
-                          capture_output=True, text=True, check=check)
+    return subprocess.run(
+        [sys.executable, "-m", "rascal_nav.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        check=check,
+    )
 
 
 def assert_one_line_error(result, fragment):
@@ -27,7 +31,17 @@ def test_plan_npy_writes_png_and_json(tmp_path):
     cells[10:30, 30] = 254
     save_costmap(rascal_nav.Costmap(cells, 0.1, (5.0, 5.0)), tmp_path / "map.npy")
     out = tmp_path / "out"
-    r = rascal("plan", tmp_path / "map.npy", "--start", "20,5", "--goal", "20,55", "--out", out, "--shorten")
+    r = rascal(
+        "plan",
+        tmp_path / "map.npy",
+        "--start",
+        "20,5",
+        "--goal",
+        "20,55",
+        "--out",
+        out,
+        "--shorten",
+    )
     assert r.returncode == 0, r.stderr
     result = json.loads((out / "plan.json").read_text())
     expected = rascal_nav.plan(cells, (20, 5), (20, 55), resolution=0.1)
@@ -45,15 +59,27 @@ def test_plan_png_is_north_up(tmp_path):
     Image.fromarray(image).save(tmp_path / "map.png")
     costmap = load_costmap(tmp_path / "map.png")
     assert (costmap.cells[-1] == 254).all() and (costmap.cells[0] == 0).all()
-    r = rascal("plan", tmp_path / "map.png", "--start", "0,0", "--goal", "18,29", "--out", tmp_path / "o")
+    r = rascal(
+        "plan", tmp_path / "map.png", "--start", "0,0", "--goal", "18,29", "--out", tmp_path / "o"
+    )
     assert r.returncode == 0, r.stderr
-    r = rascal("plan", tmp_path / "map.png", "--start", "0,0", "--goal", "19,29", "--out", tmp_path / "o")
+    r = rascal(
+        "plan", tmp_path / "map.png", "--start", "0,0", "--goal", "19,29", "--out", tmp_path / "o"
+    )
     assert_one_line_error(r, "goal (19, 29) is not traversable")
 
 
 def test_shipped_demo_costmap_plans(tmp_path):
-    r = rascal("plan", "python/rascal_nav/data/rockyard_costmap.png", "--start", "30,30",
-               "--goal", "370,370", "--out", tmp_path)
+    r = rascal(
+        "plan",
+        "python/rascal_nav/data/rockyard_costmap.png",
+        "--start",
+        "30,30",
+        "--goal",
+        "370,370",
+        "--out",
+        tmp_path,
+    )
     assert r.returncode == 0, r.stderr
     result = json.loads((tmp_path / "plan.json").read_text())
     assert result["resolution"] == 0.05
@@ -61,23 +87,35 @@ def test_shipped_demo_costmap_plans(tmp_path):
 
 
 def test_bad_input_gets_one_line_and_nonzero_exit(tmp_path):
-    assert_one_line_error(rascal("plan", tmp_path / "none.npy", "--start", "0,0", "--goal", "1,1",
-                                 "--out", tmp_path), "no such file")
+    assert_one_line_error(
+        rascal("plan", tmp_path / "none.npy", "--start", "0,0", "--goal", "1,1", "--out", tmp_path),
+        "no such file",
+    )
     (tmp_path / "junk.png").write_bytes(b"not a png at all")
-    assert_one_line_error(rascal("plan", tmp_path / "junk.png", "--start", "0,0", "--goal", "1,1",
-                                 "--out", tmp_path), "not a readable PNG")
+    assert_one_line_error(
+        rascal("plan", tmp_path / "junk.png", "--start", "0,0", "--goal", "1,1", "--out", tmp_path),
+        "not a readable PNG",
+    )
     np.save(tmp_path / "f.npy", np.zeros((4, 4)))
-    assert_one_line_error(rascal("plan", tmp_path / "f.npy", "--start", "0,0", "--goal", "1,1",
-                                 "--out", tmp_path), "2-D uint8")
+    assert_one_line_error(
+        rascal("plan", tmp_path / "f.npy", "--start", "0,0", "--goal", "1,1", "--out", tmp_path),
+        "2-D uint8",
+    )
     cells = np.zeros((4, 4), np.uint8)
     cells[1, 1] = 254
     np.save(tmp_path / "m.npy", cells)
-    assert_one_line_error(rascal("plan", tmp_path / "m.npy", "--start", "1,1", "--goal", "2,2",
-                                 "--out", tmp_path), "start (1, 1) is not traversable")
-    assert_one_line_error(rascal("plan", tmp_path / "m.npy", "--start", "9,9", "--goal", "2,2",
-                                 "--out", tmp_path), "outside the 4 x 4 costmap")
+    assert_one_line_error(
+        rascal("plan", tmp_path / "m.npy", "--start", "1,1", "--goal", "2,2", "--out", tmp_path),
+        "start (1, 1) is not traversable",
+    )
+    assert_one_line_error(
+        rascal("plan", tmp_path / "m.npy", "--start", "9,9", "--goal", "2,2", "--out", tmp_path),
+        "outside the 4 x 4 costmap",
+    )
     r = rascal("plan", tmp_path / "m.npy", "--start", "one,two", "--goal", "2,2", "--out", tmp_path)
     assert r.returncode == 2 and "expected ROW,COL" in r.stderr and "Traceback" not in r.stderr
     (tmp_path / "bad.map").write_text("type octile\nheight 2\nwidth 2\nmap\n..\n.\n")
-    assert_one_line_error(rascal("plan", tmp_path / "bad.map", "--start", "0,0", "--goal", "1,1",
-                                 "--out", tmp_path), "bad.map:6")
+    assert_one_line_error(
+        rascal("plan", tmp_path / "bad.map", "--start", "0,0", "--goal", "1,1", "--out", tmp_path),
+        "bad.map:6",
+    )

@@ -66,9 +66,19 @@ def test_bad_scenarios_name_file_and_line(tmp_path):
 def test_cli_bench_prints_exactly_one_json_object():
     folder = data_dir("movingai")
     out = subprocess.run(
-        [sys.executable, "-m", "rascal_nav.cli", "bench", "movingai",
-         str(folder / "arena2.map"), str(folder / "arena2.map.scen"), "--json"],
-        capture_output=True, text=True, check=True,
+        [
+            sys.executable,
+            "-m",
+            "rascal_nav.cli",
+            "bench",
+            "movingai",
+            str(folder / "arena2.map"),
+            str(folder / "arena2.map.scen"),
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
     )
     result = json.loads(out.stdout)
     assert set(result) == {"scenarios", "optimal", "max_abs_error", "mean_ms", "median_ms"}

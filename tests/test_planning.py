@@ -41,10 +41,14 @@ CONFIGS = [
 @pytest.mark.parametrize("config", CONFIGS, ids=[str(c) or "defaults" for c in CONFIGS])
 @pytest.mark.parametrize("search", [None, False, True], ids=["auto", "one-way", "bidirectional"])
 def test_cost_equals_scipy_dijkstra(rng, config, search):
-    model = {k: v for k, v in config.items() if k in ("resolution", "cost_weight", "lethal", "unknown_cost")}
+    model = {
+        k: v
+        for k, v in config.items()
+        if k in ("resolution", "cost_weight", "lethal", "unknown_cost")
+    }
     graph = {k: v for k, v in config.items() if k in ("diagonal", "corner_cutting")}
     checked = 0
-    for trial in range(12):
+    for _ in range(12):
         cells = random_costmap(rng, (int(rng.integers(8, 60)), int(rng.integers(8, 60))))
         unit = unit_costs(cells, **model)
         start, goal = free_cell(rng, cells, unit), free_cell(rng, cells, unit)
@@ -155,7 +159,10 @@ def test_shortened_path_crosses_nothing_blocked_and_costs_no_more(rng):
             samples = np.floor(a + t * (b - a)).astype(int)
             assert (cells[samples[:, 0], samples[:, 1]] < 253).all()
         # Straight-segment cost never exceeds the grid path's (each edge pays half in each cell).
-        half = 0.5 * (unit[plan.cells[:-1, 0], plan.cells[:-1, 1]] + unit[plan.cells[1:, 0], plan.cells[1:, 1]])
+        half = 0.5 * (
+            unit[plan.cells[:-1, 0], plan.cells[:-1, 1]]
+            + unit[plan.cells[1:, 0], plan.cells[1:, 1]]
+        )
         lengths = np.linalg.norm(np.diff(plan.cells, axis=0), axis=1)
         assert plan.shortened_cost <= (half * lengths).sum() * (1 + 1e-9)
         assert len(plan.shortened_cells) <= len(plan.cells)

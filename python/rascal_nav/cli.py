@@ -55,7 +55,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from rascal_nav.costmap_io import load_costmap
     from rascal_nav.plots import plot_costmap_path
 
-    costmap = load_costmap(args.map, resolution=args.resolution or 1.0, origin=args.origin or (0, 0))
+    costmap = load_costmap(
+        args.map, resolution=args.resolution or 1.0, origin=args.origin or (0, 0)
+    )
     if args.resolution or args.origin:
         costmap = rascal_nav.Costmap(
             costmap.cells, args.resolution or costmap.resolution, args.origin or costmap.origin
@@ -126,7 +128,10 @@ def cmd_bench_movingai(args: argparse.Namespace) -> int:
         raise CliError(f"{args.scen}: no scenarios")
     for s in scenarios[:1]:
         if s.map_name != grid.name:
-            print(f"rascal: warning: scenarios are for {s.map_name}, map is {grid.name}", file=sys.stderr)
+            print(
+                f"rascal: warning: scenarios are for {s.map_name}, map is {grid.name}",
+                file=sys.stderr,
+            )
     progress = Progress(f"movingai {grid.name}", len(scenarios), enabled=not args.quiet)
     result = movingai.bench(grid, scenarios, progress=progress)
     if args.json:
@@ -149,17 +154,33 @@ def parser() -> argparse.ArgumentParser:
     pl.add_argument("--start", type=_cell, required=True, help="start cell ROW,COL")
     pl.add_argument("--goal", type=_cell, required=True, help="goal cell ROW,COL")
     pl.add_argument("--out", required=True, help="output folder (plan.png, plan.json)")
-    pl.add_argument("--resolution", type=float, help="metres per cell (default: sidecar .json, else 1)")
+    pl.add_argument(
+        "--resolution", type=float, help="metres per cell (default: sidecar .json, else 1)"
+    )
     pl.add_argument("--origin", type=_pair, help="world X,Y of cell (0,0)'s corner [m]")
-    pl.add_argument("--cost-weight", type=float, default=1.0, help="weight of cell cost vs distance")
+    pl.add_argument(
+        "--cost-weight", type=float, default=1.0, help="weight of cell cost vs distance"
+    )
     pl.add_argument("--lethal", type=int, default=253, help="cells with cost >= this are blocked")
-    pl.add_argument("--unknown-cost", type=_unknown_cost, default=128,
-                    help="cost of unknown (255) cells, or 'none' to block them")
+    pl.add_argument(
+        "--unknown-cost",
+        type=_unknown_cost,
+        default=128,
+        help="cost of unknown (255) cells, or 'none' to block them",
+    )
     pl.add_argument("--four-connected", action="store_true", help="no diagonal moves")
-    pl.add_argument("--corner-cutting", action="store_true", help="allow diagonals past blocked corners")
-    pl.add_argument("--search", choices=("auto", "one-way", "both"), default="auto",
-                    help="one-directional, bidirectional, or chosen per map")
-    pl.add_argument("--shorten", action="store_true", help="also write a line-of-sight shortened path")
+    pl.add_argument(
+        "--corner-cutting", action="store_true", help="allow diagonals past blocked corners"
+    )
+    pl.add_argument(
+        "--search",
+        choices=("auto", "one-way", "both"),
+        default="auto",
+        help="one-directional, bidirectional, or chosen per map",
+    )
+    pl.add_argument(
+        "--shorten", action="store_true", help="also write a line-of-sight shortened path"
+    )
     pl.set_defaults(run=cmd_plan)
 
     bench = sub.add_parser("bench", help="benchmarks")

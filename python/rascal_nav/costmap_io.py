@@ -35,7 +35,10 @@ def load_costmap(path: str | Path, resolution: float = 1.0, origin=(0.0, 0.0)) -
     if suffix in (".npy", ".png") and meta.exists():
         try:
             info = json.loads(meta.read_text())
-            resolution, origin = float(info["resolution"]), tuple(float(v) for v in info["origin"][:2])
+            resolution, origin = (
+                float(info["resolution"]),
+                tuple(float(v) for v in info["origin"][:2]),
+            )
         except (ValueError, KeyError, TypeError) as e:
             raise BadFile(f"{meta}: needs 'resolution' and 'origin' [x, y]: {e}") from None
     if suffix == ".map":
@@ -48,7 +51,9 @@ def load_costmap(path: str | Path, resolution: float = 1.0, origin=(0.0, 0.0)) -
         except (ValueError, OSError) as e:
             raise BadFile(f"{path}: not a readable .npy array: {e}") from None
         if cells.ndim != 2 or cells.dtype != np.uint8:
-            raise BadFile(f"{path}: costmap must be a 2-D uint8 array, got {cells.ndim}-D {cells.dtype}")
+            raise BadFile(
+                f"{path}: costmap must be a 2-D uint8 array, got {cells.ndim}-D {cells.dtype}"
+            )
         return Costmap(np.ascontiguousarray(cells), resolution, origin)
     if suffix == ".png":
         from PIL import Image, UnidentifiedImageError
@@ -56,12 +61,16 @@ def load_costmap(path: str | Path, resolution: float = 1.0, origin=(0.0, 0.0)) -
         try:
             with Image.open(path) as image:
                 if image.mode not in ("L", "P", "1"):
-                    raise BadFile(f"{path}: costmap PNG must be 8-bit grayscale, got mode {image.mode}")
+                    raise BadFile(
+                        f"{path}: costmap PNG must be 8-bit grayscale, got mode {image.mode}"
+                    )
                 cells = np.asarray(image.convert("L"), dtype=np.uint8)
         except (UnidentifiedImageError, OSError) as e:
             raise BadFile(f"{path}: not a readable PNG: {e}") from None
         return Costmap(np.ascontiguousarray(cells[::-1]), resolution, origin)
-    raise BadFile(f"{path}: unknown costmap format {suffix!r}; expected one of {', '.join(SUFFIXES)}")
+    raise BadFile(
+        f"{path}: unknown costmap format {suffix!r}; expected one of {', '.join(SUFFIXES)}"
+    )
 
 
 def save_costmap(costmap: Costmap, path: str | Path, frame: str = "map") -> None:

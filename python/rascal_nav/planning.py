@@ -66,7 +66,8 @@ def as_costmap(costs, resolution: float | None = None, origin=(0.0, 0.0)) -> Cos
     array = np.asarray(costs)
     if array.ndim != 2 or array.dtype != np.uint8:
         raise TypeError(
-            f"costs must be a 2-D uint8 array or a Costmap, got a {array.ndim}-D {array.dtype} array"
+            "costs must be a 2-D uint8 array or a Costmap, "
+            f"got a {array.ndim}-D {array.dtype} array"
         )
     return Costmap(array, 1.0 if resolution is None else float(resolution), tuple(origin))
 
@@ -95,8 +96,9 @@ def plan(
     ``bidirectional``: True searches from both ends at once, False is the paper's
     one-directional A*, None (default) searches both ways where costs vary (the
     heuristic is then weak) or start and goal are at least 200 cells apart, else
-    one way. All three return a least-cost path. ``threads``: a long bidirectional search runs its two
-    directions on two threads; the result is the same, bit for bit, with 1.
+    one way. All three return a least-cost path. ``threads``: a long bidirectional
+    search runs its two directions on two threads; the result is the same, bit for
+    bit, with 1.
     ``shorten`` adds a line-of-sight shortened path that crosses no blocked cell and
     costs no more.
 

@@ -55,7 +55,12 @@ def plot_costmap_path(
             return (x0 + (rc[..., 1] + 0.5) * resolution, y0 + (rc[..., 0] + 0.5) * resolution)
 
         ax.imshow(
-            cells, cmap=costmap_colors(), vmin=0, vmax=255, origin="lower", extent=extent,
+            cells,
+            cmap=costmap_colors(),
+            vmin=0,
+            vmax=255,
+            origin="lower",
+            extent=extent,
             interpolation="nearest",
         )
         ax.set_xlabel("x east [m]")
@@ -65,12 +70,22 @@ def plot_costmap_path(
         ax.plot(x, y, color="red", linewidth=1.6, label="A* path")
     if shortened_cells is not None and len(shortened_cells):
         x, y = to_xy(np.asarray(shortened_cells, dtype=float))
-        ax.plot(x, y, color="tab:blue", linewidth=1.2, linestyle="--", marker=".", label="shortened")
+        ax.plot(
+            x, y, color="tab:blue", linewidth=1.2, linestyle="--", marker=".", label="shortened"
+        )
     for point, marker, label in ((start, "o", "start"), (goal, "*", "goal")):
         if point is not None:
             x, y = to_xy(np.asarray(point, dtype=float))
-            ax.plot(x, y, marker=marker, markersize=11, color="lime", markeredgecolor="black",
-                    linestyle="none", label=label)
+            ax.plot(
+                x,
+                y,
+                marker=marker,
+                markersize=11,
+                color="lime",
+                markeredgecolor="black",
+                linestyle="none",
+                label=label,
+            )
     if title:
         ax.set_title(title)
     if ax.get_legend_handles_labels()[0]:

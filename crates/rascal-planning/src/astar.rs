@@ -285,8 +285,7 @@ impl AStar {
         let best = if start_p == goal_p {
             Meeting { cost: 0.0, cell: start_p }
         } else if bidirectional {
-            let threads = config.threads.min(2).max(1);
-            let threaded = threads == 2 && distance >= THREAD_DISTANCE;
+            let threaded = config.threads >= 2 && distance >= THREAD_DISTANCE;
             search_bidirectional(&problem, &mut self.sides, threaded)
         } else {
             search_one_way(&problem, &mut self.sides)

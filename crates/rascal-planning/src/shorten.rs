@@ -50,9 +50,9 @@ pub fn segment_cost(map: &CostmapView<'_>, model: &CostModel, a: Cell, b: Cell) 
         // Exactly through a corner: the two side cells are touched and must be free,
         // unless the planner itself may cut corners.
         if (t_max_c - t_max_r).abs() < 1e-12 {
-            if !model.corner_cutting
-                && !(model.traversable(value_at(row, col + step_c)) && model.traversable(value_at(row + step_r, col)))
-            {
+            let sides_free =
+                model.traversable(value_at(row, col + step_c)) && model.traversable(value_at(row + step_r, col));
+            if !model.corner_cutting && !sides_free {
                 return None;
             }
             col += step_c;
