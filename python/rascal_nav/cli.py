@@ -25,20 +25,21 @@ class CliError(Exception):
     """A problem with the command's input, reported as one line."""
 
 
-def _cell(text: str) -> tuple[int, int]:
-    try:
-        row, col = (int(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected ROW,COL (two integers), got {text!r}") from None
-    return row, col
+def _two(convert, what: str):
+    """An argparse type for two comma-separated numbers."""
+
+    def parse(text: str):
+        try:
+            a, b = (convert(v) for v in text.split(","))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        return a, b
+
+    return parse
 
 
-def _pair(text: str) -> tuple[float, float]:
-    try:
-        x, y = (float(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected X,Y (two numbers), got {text!r}") from None
-    return x, y
+_cell = _two(int, "ROW,COL (two integers)")
+_pair = _two(float, "X,Y (two numbers)")
 
 
 def _unknown_cost(text: str) -> int | None:
