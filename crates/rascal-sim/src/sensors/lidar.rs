@@ -1,0 +1,83 @@
+//! Tilting 2D LIDAR. The servo sweeps the scan plane between `tilt_min_deg` and
+//! `tilt_max_deg` at `tilt_rate_dps` (a triangle wave); every scan is taken at one
+//! instant and carries the tilt at that instant. Geometry: the tilt axis is the body's
+//! y axis moved to (mount_x, 0, mount_z); the optical centre sits `offset_z` above it,
+//! tilted with it. Ranges get Gaussian noise; no return within range is +inf.
+
+use super::raycast::cast;
+use super::{normal, stream};
+use crate::config::LidarConfig;
+use crate::rover::Rover;
+use crate::world::World;
+use rand_pcg::Pcg64Mcg;
+use rascal_core::LaserScan;
+use rascal_core::rotation::{Mat3, mul, mul_vec, rot_y, rpy_to_matrix};
+
+pub struct LidarModel {
+    config: LidarConfig,
+    rng: Pcg64Mcg,
+    /// (cos, sin) of each ray's angle in the scan plane.
+    rays: Vec<(f64, f64)>,
+    angle_min: f64,
+    angle_increment: f64,
+    /// Rays cast so far (for the benchmark's rays per second).
+    pub rays_cast: u64,
+}
+
+impl LidarModel {
+    pub fn new(config: &LidarConfig, seed: u64) -> Self {
+        let increment = config.step_deg.to_radians();
+        let count = (config.fov_deg / config.step_deg).round() as usize + 1;
+        let angle_min = -config.fov_deg.to_radians() / 2.0;
+        let rays = (0..count).map(|i| (angle_min + i as f64 * increment).sin_cos()).map(|(s, c)| (c, s)).collect();
+        Self { config: config.clone(), rng: stream(seed, 4), rays, angle_min, angle_increment: increment, rays_cast: 0 }
+    }
+
+    /// Servo tilt at time `t_s` [rad] (positive: scan plane tipped down).
+    pub fn tilt_at(&self, t_s: f64) -> f64 {
+        let (lo, hi) = (self.config.tilt_min_deg, self.config.tilt_max_deg);
+        let span = hi - lo;
+        if span <= 0.0 || self.config.tilt_rate_dps <= 0.0 {
+            return lo.to_radians();
+        }
+        let phase = (t_s * self.config.tilt_rate_dps).rem_euclid(2.0 * span);
+        (lo + if phase < span { phase } else { 2.0 * span - phase }).to_radians()
+    }
+
+    /// World position of the optical centre and the rotation from LIDAR to world.
+    pub fn pose(&self, rover: &Rover, tilt: f64) -> ([f64; 3], Mat3) {
+        let body = rpy_to_matrix(rover.roll, rover.pitch, rover.yaw);
+        let tilted = rot_y(tilt);
+        let c = &self.config;
+        let centre = mul_vec(&tilted, [0.0, 0.0, c.offset_z_m]);
+        let in_body = [c.mount_x_m + centre[0], centre[1], c.mount_z_m + centre[2]];
+        let offset = mul_vec(&body, in_body);
+        ([rover.x + offset[0], rover.y + offset[1], rover.z + offset[2]], mul(&body, &tilted))
+    }
+
+    pub fn scan(&mut self, t_s: f64, rover: &Rover, world: &World) -> LaserScan {
+        let c = &self.config;
+        let tilt = self.tilt_at(t_s);
+        let (origin, r) = self.pose(rover, tilt);
+        let mut ranges = Vec::with_capacity(self.rays.len());
+        for &(ca, sa) in &self.rays {
+            let d = mul_vec(&r, [ca, sa, 0.0]);
+            let range = match cast(world, origin, d, c.range_max_m) {
+                Some((t, _)) => t + c.range_noise_m * normal(&mut self.rng),
+                None => f64::INFINITY,
+            };
+            let valid = range >= c.range_min_m && range <= c.range_max_m;
+            ranges.push(if valid { range as f32 } else { f32::INFINITY });
+        }
+        self.rays_cast += self.rays.len() as u64;
+        LaserScan {
+            t_s,
+            angle_min: self.angle_min,
+            angle_increment: self.angle_increment,
+            range_min: c.range_min_m,
+            range_max: c.range_max_m,
+            ranges,
+            tilt_rad: tilt,
+        }
+    }
+}
