@@ -5,8 +5,10 @@
 pub mod config;
 pub mod rover;
 pub mod sensors;
+pub mod sim;
 pub mod terrain;
 pub mod world;
 
 pub use config::ScenarioConfig;
 pub use world::{Crater, Rock, RockColour, World};
+pub use sim::{SimMessage, Simulator};
