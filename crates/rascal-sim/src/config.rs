@@ -265,7 +265,10 @@ impl ScenarioConfig {
         use rascal_core::params::ParamError::Invalid;
         let w = &self.world;
         if !["rockyard", "mars", "moon"].contains(&w.kind.as_str()) {
-            return Err(Invalid { key: "world.kind".into(), reason: format!("{:?} is not rockyard, mars or moon", w.kind) });
+            return Err(Invalid {
+                key: "world.kind".into(),
+                reason: format!("{:?} is not rockyard, mars or moon", w.kind),
+            });
         }
         for (key, lo, hi) in [
             ("world.rock_min_m", w.rock_min_m, w.rock_max_m),

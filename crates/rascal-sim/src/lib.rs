@@ -10,5 +10,5 @@ pub mod terrain;
 pub mod world;
 
 pub use config::ScenarioConfig;
-pub use world::{Crater, Rock, RockColour, World};
 pub use sim::{SimMessage, Simulator};
+pub use world::{Crater, Rock, RockColour, World};

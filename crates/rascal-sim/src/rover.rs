@@ -15,7 +15,8 @@ use rascal_core::rotation::wrap_angle;
 /// What happened to the rover in a step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum RoverEvent {
-    /// Its footprint touched a rock taller than the clearance; it stopped short.
+    /// Its footprint touched a rock taller than the clearance; it stopped short (reported
+    /// once per contact: pressing on against the rock adds no events).
     Collision { t_s: f64, rock_id: usize },
     /// Roll or pitch passed its limit; it will not move again.
     TipOver { t_s: f64, roll_rad: f64, pitch_rad: f64 },
@@ -44,6 +45,8 @@ pub struct Rover {
     /// World acceleration over the last step [m/s^2].
     pub acceleration: [f64; 3],
     pub tipped: bool,
+    /// Touching a rock now (a collision is reported when contact begins).
+    pub in_contact: bool,
     /// Vibration state (filtered noise on roll and pitch) [rad].
     vibration: [f64; 2],
 }
@@ -65,6 +68,7 @@ impl Rover {
             angular_rate: [0.0; 3],
             acceleration: [0.0; 3],
             tipped: false,
+            in_contact: false,
             vibration: [0.0; 2],
         };
         let (z, roll, pitch, _) = rover.rest(world, x, y, yaw, config);
@@ -114,7 +118,8 @@ impl Rover {
         self.wheel_omega += dw;
         let r = config.wheel_radius_m;
         let half_track = config.track_m / 2.0;
-        self.wheel_rate = [(self.wheel_v - self.wheel_omega * half_track) / r, (self.wheel_v + self.wheel_omega * half_track) / r];
+        self.wheel_rate =
+            [(self.wheel_v - self.wheel_omega * half_track) / r, (self.wheel_v + self.wheel_omega * half_track) / r];
         for i in 0..2 {
             self.wheel_angle[i] += self.wheel_rate[i] * dt_s;
         }
@@ -138,9 +143,13 @@ impl Rover {
             // Stop short at contact: keep the pose, drop the speed.
             self.wheel_v = 0.0;
             self.wheel_omega = 0.0;
-            event = Some(RoverEvent::Collision { t_s, rock_id });
+            if !self.in_contact {
+                event = Some(RoverEvent::Collision { t_s, rock_id });
+            }
+            self.in_contact = true;
             self.settle(world, self.x, self.y, self.yaw, dt_s, 0.0, config, rng);
         } else {
+            self.in_contact = false;
             self.settle(world, nx, ny, nyaw, dt_s, v, config, rng);
         }
         if !self.tipped && (self.roll.abs() > config.tip_roll_rad || self.pitch.abs() > config.tip_pitch_rad) {
@@ -154,7 +163,17 @@ impl Rover {
 
     /// Puts the body at (x, y, yaw) on the ground and updates rates from the change.
     #[allow(clippy::too_many_arguments)]
-    fn settle<R: Rng>(&mut self, world: &World, x: f64, y: f64, yaw: f64, dt_s: f64, v: f64, config: &RoverConfig, rng: &mut R) {
+    fn settle<R: Rng>(
+        &mut self,
+        world: &World,
+        x: f64,
+        y: f64,
+        yaw: f64,
+        dt_s: f64,
+        v: f64,
+        config: &RoverConfig,
+        rng: &mut R,
+    ) {
         let (z, roll, pitch, twist) = self.rest(world, x, y, yaw, config);
         // Vibration: filtered noise scaled by roughness under the wheels and by speed.
         let sigma = config.vibration_rad * (twist + 0.01) * v.abs();
@@ -168,7 +187,8 @@ impl Rover {
         for i in 0..3 {
             self.acceleration[i] = (velocity[i] - self.velocity[i]) / dt_s;
         }
-        let (droll, dpitch, dyaw) = ((roll - self.roll) / dt_s, (pitch - self.pitch) / dt_s, wrap_angle(yaw - self.yaw) / dt_s);
+        let (droll, dpitch, dyaw) =
+            ((roll - self.roll) / dt_s, (pitch - self.pitch) / dt_s, wrap_angle(yaw - self.yaw) / dt_s);
         // Euler-angle rates to body rates (ZYX).
         let (sr, cr) = roll.sin_cos();
         let (sp, cp) = pitch.sin_cos();

@@ -77,7 +77,8 @@ impl Simulator {
         config.validate()?;
         let w = &config.world;
         let rover = Rover::new(&world, w.start_x_m, w.start_y_m, w.start_yaw_rad, &config.rover);
-        let frame = EnuFrame::new(Geodetic { lat_deg: w.datum_lat_deg, lon_deg: w.datum_lon_deg, alt_m: w.datum_alt_m });
+        let frame =
+            EnuFrame::new(Geodetic { lat_deg: w.datum_lat_deg, lon_deg: w.datum_lon_deg, alt_m: w.datum_alt_m });
         let period = |hz: f64| (1e9 / hz).round() as u64;
         let periods = [
             period(config.truth.rate_hz),

@@ -15,10 +15,31 @@ pub struct Heightmap {
     pub max_z: f64,
     /// Steepest slope between neighbouring cells (rise over run) [-]: bounds ray steps.
     pub max_slope: f64,
+    /// Per block of BLOCK x BLOCK cells: the highest height and steepest slope that
+    /// bilinear interpolation can produce inside it (ray casting skips and strides by them).
+    pub blocks: Vec<Block>,
+    pub block_cols: usize,
+    pub block_rows: usize,
+}
+
+/// Cells per side of a ray-casting block.
+pub const BLOCK: usize = 8;
+
+/// Bounds of the ground inside one block.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Block {
+    pub max_z: f32,
+    pub max_slope: f32,
 }
 
 impl Heightmap {
-    pub fn from_fn(origin: (f64, f64), resolution_m: f64, rows: usize, cols: usize, f: impl Fn(f64, f64) -> f64) -> Self {
+    pub fn from_fn(
+        origin: (f64, f64),
+        resolution_m: f64,
+        rows: usize,
+        cols: usize,
+        f: impl Fn(f64, f64) -> f64,
+    ) -> Self {
         let mut z = Vec::with_capacity(rows * cols);
         for r in 0..rows {
             let y = origin.1 + (r as f64 + 0.5) * resolution_m;
@@ -26,7 +47,18 @@ impl Heightmap {
                 z.push(f(origin.0 + (c as f64 + 0.5) * resolution_m, y) as f32);
             }
         }
-        let mut map = Self { origin, resolution_m, rows, cols, z, max_z: 0.0, max_slope: 0.0 };
+        let mut map = Self {
+            origin,
+            resolution_m,
+            rows,
+            cols,
+            z,
+            max_z: 0.0,
+            max_slope: 0.0,
+            blocks: Vec::new(),
+            block_cols: 0,
+            block_rows: 0,
+        };
         map.update_bounds();
         map
     }
@@ -47,10 +79,44 @@ impl Heightmap {
             }
         }
         self.max_slope = steepest as f64 / self.resolution_m;
+        // Blocks, each with a one-cell border: interpolation inside a block reads it.
+        self.block_cols = self.cols.div_ceil(BLOCK);
+        self.block_rows = self.rows.div_ceil(BLOCK);
+        self.blocks = Vec::with_capacity(self.block_cols * self.block_rows);
+        for br in 0..self.block_rows {
+            for bc in 0..self.block_cols {
+                let (r0, r1) = ((br * BLOCK).saturating_sub(1), ((br + 1) * BLOCK + 1).min(self.rows));
+                let (c0, c1) = ((bc * BLOCK).saturating_sub(1), ((bc + 1) * BLOCK + 1).min(self.cols));
+                let (mut max_z, mut rise) = (f32::MIN, 0.0f32);
+                for r in r0..r1 {
+                    for c in c0..c1 {
+                        let h = self.z[r * self.cols + c];
+                        max_z = max_z.max(h);
+                        if c + 1 < c1 {
+                            rise = rise.max((self.z[r * self.cols + c + 1] - h).abs());
+                        }
+                        if r + 1 < r1 {
+                            rise = rise.max((self.z[(r + 1) * self.cols + c] - h).abs());
+                        }
+                    }
+                }
+                // Bilinear slope along a diagonal can reach the sum of both axes' rises.
+                self.blocks.push(Block { max_z, max_slope: 2.0 * rise / self.resolution_m as f32 });
+            }
+        }
+    }
+
+    /// The block holding world (x, y), clamped to the map.
+    #[inline]
+    pub fn block_at(&self, x: f64, y: f64) -> (usize, usize) {
+        let size = BLOCK as f64 * self.resolution_m;
+        let bc = ((x - self.origin.0) / size).clamp(0.0, (self.block_cols - 1) as f64) as usize;
+        let br = ((y - self.origin.1) / size).clamp(0.0, (self.block_rows - 1) as f64) as usize;
+        (bc, br)
     }
 
     /// Height at world (x, y) by bilinear interpolation, clamped at the edges [m].
-    #[inline]
+    #[inline(always)]
     pub fn height(&self, x: f64, y: f64) -> f64 {
         let fx = ((x - self.origin.0) / self.resolution_m - 0.5).clamp(0.0, (self.cols - 1) as f64);
         let fy = ((y - self.origin.1) / self.resolution_m - 0.5).clamp(0.0, (self.rows - 1) as f64);

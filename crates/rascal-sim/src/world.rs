@@ -19,8 +19,14 @@ pub enum RockColour {
 }
 
 impl RockColour {
-    pub const TARGETS: [RockColour; 6] =
-        [RockColour::Red, RockColour::Orange, RockColour::Yellow, RockColour::Green, RockColour::Blue, RockColour::Purple];
+    pub const TARGETS: [RockColour; 6] = [
+        RockColour::Red,
+        RockColour::Orange,
+        RockColour::Yellow,
+        RockColour::Green,
+        RockColour::Blue,
+        RockColour::Purple,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -108,6 +114,8 @@ pub struct World {
     grid_rows: usize,
     /// Largest rock radius [m].
     pub max_rock_radius: f64,
+    /// Highest rock top [m]: a climbing ray above it can hit no rock.
+    pub max_rock_top: f64,
 }
 
 impl World {
@@ -163,7 +171,8 @@ impl World {
                     let ridges = relief * (1.0 - fractal_noise(terrain_seed ^ 1, x, y, 30.0, 3).abs() * 2.0).max(0.0);
                     let mut ramp_z = 0.0f64;
                     for &(rx, ry, a) in &ramps {
-                        let (u, v) = ((x - rx) * a.cos() + (y - ry) * a.sin(), -(x - rx) * a.sin() + (y - ry) * a.cos());
+                        let (u, v) =
+                            ((x - rx) * a.cos() + (y - ry) * a.sin(), -(x - rx) * a.sin() + (y - ry) * a.cos());
                         if (0.0..4.0).contains(&u) && v.abs() < 1.5 {
                             ramp_z = ramp_z.max(0.15 * u); // 8.5 degrees up to 0.6 m
                         }
@@ -216,6 +225,7 @@ impl World {
         let mut world = Self {
             terrain,
             max_rock_radius: rocks.iter().map(|r| r.radius_m).fold(0.0, f64::max),
+            max_rock_top: rocks.iter().map(|r| r.centre[2] + r.radius_m).fold(f64::NEG_INFINITY, f64::max),
             rocks,
             craters,
             grid: vec![Vec::new(); grid_cols * grid_rows],
@@ -322,7 +332,8 @@ mod tests {
     #[test]
     fn every_kind_builds() {
         for kind in ["rockyard", "mars", "moon"] {
-            let config = WorldConfig { kind: kind.into(), size_m: 20.0, craters: 10, crater_min_m: 1.0, ..Default::default() };
+            let config =
+                WorldConfig { kind: kind.into(), size_m: 20.0, craters: 10, crater_min_m: 1.0, ..Default::default() };
             let w = World::generate(&config, 1);
             assert!(w.terrain.z.iter().all(|z| z.is_finite()));
             assert!(w.terrain.max_slope.is_finite());

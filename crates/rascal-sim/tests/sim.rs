@@ -201,7 +201,8 @@ fn lidar_ranges_match_flat_ground_and_a_rock() {
     config.lidar.tilt_min_deg = 20.0;
     config.lidar.tilt_max_deg = 20.0;
     let mut sim = Simulator::with_world(config.clone(), flat_world(60.0, &[]), 1).unwrap();
-    let scan = run(&mut sim, 0.0).into_iter().find_map(|m| if let SimMessage::Scan(s) = m { Some(s) } else { None }).unwrap();
+    let scan =
+        run(&mut sim, 0.0).into_iter().find_map(|m| if let SimMessage::Scan(s) = m { Some(s) } else { None }).unwrap();
     assert!((scan.tilt_rad - 20f64.to_radians()).abs() < 1e-12);
     // The centre ray leaves the optical centre at height H, pointing 20 degrees down.
     let (origin, _) = sim.lidar.pose(&sim.rover, scan.tilt_rad);
@@ -219,7 +220,8 @@ fn lidar_ranges_match_flat_ground_and_a_rock() {
     let world = flat_world(60.0, &[(8.0, 0.0, 0.6, RockColour::Grey)]);
     let mut sim = Simulator::with_world(config, world, 1).unwrap();
     let rock_centre = sim.world.rocks[0].centre;
-    let scan = run(&mut sim, 0.0).into_iter().find_map(|m| if let SimMessage::Scan(s) = m { Some(s) } else { None }).unwrap();
+    let scan =
+        run(&mut sim, 0.0).into_iter().find_map(|m| if let SimMessage::Scan(s) = m { Some(s) } else { None }).unwrap();
     let (origin, _) = sim.lidar.pose(&sim.rover, 0.0);
     let dz = origin[2] - rock_centre[2];
     let expected = (rock_centre[0] - origin[0]) - (0.6f64.powi(2) - dz * dz).sqrt();
@@ -234,7 +236,8 @@ fn a_rock_appears_in_the_image_where_the_projection_says() {
     config.lidar.enabled = false;
     let world = flat_world(60.0, &[(4.0, 0.6, 0.12, RockColour::Blue)]);
     let mut sim = Simulator::with_world(config, world, 1).unwrap();
-    let image = run(&mut sim, 0.0).into_iter().find_map(|m| if let SimMessage::Image(i) = m { Some(i) } else { None }).unwrap();
+    let image =
+        run(&mut sim, 0.0).into_iter().find_map(|m| if let SimMessage::Image(i) = m { Some(i) } else { None }).unwrap();
     let camera = sim.camera.as_ref().unwrap();
     let (u, v) = camera.project(&sim.rover, sim.world.rocks[0].centre).unwrap();
     assert!(u > 0.0 && u < 320.0 && v > 0.0 && v < 240.0, "({u}, {v})");
@@ -252,8 +255,12 @@ fn a_rock_appears_in_the_image_where_the_projection_says() {
 #[test]
 fn bad_parameters_name_their_key() {
     let mut c = ScenarioConfig::default();
-    assert!(matches!(c.set("imu.rate_hz", &ParamValue::Text("fast".into())), Err(ParamError::WrongType { key, .. }) if key == "imu.rate_hz"));
-    assert!(matches!(c.set("imu.rat_hz", &ParamValue::Float(1.0)), Err(ParamError::UnknownKey { key }) if key == "imu.rat_hz"));
+    assert!(
+        matches!(c.set("imu.rate_hz", &ParamValue::Text("fast".into())), Err(ParamError::WrongType { key, .. }) if key == "imu.rate_hz")
+    );
+    assert!(
+        matches!(c.set("imu.rat_hz", &ParamValue::Float(1.0)), Err(ParamError::UnknownKey { key }) if key == "imu.rat_hz")
+    );
     let err = c.set("gps.rate_hz", &ParamValue::Float(-5.0)).unwrap_err();
     assert_eq!(err.to_string(), "gps.rate_hz = -5: must be in [0.1, 100] Hz");
     c.set("world.kind", &ParamValue::Text("venus".into())).unwrap();

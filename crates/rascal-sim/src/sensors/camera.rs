@@ -70,7 +70,10 @@ impl CameraModel {
         let (c, r) = self.pose(rover);
         let p = mul_transpose_vec(&r, [point[0] - c[0], point[1] - c[1], point[2] - c[2]]);
         (p[2] > 1e-6).then(|| {
-            (self.config.width as f64 / 2.0 + self.focal_px * p[0] / p[2], self.config.height as f64 / 2.0 + self.focal_px * p[1] / p[2])
+            (
+                self.config.width as f64 / 2.0 + self.focal_px * p[0] / p[2],
+                self.config.height as f64 / 2.0 + self.focal_px * p[1] / p[2],
+            )
         })
     }
 
@@ -83,14 +86,19 @@ impl CameraModel {
         let mut depth = vec![f32::INFINITY; w * h];
         let map = &world.terrain;
         let to_u8 = |v: f64| (v * 255.0).clamp(0.0, 255.0) as u8;
+        let near_step = 0.5 * map.resolution_m;
         for u in 0..w {
             // The column's centre ray, and its direction over the ground.
             let ray = mul_vec(&r, [(u as f64 + 0.5 - cx) / f, 0.0, 1.0]);
-            let horizontal = ray[0].hypot(ray[1]);
+            let horizontal = (ray[0] * ray[0] + ray[1] * ray[1]).sqrt();
             if horizontal < 1e-9 {
                 continue;
             }
             let (hx, hy) = (ray[0] / horizontal, ray[1] / horizontal);
+            // A ground sample s along (hx, hy) at height z sits at s * a + (z - centre_z) * b in
+            // the optical frame (rows y and z only are needed).
+            let a = mul_transpose_vec(&r, [hx, hy, 0.0]);
+            let b = mul_transpose_vec(&r, [0.0, 0.0, 1.0]);
             let mut top = h; // rows [top, h) are drawn
             let mut s = 0.2;
             while s < self.config.range_max_m && top > 0 {
@@ -98,10 +106,10 @@ impl CameraModel {
                 if !map.contains(x, y) {
                     break;
                 }
-                let z = map.height(x, y);
-                let p = mul_transpose_vec(&r, [x - centre[0], y - centre[1], z - centre[2]]);
-                if p[2] > 1e-3 {
-                    let v = (cy + f * p[1] / p[2]).floor();
+                let dz = map.height(x, y) - centre[2];
+                let (py, pz) = (s * a[1] + dz * b[1], s * a[2] + dz * b[2]);
+                if pz > 1e-3 {
+                    let v = (cy + f * py / pz).floor();
                     if v < top as f64 {
                         let row = v.max(0.0) as usize;
                         let col = ((x - map.origin.0) / map.resolution_m) as usize;
@@ -120,7 +128,9 @@ impl CameraModel {
                         top = row;
                     }
                 }
-                s += 0.02 + 0.012 * s;
+                // About one image row per step: a row covers s^2 / f of ground (camera ~1 m
+                // up), but never finer than half a terrain cell.
+                s += (s * s / f).max(near_step);
             }
             for row_i in 0..top {
                 let i = row_i * w + u;
@@ -160,8 +170,10 @@ impl CameraModel {
                 continue;
             }
             let albedo = rock.colour.rgb();
-            let (lo_u, hi_u) = ((u0 - radius_px).floor().max(0.0) as i64, (u0 + radius_px).ceil().min(w as f64 - 1.0) as i64);
-            let (lo_v, hi_v) = ((v0 - radius_px).floor().max(0.0) as i64, (v0 + radius_px).ceil().min(h as f64 - 1.0) as i64);
+            let (lo_u, hi_u) =
+                ((u0 - radius_px).floor().max(0.0) as i64, (u0 + radius_px).ceil().min(w as f64 - 1.0) as i64);
+            let (lo_v, hi_v) =
+                ((v0 - radius_px).floor().max(0.0) as i64, (v0 + radius_px).ceil().min(h as f64 - 1.0) as i64);
             for v in lo_v..=hi_v {
                 for u in lo_u..=hi_u {
                     let (du, dv) = ((u as f64 + 0.5 - u0) / radius_px, (v as f64 + 0.5 - v0) / radius_px);

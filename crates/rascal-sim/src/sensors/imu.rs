@@ -45,8 +45,11 @@ impl ImuModel {
         let r = rpy_to_matrix(rover.roll, rover.pitch, rover.yaw);
         let a = rover.acceleration;
         let specific = mul_transpose_vec(&r, [a[0], a[1], a[2] + GRAVITY]);
-        let gyro = std::array::from_fn(|i| rover.angular_rate[i] + self.gyro_bias[i] + c.gyro_noise_radps * normal(&mut self.rng));
-        let accel = std::array::from_fn(|i| specific[i] + self.accel_bias[i] + c.accel_noise_mps2 * normal(&mut self.rng));
+        let gyro = std::array::from_fn(|i| {
+            rover.angular_rate[i] + self.gyro_bias[i] + c.gyro_noise_radps * normal(&mut self.rng)
+        });
+        let accel =
+            std::array::from_fn(|i| specific[i] + self.accel_bias[i] + c.accel_noise_mps2 * normal(&mut self.rng));
         let mag = c.magnetometer.then(|| {
             let (dip, dec) = (c.mag_inclination_deg.to_radians(), c.mag_declination_deg.to_radians());
             let horizontal = c.mag_field_ut * dip.cos();
