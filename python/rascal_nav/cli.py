@@ -146,6 +146,87 @@ def cmd_bench_movingai(args: argparse.Namespace) -> int:
     return 0 if result.optimal == result.scenarios else EXIT_FAILED
 
 
+def cmd_sim(args: argparse.Namespace) -> int:
+    from rascal_nav import sim
+    from rascal_nav.geodesy import enu_from_geodetic
+    from rascal_nav.plots import plot_world, save_rgb
+    from rascal_nav.progress import Progress
+    from rascal_nav.recording import Recorder
+
+    if args.duration <= 0:
+        raise CliError(f"--duration must be > 0 s, got {args.duration}")
+    pattern = sim.drive_pattern(args.drive)
+    simulator = sim.Simulator(args.scenario, seed=args.seed)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    world = simulator.world()
+    recorder = Recorder(out / "log.mcap", world, sim.params(args.scenario))
+    progress = Progress(
+        f"sim {args.scenario}", int(round(args.duration * 10)), enabled=not args.quiet
+    )
+    path, gps, events, frame = [], [], [], None
+    steps = int(round(args.duration * 10))
+    try:
+        for k in range(steps):
+            t = k / 10.0
+            simulator.command(*pattern(t))
+            batch = simulator.run((k + 1) / 10.0)
+            recorder.write(batch)
+            path.append(batch["truth"][:, 1:3])
+            gps.append(batch["gps"])
+            events += batch["events"]
+            if frame is None and batch["images"] and t >= min(2.0, args.duration / 2):
+                frame = batch["images"][0][1]
+            progress(k + 1, steps)
+    finally:
+        recorder.close()
+    path_xy = np.concatenate(path)
+    fixes = np.concatenate(gps)
+    good = fixes[fixes[:, 1] > 0]
+    gps_xy = enu_from_geodetic(good[:, 2], good[:, 3], good[:, 4], *world["datum"])[:, :2]
+    plot_world(
+        out / "world.png",
+        world,
+        path_xy=path_xy,
+        gps_xy=gps_xy,
+        title=f"{args.scenario}, seed {args.seed}: "
+        f"{simulator.odometer:.1f} m in {args.duration:g} s",
+    )
+    if frame is not None:
+        save_rgb(out / "camera.png", frame)
+    summary = {
+        "scenario": str(args.scenario),
+        "seed": args.seed,
+        "duration_s": args.duration,
+        "drive": args.drive,
+        "distance_m": simulator.odometer,
+        "events": events,
+        "messages": {"gps": int(len(fixes))},
+        "log": str(out / "log.mcap"),
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    print(
+        f"simulated {args.duration:g} s, drove {simulator.odometer:.1f} m, {len(events)} events "
+        f"-> {out / 'log.mcap'}, {out / 'world.png'}"
+    )
+    return 0
+
+
+def cmd_config(args: argparse.Namespace) -> int:
+    from rascal_nav import sim
+
+    rows = sim.params(args.scenario)
+    if args.json:
+        print(json.dumps(rows, indent=1))
+        return 0
+    width = max(len(r["key"]) for r in rows)
+    for r in rows:
+        value = r["value"]
+        changed = "" if value == r["default"] else f"  (default {r['default']})"
+        print(f"{r['key']:<{width}}  {value!s:>10} {r['unit']:<14} {r['doc']}{changed}")
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="rascal", description="rascal-nav: rover navigation")
     sub = p.add_subparsers(dest="command", required=True)
@@ -193,6 +274,26 @@ def parser() -> argparse.ArgumentParser:
     mai.add_argument("--limit", type=int, default=0, help="only the first N scenarios")
     mai.add_argument("--quiet", action="store_true", help="no progress on stderr")
     mai.set_defaults(run=cmd_bench_movingai)
+
+    sm = sub.add_parser("sim", help="drive the simulated rover and record its sensors (MCAP)")
+    sm.add_argument("--scenario", default="rockyard", help="rockyard, mars, moon or a .toml file")
+    sm.add_argument("--duration", type=float, default=120.0, help="simulated seconds")
+    sm.add_argument("--seed", type=int, default=1)
+    sm.add_argument(
+        "--drive",
+        default="lawnmower",
+        help="straight, figure-eight, lawnmower, or a CSV file of t,v,omega",
+    )
+    sm.add_argument("--out", required=True, help="output folder (log.mcap, world.png, camera.png)")
+    sm.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    sm.set_defaults(run=cmd_sim)
+
+    cf = sub.add_parser("config", help="print every parameter with its value, unit and meaning")
+    cf.add_argument(
+        "--scenario", default=None, help="show a scenario's values (default: the defaults)"
+    )
+    cf.add_argument("--json", action="store_true")
+    cf.set_defaults(run=cmd_config)
     return p
 
 

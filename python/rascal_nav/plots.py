@@ -94,3 +94,74 @@ def plot_costmap_path(
     fig.savefig(out)
     plt.close(fig)
     return out
+
+
+ROCK_RGB = {
+    "grey": (0.42, 0.40, 0.38),
+    "red": (0.85, 0.08, 0.07),
+    "orange": (0.95, 0.45, 0.05),
+    "yellow": (0.95, 0.85, 0.10),
+    "green": (0.10, 0.70, 0.15),
+    "blue": (0.08, 0.25, 0.85),
+    "purple": (0.50, 0.12, 0.70),
+}
+
+
+def plot_world(out, world: dict, *, path_xy=None, gps_xy=None, title: str = "") -> Path:
+    """Top-down PNG of a simulated world: shaded heightmap, rocks in their colours, crater
+    rims, the driven path (black) and the GPS track (red dots)."""
+    out = Path(out)
+    z = world["heightmap"]
+    res = world["heightmap_resolution"]
+    x0, y0 = world["heightmap_origin"]
+    extent = (x0, x0 + z.shape[1] * res, y0, y0 + z.shape[0] * res)
+    gy, gx = np.gradient(z.astype(float), res)
+    shade = np.clip(
+        0.55 + 0.45 * (-gx * 0.54 + gy * 0.54 + 0.64) / np.sqrt(1 + gx**2 + gy**2), 0, 1
+    )
+    fig, ax = plt.subplots(figsize=(8, 8), dpi=110)
+    ax.imshow(
+        z, origin="lower", extent=extent, cmap="gist_earth", alpha=0.85, interpolation="bilinear"
+    )
+    ax.imshow(
+        shade, origin="lower", extent=extent, cmap="gray", alpha=0.35, interpolation="bilinear"
+    )
+    for cx, cy, radius, *_rest in world["craters"]:
+        ax.add_patch(plt.Circle((cx, cy), radius, fill=False, color="saddlebrown", linewidth=1.0))
+    columns = world["rock_columns"]
+    for row, colour in zip(world["rocks"], world["rock_colours"], strict=True):
+        rock = dict(zip(columns, row, strict=True))
+        if rock["present"]:
+            size = max(rock["radius"], 0.08)
+            ax.add_patch(plt.Circle((rock["x"], rock["y"]), size, color=ROCK_RGB[colour], zorder=3))
+    if gps_xy is not None and len(gps_xy):
+        ax.plot(gps_xy[:, 0], gps_xy[:, 1], ".", color="red", markersize=2, label="GPS", zorder=4)
+    if path_xy is not None and len(path_xy):
+        ax.plot(
+            path_xy[:, 0],
+            path_xy[:, 1],
+            color="black",
+            linewidth=1.4,
+            label="driven (truth)",
+            zorder=5,
+        )
+        ax.plot(*path_xy[0], "o", color="lime", markeredgecolor="black", zorder=6, label="start")
+    ax.set_xlim(extent[0], extent[1])
+    ax.set_ylim(extent[2], extent[3])
+    ax.set_xlabel("x east [m]")
+    ax.set_ylabel("y north [m]")
+    ax.set_title(title)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return out
+
+
+def save_rgb(out, image: np.ndarray) -> Path:
+    from PIL import Image
+
+    out = Path(out)
+    Image.fromarray(np.ascontiguousarray(image), mode="RGB").save(out)
+    return out

@@ -6,6 +6,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use rascal_core::CoreError;
+use rascal_core::params::ParamError;
 use rascal_planning::PlanError;
 
 create_exception!(rascal_nav.errors, RascalError, PyException, "Base class of every rascal-nav error.");
@@ -80,6 +81,18 @@ impl From<PlanError> for Error {
             PlanError::NoPath { .. } => NoPath::new_err(message),
             PlanError::InvalidConfig { .. } => InvalidConfig::new_err(message),
             PlanError::Costmap(inner) => return Error::from(inner),
+        })
+    }
+}
+
+impl From<ParamError> for Error {
+    fn from(e: ParamError) -> Self {
+        let message = e.to_string();
+        Error(match e {
+            ParamError::UnknownKey { .. }
+            | ParamError::WrongType { .. }
+            | ParamError::OutOfRange { .. }
+            | ParamError::Invalid { .. } => InvalidConfig::new_err(message),
         })
     }
 }

@@ -6,6 +6,7 @@ mod costmap;
 mod detach;
 mod errors;
 mod planning;
+mod sim;
 
 use pyo3::prelude::*;
 
@@ -15,6 +16,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<costmap::PyCostmap>()?;
     m.add_class::<planning::PyPlanner>()?;
     m.add_function(wrap_pyfunction!(planning::plan, m)?)?;
+    m.add_class::<sim::PySimulator>()?;
+    m.add_function(wrap_pyfunction!(sim::scenario_params, m)?)?;
     errors::register(m)?;
     Ok(())
 }

@@ -21,7 +21,7 @@ fn main() {
         // 3 s backing away while turning.
         let leg = (t / 22.0) as u64;
         let turning = t % 22.0 > 16.0;
-        let omega = if turning { if leg % 2 == 0 { 0.5 } else { -0.5 } } else { 0.0 };
+        let omega = if turning { if leg.is_multiple_of(2) { 0.5 } else { -0.5 } } else { 0.0 };
         let cmd = if t < backing_until {
             CmdVel { v_mps: -0.3, omega_radps: 0.6 }
         } else {

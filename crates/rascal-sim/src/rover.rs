@@ -91,6 +91,7 @@ impl Rover {
     }
 
     /// Advances `dt_s` under `cmd` (already zero if stale). Returns an event if one happened.
+    #[allow(clippy::too_many_arguments)]
     pub fn step<R: Rng>(
         &mut self,
         t_s: f64,
@@ -184,9 +185,7 @@ impl Rover {
         }
         let (roll, pitch) = (roll + self.vibration[0], pitch + self.vibration[1]);
         let velocity = [(x - self.x) / dt_s, (y - self.y) / dt_s, (z - self.z) / dt_s];
-        for i in 0..3 {
-            self.acceleration[i] = (velocity[i] - self.velocity[i]) / dt_s;
-        }
+        self.acceleration = std::array::from_fn(|i| (velocity[i] - self.velocity[i]) / dt_s);
         let (droll, dpitch, dyaw) =
             ((roll - self.roll) / dt_s, (pitch - self.pitch) / dt_s, wrap_angle(yaw - self.yaw) / dt_s);
         // Euler-angle rates to body rates (ZYX).

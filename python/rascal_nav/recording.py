@@ -1,0 +1,310 @@
+"""Recording simulator runs as MCAP files that open in Foxglove as they are.
+
+Topics (Foxglove schemas where one fits, JSON otherwise):
+
+    /imu                JSON   gyro [rad/s], accel [m/s^2], optional mag [uT], body frame
+    /wheels             JSON   cumulative left/right ticks, ticks_per_rev
+    /gps                foxglove.LocationFix (map panel), covariance from h_acc/v_acc
+    /gps/pvt            JSON   the whole fix: status, accuracies, ground speed, course
+    /lidar/scan         foxglove.LaserScan in frame lidar_link
+    /lidar/tilt         JSON   platform tilt [rad], positive nose down
+    /camera/image       foxglove.RawImage rgb8
+    /ground_truth/pose  foxglove.PoseInFrame in frame map
+    /tf                 foxglove.FrameTransforms: map -> base_link (truth), base_link -> lidar_link
+    /sim/events         JSON   collisions and tip-overs
+
+Metadata records: `datum` (lat, lon, alt of the ENU origin), `clock` (the log-time
+epoch of simulated time 0), `scenario` (every parameter). Attachments: `world.json`
+(rocks, craters, heightmap geometry) and `world.npz` (the heightmap and tables).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+from pathlib import Path
+
+import foxglove
+import numpy as np
+from foxglove.channels import (
+    FrameTransformsChannel,
+    LaserScanChannel,
+    LocationFixChannel,
+    PoseInFrameChannel,
+    RawImageChannel,
+)
+from foxglove.messages import (
+    FrameTransform,
+    FrameTransforms,
+    LaserScan,
+    LocationFix,
+    LocationFixPositionCovarianceType,
+    Pose,
+    PoseInFrame,
+    Quaternion,
+    RawImage,
+    Timestamp,
+    Vector3,
+)
+
+#: Log time of simulated t = 0: 2026-01-01T00:00:00Z [ns].
+EPOCH_NS = 1_767_225_600 * 10**9
+
+IMU_SCHEMA = {
+    "type": "object",
+    "properties": {
+        "t": {"type": "number"},
+        "gyro": {"type": "array", "items": {"type": "number"}},
+        "accel": {"type": "array", "items": {"type": "number"}},
+        "mag": {"type": ["array", "null"], "items": {"type": "number"}},
+    },
+}
+WHEELS_SCHEMA = {
+    "type": "object",
+    "properties": {
+        "t": {"type": "number"},
+        "left_ticks": {"type": "integer"},
+        "right_ticks": {"type": "integer"},
+        "ticks_per_rev": {"type": "integer"},
+    },
+}
+PVT_SCHEMA = {
+    "type": "object",
+    "properties": {
+        k: {"type": "number"}
+        for k in (
+            "t",
+            "status",
+            "lat",
+            "lon",
+            "alt",
+            "h_acc",
+            "v_acc",
+            "ground_speed",
+            "course",
+            "sats",
+        )
+    },
+}
+TILT_SCHEMA = {
+    "type": "object",
+    "properties": {"t": {"type": "number"}, "tilt_rad": {"type": "number"}},
+}
+EVENT_SCHEMA = {
+    "type": "object",
+    "properties": {"kind": {"type": "string"}, "t": {"type": "number"}},
+}
+
+
+def _json_channel(topic: str, name: str, schema: dict) -> foxglove.Channel:
+    """A JSON channel whose schema has a name (Foxglove shows it; readers match on it)."""
+    return foxglove.Channel(
+        topic,
+        message_encoding="json",
+        schema=foxglove.Schema(name=name, encoding="jsonschema", data=json.dumps(schema).encode()),
+    )
+
+
+def _ns(t: float) -> int:
+    return EPOCH_NS + int(round(t * 1e9))
+
+
+def _stamp(t: float) -> Timestamp:
+    ns = _ns(t)
+    return Timestamp(sec=ns // 10**9, nsec=ns % 10**9)
+
+
+def _quaternion(roll: float, pitch: float, yaw: float) -> Quaternion:
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    return Quaternion(
+        x=sr * cp * cy - cr * sp * sy,
+        y=cr * sp * cy + sr * cp * sy,
+        z=cr * cp * sy - sr * sp * cy,
+        w=cr * cp * cy + sr * sp * sy,
+    )
+
+
+def world_json(world: dict) -> dict:
+    rocks = [
+        dict(zip(world["rock_columns"], (float(v) for v in row), strict=True)) | {"colour": c}
+        for row, c in zip(world["rocks"], world["rock_colours"], strict=True)
+    ]
+    craters = [
+        dict(zip(world["crater_columns"], map(float, row), strict=True)) for row in world["craters"]
+    ]
+    z = world["heightmap"]
+    return {
+        "kind": world["kind"],
+        "datum": dict(zip(("lat", "lon", "alt"), world["datum"], strict=True)),
+        "rocks": rocks,
+        "craters": craters,
+        "heightmap": {
+            "rows": int(z.shape[0]),
+            "cols": int(z.shape[1]),
+            "origin": list(world["heightmap_origin"]),
+            "resolution": world["heightmap_resolution"],
+            "layout": "row-major z[row, col], rows along +y; heights at cell centres; in world.npz",
+        },
+    }
+
+
+class Recorder:
+    """Writes one run's messages to an MCAP file."""
+
+    def __init__(self, path: str | Path, world: dict, scenario_params: list[dict]):
+        self.path = Path(path)
+        self.writer = foxglove.open_mcap(str(self.path), allow_overwrite=True)
+        self.imu = _json_channel("/imu", "rascal.Imu", IMU_SCHEMA)
+        self.wheels = _json_channel("/wheels", "rascal.WheelEncoders", WHEELS_SCHEMA)
+        self.gps = LocationFixChannel("/gps")
+        self.pvt = _json_channel("/gps/pvt", "rascal.GpsFix", PVT_SCHEMA)
+        self.scan = LaserScanChannel("/lidar/scan")
+        self.tilt = _json_channel("/lidar/tilt", "rascal.LidarTilt", TILT_SCHEMA)
+        self.image = RawImageChannel("/camera/image")
+        self.truth = PoseInFrameChannel("/ground_truth/pose")
+        self.tf = FrameTransformsChannel("/tf")
+        self.events = _json_channel("/sim/events", "rascal.SimEvent", EVENT_SCHEMA)
+        lat, lon, alt = world["datum"]
+        self.writer.write_metadata("datum", {"lat": repr(lat), "lon": repr(lon), "alt": repr(alt)})
+        self.writer.write_metadata(
+            "clock", {"epoch_ns": str(EPOCH_NS), "meaning": "log time of t = 0"}
+        )
+        self.writer.write_metadata("scenario", {p["key"]: str(p["value"]) for p in scenario_params})
+        self.writer.attach(
+            log_time=EPOCH_NS,
+            create_time=EPOCH_NS,
+            name="world.json",
+            media_type="application/json",
+            data=json.dumps(world_json(world)).encode(),
+        )
+        buf = io.BytesIO()
+        np.savez_compressed(
+            buf,
+            heightmap=world["heightmap"],
+            rocks=world["rocks"],
+            craters=world["craters"],
+            heightmap_origin=np.array(world["heightmap_origin"]),
+            heightmap_resolution=np.array(world["heightmap_resolution"]),
+        )
+        self.writer.attach(
+            log_time=EPOCH_NS,
+            create_time=EPOCH_NS,
+            name="world.npz",
+            media_type="application/x-npz",
+            data=buf.getvalue(),
+        )
+        self.mount = world["lidar_mount"]
+        self.angles = world["lidar_angles"]
+
+    def write(self, batch: dict) -> None:
+        for row in batch["truth"]:
+            t, x, y, z, roll, pitch, yaw = row[:7]
+            pose = Pose(position=Vector3(x=x, y=y, z=z), orientation=_quaternion(roll, pitch, yaw))
+            self.truth.log(
+                PoseInFrame(timestamp=_stamp(t), frame_id="map", pose=pose), log_time=_ns(t)
+            )
+            self.tf.log(
+                FrameTransforms(
+                    transforms=[
+                        FrameTransform(
+                            timestamp=_stamp(t),
+                            parent_frame_id="map",
+                            child_frame_id="base_link",
+                            translation=Vector3(x=x, y=y, z=z),
+                            rotation=_quaternion(roll, pitch, yaw),
+                        )
+                    ]
+                ),
+                log_time=_ns(t),
+            )
+        has_mag = batch["imu_has_mag"]
+        for row in batch["imu"]:
+            mag = row[7:10].tolist() if has_mag else None
+            self.imu.log(
+                {"t": row[0], "gyro": row[1:4].tolist(), "accel": row[4:7].tolist(), "mag": mag},
+                log_time=_ns(row[0]),
+            )
+        tpr = batch["ticks_per_rev"]
+        for t, left, right in batch["wheels"]:
+            self.wheels.log(
+                {"t": t, "left_ticks": int(left), "right_ticks": int(right), "ticks_per_rev": tpr},
+                log_time=_ns(t),
+            )
+        for row in batch["gps"]:
+            t, status, lat, lon, alt, h_acc, v_acc, speed, course, sats = row
+            fields = dict(zip(PVT_SCHEMA["properties"], row.tolist(), strict=True))
+            self.pvt.log(
+                {k: (None if not math.isfinite(v) else v) for k, v in fields.items()},
+                log_time=_ns(t),
+            )
+            if status > 0:
+                self.gps.log(
+                    LocationFix(
+                        timestamp=_stamp(t),
+                        frame_id="gps_link",
+                        latitude=lat,
+                        longitude=lon,
+                        altitude=alt,
+                        position_covariance=[h_acc**2, 0, 0, 0, h_acc**2, 0, 0, 0, v_acc**2],
+                        position_covariance_type=LocationFixPositionCovarianceType.DiagonalKnown,
+                    ),
+                    log_time=_ns(t),
+                )
+        angle_min, increment = self.angles[0], self.angles[1]
+        mount_x, mount_z, offset_z = self.mount
+        for t, tilt, ranges in zip(
+            batch["scan_t"], batch["scan_tilt"], batch["scan_ranges"], strict=True
+        ):
+            n = len(ranges)
+            self.tf.log(
+                FrameTransforms(
+                    transforms=[
+                        FrameTransform(
+                            timestamp=_stamp(t),
+                            parent_frame_id="base_link",
+                            child_frame_id="lidar_link",
+                            translation=Vector3(
+                                x=mount_x + offset_z * math.sin(tilt),
+                                y=0.0,
+                                z=mount_z + offset_z * math.cos(tilt),
+                            ),
+                            rotation=_quaternion(0.0, tilt, 0.0),
+                        )
+                    ]
+                ),
+                log_time=_ns(t),
+            )
+            self.scan.log(
+                LaserScan(
+                    timestamp=_stamp(t),
+                    frame_id="lidar_link",
+                    start_angle=angle_min,
+                    end_angle=angle_min + increment * (n - 1),
+                    ranges=ranges.astype(float).tolist(),
+                    intensities=[],
+                ),
+                log_time=_ns(t),
+            )
+            self.tilt.log({"t": t, "tilt_rad": tilt}, log_time=_ns(t))
+        for t, image in batch["images"]:
+            h, w, _ = image.shape
+            self.image.log(
+                RawImage(
+                    timestamp=_stamp(t),
+                    frame_id="camera",
+                    width=w,
+                    height=h,
+                    encoding="rgb8",
+                    step=3 * w,
+                    data=image.tobytes(),
+                ),
+                log_time=_ns(t),
+            )
+        for event in batch["events"]:
+            self.events.log(event, log_time=_ns(event["t"]))
+
+    def close(self) -> None:
+        self.writer.close()
