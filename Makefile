@@ -40,9 +40,10 @@ test-rust:
 test-python: build
 	$(PY) -m pytest -q
 
-bench: build ## benchmarks beside the peers (criterion, then the Python harness)
+bench: build ## benchmarks: planner beside its peers, one simulated hour of the rock yard
 	cargo bench -p rascal-planning --bench astar -- --quiet
 	$(PY) benches/planners.py
+	cargo bench -p rascal-sim --bench sim_speed -- 3600
 
 lint: build ## rustfmt, clippy, ruff
 	cargo fmt --all --check

@@ -16,7 +16,7 @@ use rascal_core::rotation::wrap_angle;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum RoverEvent {
     /// Its footprint touched a rock taller than the clearance; it stopped short (reported
-    /// once per contact: pressing on against the rock adds no events).
+    /// once per contact: pressing on, or bumping the same rock within a second, adds none).
     Collision { t_s: f64, rock_id: usize },
     /// Roll or pitch passed its limit; it will not move again.
     TipOver { t_s: f64, roll_rad: f64, pitch_rad: f64 },
@@ -47,6 +47,9 @@ pub struct Rover {
     pub tipped: bool,
     /// Touching a rock now (a collision is reported when contact begins).
     pub in_contact: bool,
+    /// The last rock touched and when, so that bumping the same rock again within a
+    /// second is the same collision.
+    last_contact: Option<(usize, f64)>,
     /// Vibration state (filtered noise on roll and pitch) [rad].
     vibration: [f64; 2],
 }
@@ -69,6 +72,7 @@ impl Rover {
             acceleration: [0.0; 3],
             tipped: false,
             in_contact: false,
+            last_contact: None,
             vibration: [0.0; 2],
         };
         let (z, roll, pitch, _) = rover.rest(world, x, y, yaw, config);
@@ -144,10 +148,12 @@ impl Rover {
             // Stop short at contact: keep the pose, drop the speed.
             self.wheel_v = 0.0;
             self.wheel_omega = 0.0;
-            if !self.in_contact {
+            let same = self.last_contact.is_some_and(|(id, t)| id == rock_id && t_s - t < 1.0);
+            if !self.in_contact && !same {
                 event = Some(RoverEvent::Collision { t_s, rock_id });
             }
             self.in_contact = true;
+            self.last_contact = Some((rock_id, t_s));
             self.settle(world, self.x, self.y, self.yaw, dt_s, 0.0, config, rng);
         } else {
             self.in_contact = false;

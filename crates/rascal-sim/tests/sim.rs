@@ -267,3 +267,101 @@ fn bad_parameters_name_their_key() {
     assert!(matches!(Simulator::new(c, 1), Err(ParamError::Invalid { key, .. }) if key == "world.kind"));
     assert!(ScenarioConfig::default().params().len() > 80);
 }
+
+#[test]
+fn lidar_range_to_a_box_face_at_a_known_distance() {
+    let mut config = small();
+    config.camera.enabled = false;
+    config.lidar.range_noise_m = 0.0;
+    config.lidar.tilt_rate_dps = 0.0;
+    config.lidar.tilt_min_deg = 0.0;
+    config.lidar.tilt_max_deg = 0.0;
+    // A 1 m tall box whose near face is at x = 8 m (cell edges fall on it).
+    let terrain = Heightmap::from_fn((-30.0, -30.0), 0.1, 600, 600, |x, y| {
+        if (8.0..9.0).contains(&x) && y.abs() < 2.0 { 1.0 } else { 0.0 }
+    });
+    let mut sim = Simulator::with_world(config, World::assemble(terrain, vec![], vec![]), 1).unwrap();
+    let scan = run(&mut sim, 0.0).into_iter().find_map(|m| if let SimMessage::Scan(s) = m { Some(s) } else { None }).unwrap();
+    let (origin, _) = sim.lidar.pose(&sim.rover, 0.0);
+    let centre = scan.ranges.len() / 2;
+    // Heights live at cell centres and interpolate linearly between them, so the face rises
+    // from 0 at x = 7.95 to 1 m at x = 8.05: a level ray at height z meets it at 7.95 + 0.1 z.
+    let face_x = 7.95 + 0.1 * origin[2];
+    let expected = face_x - origin[0];
+    assert!((scan.ranges[centre] as f64 - expected).abs() < 1e-3, "{} vs {expected}", scan.ranges[centre]);
+}
+
+#[test]
+fn a_slope_past_the_limit_tips_the_rover_over_for_good() {
+    let mut config = small();
+    config.lidar.enabled = false;
+    config.camera.enabled = false;
+    let terrain = Heightmap::from_fn((-20.0, -20.0), 0.1, 400, 400, |x, _| (x - 2.0).max(0.0) * 0.9);
+    let mut sim = Simulator::with_world(config, World::assemble(terrain, vec![], vec![]), 1).unwrap();
+    let mut events = Vec::new();
+    for k in 0..200 {
+        sim.command(CmdVel { v_mps: 0.5, omega_radps: 0.0 });
+        sim.run_until(0.1 * (k + 1) as f64, &mut |m| {
+            if let SimMessage::Event(e) = m {
+                events.push(e)
+            }
+        });
+    }
+    assert!(matches!(events.as_slice(), [RoverEvent::TipOver { pitch_rad, .. }] if *pitch_rad < -0.6), "{events:?}");
+    assert!(sim.rover.tipped);
+    let x = sim.rover.x;
+    sim.command(CmdVel { v_mps: -0.5, omega_radps: 0.0 });
+    run(&mut sim, 25.0);
+    assert_eq!(sim.rover.x, x, "a tipped rover does not move");
+}
+
+#[test]
+fn imu_noise_matches_its_configuration_at_rest() {
+    let mut config = small();
+    config.lidar.enabled = false;
+    config.camera.enabled = false;
+    config.imu.gyro_bias_walk = 0.0;
+    config.imu.accel_bias_walk = 0.0;
+    let mut sim = Simulator::with_world(config.clone(), flat_world(20.0, &[]), 11).unwrap();
+    let (gyro_bias, accel_bias) = sim.imu_biases();
+    let mut gyro = Vec::new();
+    let mut accel_z = Vec::new();
+    sim.run_until(600.0, &mut |m| {
+        if let SimMessage::Imu(i) = m {
+            gyro.push(i.gyro[0] - gyro_bias[0]);
+            accel_z.push(i.accel[2] - accel_bias[2]);
+        }
+    });
+    let stats = |v: &[f64]| {
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        (mean, (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64).sqrt())
+    };
+    let (g_mean, g_std) = stats(&gyro);
+    assert!(g_mean.abs() < 1e-4 && (g_std / config.imu.gyro_noise_radps - 1.0).abs() < 0.05, "{g_mean} {g_std}");
+    let (a_mean, a_std) = stats(&accel_z);
+    assert!((a_mean - rascal_sim::sensors::imu::GRAVITY).abs() < 2e-3, "gravity reads {a_mean}");
+    assert!((a_std / config.imu.accel_noise_mps2 - 1.0).abs() < 0.05);
+}
+
+#[test]
+fn gps_dropouts_report_no_fix() {
+    let mut config = small();
+    config.lidar.enabled = false;
+    config.camera.enabled = false;
+    config.gps.dropout_per_min = 3.0;
+    config.gps.dropout_s = 4.0;
+    let mut sim = Simulator::new(config, 5).unwrap();
+    let (mut fixes, mut lost) = (0, 0);
+    sim.run_until(600.0, &mut |m| {
+        if let SimMessage::Gps(g) = m {
+            if g.status == FixStatus::NoFix {
+                assert!(g.lat_deg.is_nan() && g.h_acc_m.is_infinite());
+                lost += 1;
+            } else {
+                fixes += 1;
+            }
+        }
+    });
+    // About 30 dropouts of 4 s at 5 Hz: roughly a fifth of the fixes.
+    assert!(lost > 200 && lost < 1200 && fixes > 1800, "{lost} lost, {fixes} good");
+}
