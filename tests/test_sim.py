@@ -151,6 +151,7 @@ def test_cli_sim_records_an_mcap_that_carries_every_topic_and_the_truth(tmp_path
     assert topics["/imu"] == "rascal.Imu" and topics["/wheels"] == "rascal.WheelEncoders"
     assert counts["/imu"] == 401 and counts["/lidar/scan"] == 161 and counts["/gps"] == 21
     assert counts["/camera/image"] == 21 and counts["/ground_truth/pose"] == 201
+    assert counts["/ground_truth/velocity"] == 201
     assert float(metadata["datum"]["lat"]) == pytest.approx(29.5648)
     world = json.loads(attachments["world.json"])
     assert len(world["rocks"]) == 132 and world["heightmap"]["resolution"] == 0.1

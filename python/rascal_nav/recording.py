@@ -10,6 +10,7 @@ Topics (Foxglove schemas where one fits, JSON otherwise):
     /lidar/tilt         JSON   platform tilt [rad], positive nose down
     /camera/image       foxglove.RawImage rgb8
     /ground_truth/pose  foxglove.PoseInFrame in frame map
+    /ground_truth/velocity JSON  world velocity [m/s], body angular rate [rad/s]
     /tf                 foxglove.FrameTransforms: map -> base_link (truth), base_link -> lidar_link
     /sim/events         JSON   collisions and tip-overs
 
@@ -91,6 +92,14 @@ TILT_SCHEMA = {
     "type": "object",
     "properties": {"t": {"type": "number"}, "tilt_rad": {"type": "number"}},
 }
+VELOCITY_SCHEMA = {
+    "type": "object",
+    "properties": {
+        "t": {"type": "number"},
+        "velocity": {"type": "array", "items": {"type": "number"}},
+        "angular_rate": {"type": "array", "items": {"type": "number"}},
+    },
+}
 EVENT_SCHEMA = {
     "type": "object",
     "properties": {"kind": {"type": "string"}, "t": {"type": "number"}},
@@ -165,6 +174,9 @@ class Recorder:
         self.tilt = _json_channel("/lidar/tilt", "rascal.LidarTilt", TILT_SCHEMA)
         self.image = RawImageChannel("/camera/image")
         self.truth = PoseInFrameChannel("/ground_truth/pose")
+        self.truth_velocity = _json_channel(
+            "/ground_truth/velocity", "rascal.Velocity", VELOCITY_SCHEMA
+        )
         self.tf = FrameTransformsChannel("/tf")
         self.events = _json_channel("/sim/events", "rascal.SimEvent", EVENT_SCHEMA)
         lat, lon, alt = world["datum"]
@@ -205,6 +217,10 @@ class Recorder:
             pose = Pose(position=Vector3(x=x, y=y, z=z), orientation=_quaternion(roll, pitch, yaw))
             self.truth.log(
                 PoseInFrame(timestamp=_stamp(t), frame_id="map", pose=pose), log_time=_ns(t)
+            )
+            self.truth_velocity.log(
+                {"t": t, "velocity": row[7:10].tolist(), "angular_rate": row[10:13].tolist()},
+                log_time=_ns(t),
             )
             self.tf.log(
                 FrameTransforms(

@@ -281,7 +281,8 @@ fn lidar_range_to_a_box_face_at_a_known_distance() {
         if (8.0..9.0).contains(&x) && y.abs() < 2.0 { 1.0 } else { 0.0 }
     });
     let mut sim = Simulator::with_world(config, World::assemble(terrain, vec![], vec![]), 1).unwrap();
-    let scan = run(&mut sim, 0.0).into_iter().find_map(|m| if let SimMessage::Scan(s) = m { Some(s) } else { None }).unwrap();
+    let scan =
+        run(&mut sim, 0.0).into_iter().find_map(|m| if let SimMessage::Scan(s) = m { Some(s) } else { None }).unwrap();
     let (origin, _) = sim.lidar.pose(&sim.rover, 0.0);
     let centre = scan.ranges.len() / 2;
     // Heights live at cell centres and interpolate linearly between them, so the face rises
