@@ -31,7 +31,12 @@ pub struct CameraModel {
     sky_rgb: [u8; 3],
     /// Per heightmap cell: ground brightness from the sun and a texture [0, 1].
     shade: Vec<f32>,
+    /// Pixel noise, -2..=2 levels: a frame adds a stretch of it from a random start.
+    noise: Vec<i8>,
 }
+
+/// Length of the noise table (more than one frame's bytes at the default size).
+const NOISE_LEN: usize = 1 << 18;
 
 impl CameraModel {
     pub fn new(config: &CameraConfig, world: &World, kind: &str, seed: u64) -> Self {
@@ -53,7 +58,9 @@ impl CameraModel {
                 shade.push(((0.3 + 0.7 * lit) * texture) as f32);
             }
         }
-        Self { config: config.clone(), rng: stream(seed, 5), focal_px, ground_rgb, sky_rgb, shade }
+        let mut rng = stream(seed, 5);
+        let noise = (0..NOISE_LEN).map(|_| (rng.next_u32() % 5) as i8 - 2).collect();
+        Self { config: config.clone(), rng, focal_px, ground_rgb, sky_rgb, shade, noise }
     }
 
     /// Camera centre in the world and camera-to-world rotation.
@@ -101,7 +108,20 @@ impl CameraModel {
             let b = mul_transpose_vec(&r, [0.0, 0.0, 1.0]);
             let mut top = h; // rows [top, h) are drawn
             let mut s = 0.2;
+            // Farther ground can only appear above `top` if the highest ground could:
+            // check now and then whether a point at the map's highest height, from here to
+            // the horizon, would still project below `top`.
+            let rise = map.max_z - centre[2];
+            let horizon_v = if a[2] > 1e-9 { cy + f * a[1] / a[2] } else { f64::NEG_INFINITY };
+            let mut steps = 0u32;
             while s < self.config.range_max_m && top > 0 {
+                steps += 1;
+                if steps % 8 == 0 && horizon_v >= top as f64 {
+                    let (py, pz) = (s * a[1] + rise * b[1], s * a[2] + rise * b[2]);
+                    if pz > 1e-3 && cy + f * py / pz >= top as f64 {
+                        break;
+                    }
+                }
                 let (x, y) = (centre[0] + hx * s, centre[1] + hy * s);
                 if !map.contains(x, y) {
                     break;
@@ -138,14 +158,11 @@ impl CameraModel {
             }
         }
         self.draw_rocks(world, centre, &r, &mut rgb, &mut depth);
-        // Sensor noise: +-2 levels, uniform, eight values per draw.
-        let mut bits = 0u64;
+        // Sensor noise: +-2 levels, uniform, from the table at a random start per frame.
+        let start = self.rng.next_u32() as usize;
         for (i, px) in rgb.iter_mut().enumerate() {
-            if i % 8 == 0 {
-                bits = self.rng.next_u64();
-            }
-            let n = ((bits >> (8 * (i % 8))) & 0xff) as i32 % 5 - 2;
-            *px = (*px as i32 + n).clamp(0, 255) as u8;
+            let n = self.noise[(start + i) & (NOISE_LEN - 1)];
+            *px = px.saturating_add_signed(n);
         }
         Image { t_s, width: w as u32, height: h as u32, rgb }
     }
