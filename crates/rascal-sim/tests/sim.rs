@@ -13,6 +13,14 @@ fn small() -> ScenarioConfig {
     c
 }
 
+/// `small()` without the LIDAR and the camera (fast, for tests of the other sensors).
+fn blind() -> ScenarioConfig {
+    let mut c = small();
+    c.lidar.enabled = false;
+    c.camera.enabled = false;
+    c
+}
+
 fn flat_world(size: f64, rocks: &[(f64, f64, f64, RockColour)]) -> World {
     let cells = (size / 0.1) as usize;
     let terrain = Heightmap::from_fn((-size / 2.0, -size / 2.0), 0.1, cells, cells, |_, _| 0.0);
@@ -108,9 +116,7 @@ fn same_seed_same_streams_other_seed_differs() {
 
 #[test]
 fn gps_error_matches_its_configuration() {
-    let mut config = small();
-    config.lidar.enabled = false;
-    config.camera.enabled = false;
+    let mut config = blind();
     config.gps.bias_tau_s = 5.0;
     config.gps.rate_hz = 10.0;
     let mut sim = Simulator::new(config, 3).unwrap();
@@ -138,9 +144,7 @@ fn gps_error_matches_its_configuration() {
 
 #[test]
 fn straight_is_straight_and_turns_have_their_radius() {
-    let mut config = small();
-    config.lidar.enabled = false;
-    config.camera.enabled = false;
+    let mut config = blind();
     config.rover.vibration_rad = 0.0;
     config.encoders.left_radius_scale = 1.0;
     config.encoders.right_radius_scale = 1.0;
@@ -173,9 +177,7 @@ fn straight_is_straight_and_turns_have_their_radius() {
 
 #[test]
 fn driving_into_a_rock_is_a_collision_and_the_rover_stops() {
-    let mut config = small();
-    config.lidar.enabled = false;
-    config.camera.enabled = false;
+    let config = blind();
     let world = flat_world(40.0, &[(3.0, 0.0, 0.4, RockColour::Grey)]);
     let mut sim = Simulator::with_world(config, world, 1).unwrap();
     let mut events = Vec::new();
@@ -294,9 +296,7 @@ fn lidar_range_to_a_box_face_at_a_known_distance() {
 
 #[test]
 fn a_slope_past_the_limit_tips_the_rover_over_for_good() {
-    let mut config = small();
-    config.lidar.enabled = false;
-    config.camera.enabled = false;
+    let config = blind();
     let terrain = Heightmap::from_fn((-20.0, -20.0), 0.1, 400, 400, |x, _| (x - 2.0).max(0.0) * 0.9);
     let mut sim = Simulator::with_world(config, World::assemble(terrain, vec![], vec![]), 1).unwrap();
     let mut events = Vec::new();
@@ -318,9 +318,7 @@ fn a_slope_past_the_limit_tips_the_rover_over_for_good() {
 
 #[test]
 fn imu_noise_matches_its_configuration_at_rest() {
-    let mut config = small();
-    config.lidar.enabled = false;
-    config.camera.enabled = false;
+    let mut config = blind();
     config.imu.gyro_bias_walk = 0.0;
     config.imu.accel_bias_walk = 0.0;
     let mut sim = Simulator::with_world(config.clone(), flat_world(20.0, &[]), 11).unwrap();
@@ -346,9 +344,7 @@ fn imu_noise_matches_its_configuration_at_rest() {
 
 #[test]
 fn gps_dropouts_report_no_fix() {
-    let mut config = small();
-    config.lidar.enabled = false;
-    config.camera.enabled = false;
+    let mut config = blind();
     config.gps.dropout_per_min = 3.0;
     config.gps.dropout_s = 4.0;
     let mut sim = Simulator::new(config, 5).unwrap();

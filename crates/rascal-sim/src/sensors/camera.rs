@@ -116,7 +116,7 @@ impl CameraModel {
             let mut steps = 0u32;
             while s < self.config.range_max_m && top > 0 {
                 steps += 1;
-                if steps % 8 == 0 && horizon_v >= top as f64 {
+                if steps.is_multiple_of(8) && horizon_v >= top as f64 {
                     let (py, pz) = (s * a[1] + rise * b[1], s * a[2] + rise * b[2]);
                     if pz > 1e-3 && cy + f * py / pz >= top as f64 {
                         break;

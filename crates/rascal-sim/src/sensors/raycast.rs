@@ -34,27 +34,17 @@ pub fn cast_terrain(world: &World, o: [f64; 3], d: [f64; 3], max_range: f64) -> 
     if o[2] - map.height(o[0], o[1]) <= 0.0 {
         return Some(0.0);
     }
-    let size = BLOCK as f64 * map.resolution_m;
-    let (gx, gy) = ((o[0] - map.origin.0) / size, (o[1] - map.origin.1) / size);
-    let (mut bx, mut by) = (gx.floor() as i64, gy.floor() as i64);
-    let (step_x, step_y) = (if d[0] >= 0.0 { 1 } else { -1 }, if d[1] >= 0.0 { 1 } else { -1 });
-    let t_delta_x = if d[0] != 0.0 { size / d[0].abs() } else { f64::INFINITY };
-    let t_delta_y = if d[1] != 0.0 { size / d[1].abs() } else { f64::INFINITY };
-    let frac = |g: f64, dir: f64| if dir >= 0.0 { g.floor() + 1.0 - g } else { g - g.floor() };
-    let mut t_max_x = if d[0] != 0.0 { frac(gx, d[0]) * t_delta_x } else { f64::INFINITY };
-    let mut t_max_y = if d[1] != 0.0 { frac(gy, d[1]) * t_delta_y } else { f64::INFINITY };
+    let mut walk = GridWalk::new(o, d, map.origin, BLOCK as f64 * map.resolution_m);
     let horizontal = (d[0] * d[0] + d[1] * d[1]).sqrt();
     let min_step = 0.25 * map.resolution_m;
     let mut t = 0.0;
     while t < max_range {
-        if bx < 0 || by < 0 || bx as usize >= map.block_cols || by as usize >= map.block_rows {
-            return None;
-        }
+        let (bx, by) = walk.cell(map.block_cols, map.block_rows)?;
         if d[2] >= 0.0 && o[2] + t * d[2] > map.max_z {
             return None; // above everything and climbing
         }
-        let block = map.blocks[by as usize * map.block_cols + bx as usize];
-        let t_exit = t_max_x.min(t_max_y).min(max_range);
+        let block = map.blocks[by * map.block_cols + bx];
+        let t_exit = walk.t_exit().min(max_range);
         let lowest = o[2] + d[2] * if d[2] < 0.0 { t_exit } else { t };
         if lowest > block.max_z as f64 {
             t = t_exit;
@@ -90,13 +80,7 @@ pub fn cast_terrain(world: &World, o: [f64; 3], d: [f64; 3], max_range: f64) -> 
                 gap = next_gap;
             }
         }
-        if t_max_x < t_max_y {
-            t_max_x += t_delta_x;
-            bx += step_x;
-        } else {
-            t_max_y += t_delta_y;
-            by += step_y;
-        }
+        walk.advance();
         if horizontal < 1e-12 {
             // Straight down or up: the ground below the origin, or nothing.
             return if d[2] < 0.0 { Some(o[2] - map.height(o[0], o[1])) } else { None };
@@ -129,22 +113,12 @@ pub fn hit_sphere(o: [f64; 3], d: [f64; 3], rock: &Rock) -> Option<f64> {
 /// Nearest rock hit within `limit`: walks the rock grid cells the ray's ground track crosses.
 pub fn cast_rocks(world: &World, o: [f64; 3], d: [f64; 3], limit: f64) -> Option<(f64, usize)> {
     let (cell, cols, rows) = world.rock_grid();
-    let origin = world.terrain.origin;
-    let (gx, gy) = ((o[0] - origin.0) / cell, (o[1] - origin.1) / cell);
-    let (mut cx, mut cy) = (gx.floor() as i64, gy.floor() as i64);
+    let mut walk = GridWalk::new(o, d, world.terrain.origin, cell);
     let horizontal = (d[0] * d[0] + d[1] * d[1]).sqrt();
-    let (step_x, step_y) = (if d[0] >= 0.0 { 1 } else { -1 }, if d[1] >= 0.0 { 1 } else { -1 });
-    // Ray distance per cell crossed in x and y, and to the first crossing.
-    let t_delta_x = if d[0] != 0.0 { cell / d[0].abs() } else { f64::INFINITY };
-    let t_delta_y = if d[1] != 0.0 { cell / d[1].abs() } else { f64::INFINITY };
-    let frac = |g: f64, dir: f64| if dir >= 0.0 { g.floor() + 1.0 - g } else { g - g.floor() };
-    let mut t_max_x = if d[0] != 0.0 { frac(gx, d[0]) * t_delta_x } else { f64::INFINITY };
-    let mut t_max_y = if d[1] != 0.0 { frac(gy, d[1]) * t_delta_y } else { f64::INFINITY };
     let mut best: Option<(f64, usize)> = None;
-    let mut t_cell = 0.0;
     loop {
-        if cx >= 0 && cy >= 0 && (cx as usize) < cols && (cy as usize) < rows {
-            for &i in world.rocks_in_cell(cx as usize, cy as usize) {
+        if let Some((cx, cy)) = walk.cell(cols, rows) {
+            for &i in world.rocks_in_cell(cx, cy) {
                 let rock = &world.rocks[i as usize];
                 if !rock.present {
                     continue;
@@ -158,25 +132,74 @@ pub fn cast_rocks(world: &World, o: [f64; 3], d: [f64; 3], limit: f64) -> Option
             }
         }
         // A hit closer than where this cell ends cannot be beaten by later cells.
-        let t_exit = t_max_x.min(t_max_y);
-        if best.is_some_and(|(b, _)| b <= t_exit) || t_cell > limit || horizontal < 1e-9 && t_cell > 0.0 {
+        let t_exit = walk.t_exit();
+        if best.is_some_and(|(b, _)| b <= t_exit) || horizontal < 1e-9 {
             break;
         }
-        if horizontal < 1e-9 {
-            break;
-        }
-        if t_max_x < t_max_y {
-            t_cell = t_max_x;
-            t_max_x += t_delta_x;
-            cx += step_x;
-        } else {
-            t_cell = t_max_y;
-            t_max_y += t_delta_y;
-            cy += step_y;
-        }
-        if t_cell > limit || (d[2] >= 0.0 && o[2] + t_cell * d[2] > world.max_rock_top) {
+        walk.advance();
+        if t_exit > limit || (d[2] >= 0.0 && o[2] + t_exit * d[2] > world.max_rock_top) {
             break;
         }
     }
     best
+}
+
+/// Amanatides-Woo walk over square cells of side `cell` (grid corner at `origin`) under
+/// a ray's ground track.
+struct GridWalk {
+    cx: i64,
+    cy: i64,
+    step: (i64, i64),
+    /// Ray distance per cell crossed in x and in y.
+    t_delta: (f64, f64),
+    /// Ray distance to the next x and y cell boundary.
+    t_max: (f64, f64),
+}
+
+impl GridWalk {
+    fn new(o: [f64; 3], d: [f64; 3], origin: (f64, f64), cell: f64) -> Self {
+        let (gx, gy) = ((o[0] - origin.0) / cell, (o[1] - origin.1) / cell);
+        let delta = |dir: f64| if dir != 0.0 { cell / dir.abs() } else { f64::INFINITY };
+        let first = |g: f64, dir: f64, delta: f64| {
+            if dir == 0.0 {
+                f64::INFINITY
+            } else if dir > 0.0 {
+                (g.floor() + 1.0 - g) * delta
+            } else {
+                (g - g.floor()) * delta
+            }
+        };
+        let t_delta = (delta(d[0]), delta(d[1]));
+        Self {
+            cx: gx.floor() as i64,
+            cy: gy.floor() as i64,
+            step: (if d[0] >= 0.0 { 1 } else { -1 }, if d[1] >= 0.0 { 1 } else { -1 }),
+            t_delta,
+            t_max: (first(gx, d[0], t_delta.0), first(gy, d[1], t_delta.1)),
+        }
+    }
+
+    /// The current cell, if inside a `cols` x `rows` grid.
+    #[inline]
+    fn cell(&self, cols: usize, rows: usize) -> Option<(usize, usize)> {
+        (self.cx >= 0 && self.cy >= 0 && (self.cx as usize) < cols && (self.cy as usize) < rows)
+            .then_some((self.cx as usize, self.cy as usize))
+    }
+
+    /// Ray distance at which the walk leaves the current cell.
+    #[inline]
+    fn t_exit(&self) -> f64 {
+        self.t_max.0.min(self.t_max.1)
+    }
+
+    #[inline]
+    fn advance(&mut self) {
+        if self.t_max.0 < self.t_max.1 {
+            self.t_max.0 += self.t_delta.0;
+            self.cx += self.step.0;
+        } else {
+            self.t_max.1 += self.t_delta.1;
+            self.cy += self.step.1;
+        }
+    }
 }
