@@ -7,6 +7,8 @@ re-exported here; catch ``RascalError`` for all of them.
     +-- InvalidConfig          a parameter out of range (the message names the key)
     +-- InvalidCostmap         unusable costmap shape, resolution or origin
     +-- BadFile                an input file that cannot be read (names file and line)
+    +-- BadMessage             a message or filter input that is NaN, infinite or out of order
+    +-- EstimationError        Gated (failed a chi-square gate), SingularInnovation
     +-- PlanningError
         +-- OutOfBounds        StartOutOfBounds, GoalOutOfBounds
         +-- Occupied           StartOccupied, GoalOccupied
@@ -14,6 +16,9 @@ re-exported here; catch ``RascalError`` for all of them.
 """
 
 from rascal_nav._core import (
+    BadMessage,
+    EstimationError,
+    Gated,
     GoalOccupied,
     GoalOutOfBounds,
     InvalidConfig,
@@ -23,6 +28,7 @@ from rascal_nav._core import (
     OutOfBounds,
     PlanningError,
     RascalError,
+    SingularInnovation,
     StartOccupied,
     StartOutOfBounds,
 )
@@ -35,6 +41,9 @@ class BadFile(RascalError):
 
 __all__ = [
     "BadFile",
+    "BadMessage",
+    "EstimationError",
+    "Gated",
     "GoalOccupied",
     "GoalOutOfBounds",
     "InvalidConfig",
@@ -44,6 +53,7 @@ __all__ = [
     "OutOfBounds",
     "PlanningError",
     "RascalError",
+    "SingularInnovation",
     "StartOccupied",
     "StartOutOfBounds",
 ]

@@ -7,6 +7,7 @@ use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use rascal_core::CoreError;
 use rascal_core::params::ParamError;
+use rascal_estimation::FilterError;
 use rascal_planning::PlanError;
 
 create_exception!(rascal_nav.errors, RascalError, PyException, "Base class of every rascal-nav error.");
@@ -30,6 +31,20 @@ create_exception!(rascal_nav.errors, Occupied, PlanningError, "A start or goal c
 create_exception!(rascal_nav.errors, StartOccupied, Occupied, "The start cell is not traversable.");
 create_exception!(rascal_nav.errors, GoalOccupied, Occupied, "The goal cell is not traversable.");
 create_exception!(rascal_nav.errors, NoPath, PlanningError, "No traversable path joins start and goal.");
+create_exception!(
+    rascal_nav.errors,
+    BadMessage,
+    RascalError,
+    "A message or filter input is not usable (NaN, infinite, negative dt)."
+);
+create_exception!(rascal_nav.errors, EstimationError, RascalError, "Base class of filter failures.");
+create_exception!(rascal_nav.errors, Gated, EstimationError, "A measurement failed its chi-square gate.");
+create_exception!(
+    rascal_nav.errors,
+    SingularInnovation,
+    EstimationError,
+    "An innovation covariance could not be inverted."
+);
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
@@ -44,6 +59,10 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("StartOccupied", py.get_type::<StartOccupied>())?;
     m.add("GoalOccupied", py.get_type::<GoalOccupied>())?;
     m.add("NoPath", py.get_type::<NoPath>())?;
+    m.add("BadMessage", py.get_type::<BadMessage>())?;
+    m.add("EstimationError", py.get_type::<EstimationError>())?;
+    m.add("Gated", py.get_type::<Gated>())?;
+    m.add("SingularInnovation", py.get_type::<SingularInnovation>())?;
     Ok(())
 }
 
@@ -93,6 +112,17 @@ impl From<ParamError> for Error {
             | ParamError::WrongType { .. }
             | ParamError::OutOfRange { .. }
             | ParamError::Invalid { .. } => InvalidConfig::new_err(message),
+        })
+    }
+}
+
+impl From<FilterError> for Error {
+    fn from(e: FilterError) -> Self {
+        let message = e.to_string();
+        Error(match e {
+            FilterError::NonFinite { .. } | FilterError::NegativeTimeStep { .. } => BadMessage::new_err(message),
+            FilterError::Gated { .. } => Gated::new_err(message),
+            FilterError::SingularInnovation => SingularInnovation::new_err(message),
         })
     }
 }

@@ -5,6 +5,7 @@
 mod costmap;
 mod detach;
 mod errors;
+mod estimation;
 mod planning;
 mod sim;
 
@@ -17,6 +18,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<planning::PyPlanner>()?;
     m.add_function(wrap_pyfunction!(planning::plan, m)?)?;
     m.add_class::<sim::PySimulator>()?;
+    m.add_class::<estimation::PyPoseUkf>()?;
     m.add_function(wrap_pyfunction!(sim::scenario_params, m)?)?;
     errors::register(m)?;
     Ok(())

@@ -8,7 +8,7 @@ use rascal_core::{CmdVel, FixStatus};
 use rascal_sim::rover::RoverEvent;
 use rascal_sim::{ScenarioConfig, SimMessage, Simulator};
 
-fn to_value(v: &Bound<'_, PyAny>) -> PyResult<ParamValue> {
+pub fn to_value(v: &Bound<'_, PyAny>) -> PyResult<ParamValue> {
     // bool first: Python's bool is an int.
     if let Ok(b) = v.cast::<pyo3::types::PyBool>() {
         return Ok(ParamValue::Bool(b.is_true()));

@@ -1,0 +1,46 @@
+"""Localization: the paper's pose UKF over [x, y, heading] (Rust core).
+
+>>> from rascal_nav.localization import PoseUkf
+>>> f = PoseUkf(x=0.0, y=0.0, heading=0.0)
+>>> f.predict_encoders(0.5, 0.5, 0.0, 0.0)
+>>> f.update_gps(0.6, 0.0, 1.0)[0]
+'fused'
+"""
+
+from __future__ import annotations
+
+from rascal_nav import _core
+
+
+class PoseUkf:
+    """IMU yaw rate drives the heading, wheel travel (rotated by roll and pitch) drives
+    x and y, GPS position and (when moving straight) course correct all three."""
+
+    def __init__(self, *, x: float = 0.0, y: float = 0.0, heading: float = 0.0, **config):
+        self._core = _core.PoseUkf(config, x, y, heading)
+
+    @staticmethod
+    def params() -> list[tuple]:
+        return _core.PoseUkf.params()
+
+    def predict_yaw_rate(self, yaw_rate: float, dt: float) -> None:
+        self._core.predict_yaw_rate(yaw_rate, dt)
+
+    def predict_encoders(self, left: float, right: float, roll: float, pitch: float) -> None:
+        self._core.predict_encoders(left, right, roll, pitch)
+
+    def update_gps(self, east, north, sigma, heading=None, speed=0.0, yaw_rate=0.0):
+        """Returns (outcome, NIS); outcome is fused, fused+heading, gated or reset."""
+        return self._core.update_gps(east, north, sigma, heading, speed, yaw_rate)
+
+    @property
+    def x(self):
+        return self._core.x
+
+    @property
+    def covariance(self):
+        return self._core.covariance
+
+    @property
+    def counters(self) -> dict:
+        return self._core.counters
