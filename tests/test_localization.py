@@ -144,3 +144,26 @@ def test_bad_inputs_are_rejected_counted_and_harmless():
     with pytest.raises(errors.InvalidConfig, match="gps_gate"):
         PoseUkf(gps_gate=-1.0)
     assert any(p[0] == "gyro_noise" and p[1] == "rad/sqrt(s)" for p in PoseUkf.params())
+
+
+def test_geodesy_agrees_with_pymap3d_to_a_millimetre_within_10_km():
+    import pymap3d
+
+    from rascal_nav.geodesy import enu_from_geodetic, geodetic_from_enu
+
+    datum = (29.5648, -95.0813, 10.0)
+    rng = np.random.default_rng(1)
+    enu = np.column_stack(
+        [
+            rng.uniform(-10_000, 10_000, 500),
+            rng.uniform(-10_000, 10_000, 500),
+            rng.uniform(-50, 200, 500),
+        ]
+    )
+    lat, lon, alt = pymap3d.enu2geodetic(enu[:, 0], enu[:, 1], enu[:, 2], *datum)
+    ours = geodetic_from_enu(enu, *datum)
+    back = enu_from_geodetic(lat, lon, alt, *datum)
+    np.testing.assert_allclose(back, enu, atol=1e-3)
+    e, n, u = pymap3d.geodetic2enu(ours[:, 0], ours[:, 1], ours[:, 2], *datum)
+    np.testing.assert_allclose(np.column_stack([e, n, u]), enu, atol=1e-3)
+    np.testing.assert_allclose(ours[:, 2], alt, atol=1e-3)

@@ -6,6 +6,7 @@ mod costmap;
 mod detach;
 mod errors;
 mod estimation;
+mod geodesy;
 mod planning;
 mod sim;
 
@@ -19,6 +20,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(planning::plan, m)?)?;
     m.add_class::<sim::PySimulator>()?;
     m.add_class::<estimation::PyPoseUkf>()?;
+    m.add_function(wrap_pyfunction!(geodesy::geodetic_to_enu, m)?)?;
+    m.add_function(wrap_pyfunction!(geodesy::enu_to_geodetic, m)?)?;
     m.add_function(wrap_pyfunction!(sim::scenario_params, m)?)?;
     errors::register(m)?;
     Ok(())
