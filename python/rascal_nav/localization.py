@@ -44,3 +44,25 @@ class PoseUkf:
     @property
     def counters(self) -> dict:
         return self._core.counters
+
+
+class AttitudeUkf:
+    """Quaternion attitude UKF after Kraft (2003): gyro drives it, the accelerometer's
+    gravity corrects roll and pitch; the gyro bias is estimated."""
+
+    def __init__(self, first_accel, **config):
+        self._core = _core.AttitudeUkf(config, [float(v) for v in first_accel])
+
+    def run(self, t, gyro, accel):
+        """(N, 4): roll, pitch, yaw [rad], yaw rate [rad/s] after each IMU sample."""
+        import numpy as np
+
+        return self._core.run(
+            np.ascontiguousarray(t, float),
+            np.ascontiguousarray(gyro, float),
+            np.ascontiguousarray(accel, float),
+        )
+
+    @property
+    def bias(self):
+        return self._core.bias

@@ -1,10 +1,12 @@
 //! State estimation: UKF machinery generic over the state size, and the paper's pose
 //! UKF over `[x, y, heading]` (Algorithm 1). No I/O.
 
+pub mod attitude;
 pub mod error;
 pub mod pose;
 pub mod ukf;
 
+pub use attitude::{AttitudeConfig, AttitudeUkf};
 pub use error::FilterError;
 pub use pose::{PoseUkf, PoseUkfConfig};
 pub use ukf::{MerweWeights, StateSpace, Ukf};

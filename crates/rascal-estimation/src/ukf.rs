@@ -32,6 +32,25 @@ pub trait StateSpace<const N: usize> {
     }
 }
 
+/// Lower Cholesky factor of a symmetric matrix, and whether it needed repair: on failure
+/// it retries with diagonal jitter growing tenfold, and at last falls back to the square
+/// roots of the diagonal magnitudes. Never NaN.
+pub fn cholesky_guarded<const N: usize>(m: Matrix<N>) -> (Matrix<N>, bool) {
+    let m = (m + m.transpose()) * 0.5;
+    if let Some(c) = Cholesky::new(m) {
+        return (c.l(), false);
+    }
+    let scale = m.diagonal().iter().map(|d| d.abs()).fold(1e-12, f64::max);
+    let mut jitter = 1e-12 * scale;
+    for _ in 0..12 {
+        if let Some(c) = Cholesky::new(m + Matrix::<N>::identity() * jitter) {
+            return (c.l(), true);
+        }
+        jitter *= 10.0;
+    }
+    (Matrix::<N>::from_diagonal(&m.diagonal().map(|d| d.abs().sqrt())), true)
+}
+
 /// Merwe scaled sigma-point weights.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MerweWeights {
@@ -104,23 +123,10 @@ impl<S: StateSpace<N>, const N: usize> Ukf<S, N> {
         points
     }
 
-    /// Lower Cholesky factor; on failure, retries with jitter growing tenfold.
     fn factor(&mut self, m: Matrix<N>) -> Matrix<N> {
-        let m = (m + m.transpose()) * 0.5;
-        if let Some(c) = Cholesky::new(m) {
-            return c.l();
-        }
-        self.cholesky_repairs += 1;
-        let scale = m.diagonal().iter().map(|d| d.abs()).fold(1e-12, f64::max);
-        let mut jitter = 1e-12 * scale;
-        for _ in 0..12 {
-            if let Some(c) = Cholesky::new(m + Matrix::<N>::identity() * jitter) {
-                return c.l();
-            }
-            jitter *= 10.0;
-        }
-        // Last resort: the square roots of the diagonal magnitudes.
-        Matrix::<N>::from_diagonal(&m.diagonal().map(|d| d.abs().sqrt()))
+        let (l, repaired) = cholesky_guarded(m);
+        self.cholesky_repairs += u64::from(repaired);
+        l
     }
 
     /// Propagates sigma points through `f` and adds the process noise `q`.

@@ -92,3 +92,57 @@ impl PyPoseUkf {
         Ok(d)
     }
 }
+
+/// Attitude UKF after Kraft (2003): quaternion and gyro bias from gyro and accelerometer.
+#[pyclass(name = "AttitudeUkf", module = "rascal_nav")]
+pub struct PyAttitudeUkf {
+    filter: rascal_estimation::AttitudeUkf,
+}
+
+#[pymethods]
+impl PyAttitudeUkf {
+    /// Starts level from the first accelerometer reading `accel` (yaw 0).
+    #[new]
+    fn new(config: &Bound<'_, PyDict>, accel: [f64; 3]) -> PyResult<Self> {
+        let mut c = rascal_estimation::AttitudeConfig::default();
+        for (key, value) in config.iter() {
+            let key: String = key.extract()?;
+            c.set(&key, &to_value(&value)?).map_err(Error::from)?;
+        }
+        let q = rascal_estimation::AttitudeUkf::level_from(accel);
+        Ok(Self { filter: rascal_estimation::AttitudeUkf::new(c, q) })
+    }
+
+    /// Filters a whole IMU stream: t (N), gyro (N, 3) [rad/s], accel (N, 3) [m/s^2].
+    /// Returns (N, 4): roll, pitch, yaw [rad] and yaw rate [rad/s] after each sample.
+    fn run<'py>(
+        &mut self,
+        py: Python<'py>,
+        t: numpy::PyReadonlyArray1<'py, f64>,
+        gyro: numpy::PyReadonlyArray2<'py, f64>,
+        accel: numpy::PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (t, gyro, accel) = (t.as_array(), gyro.as_array(), accel.as_array());
+        if gyro.nrows() != t.len() || accel.nrows() != t.len() || gyro.ncols() != 3 || accel.ncols() != 3 {
+            return Err(pyo3::exceptions::PyValueError::new_err("t (N), gyro (N, 3) and accel (N, 3) must agree"));
+        }
+        let mut out = Vec::with_capacity(4 * t.len());
+        for i in 0..t.len() {
+            if i > 0 {
+                let dt = t[i] - t[i - 1];
+                self.filter.predict([gyro[(i, 0)], gyro[(i, 1)], gyro[(i, 2)]], dt).map_err(|e| Error::from(e).0)?;
+            }
+            // A bad sample is skipped, not fatal.
+            let _ = self.filter.update_accel([accel[(i, 0)], accel[(i, 1)], accel[(i, 2)]]);
+            let [r, p, y] = self.filter.rpy();
+            out.extend_from_slice(&[r, p, y, self.filter.yaw_rate()]);
+        }
+        PyArray1::from_vec(py, out).reshape([t.len(), 4])
+    }
+
+    /// Gyro bias estimate [rad/s].
+    #[getter]
+    fn bias(&self) -> [f64; 3] {
+        [self.filter.bias[0], self.filter.bias[1], self.filter.bias[2]]
+    }
+}

@@ -20,6 +20,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(planning::plan, m)?)?;
     m.add_class::<sim::PySimulator>()?;
     m.add_class::<estimation::PyPoseUkf>()?;
+    m.add_class::<estimation::PyAttitudeUkf>()?;
     m.add_function(wrap_pyfunction!(geodesy::geodetic_to_enu, m)?)?;
     m.add_function(wrap_pyfunction!(geodesy::enu_to_geodetic, m)?)?;
     m.add_function(wrap_pyfunction!(sim::scenario_params, m)?)?;
