@@ -167,3 +167,44 @@ def test_geodesy_agrees_with_pymap3d_to_a_millimetre_within_10_km():
     e, n, u = pymap3d.geodetic2enu(ours[:, 0], ours[:, 1], ours[:, 2], *datum)
     np.testing.assert_allclose(np.column_stack([e, n, u]), enu, atol=1e-3)
     np.testing.assert_allclose(ours[:, 2], alt, atol=1e-3)
+
+
+def test_the_pipeline_beats_raw_gps_on_a_simulated_drive():
+    from rascal_nav import sim
+    from rascal_nav.geodesy import enu_from_geodetic
+    from rascal_nav.localization import localize_batch
+
+    s = sim.Simulator(
+        "rockyard",
+        seed=1,
+        overrides={"camera.enabled": False, "lidar.enabled": False, "world.rocks": 0},
+    )
+    parts = []
+    for k in range(3000):
+        s.command(*sim.lawnmower(k / 10))
+        parts.append(s.run((k + 1) / 10))
+    batch = {
+        key: np.concatenate([p[key] for p in parts]) for key in ("imu", "wheels", "gps", "truth")
+    }
+    batch["ticks_per_rev"] = parts[0]["ticks_per_rev"]
+    world = s.world()
+    out = localize_batch(batch, world, wheel_radius=0.15)
+    truth = batch["truth"]
+    est = out["estimates"]
+    at = np.searchsorted(truth[:, 0], est[:, 0])
+    ate = np.sqrt(((est[:, 1:3] - truth[at, 1:3]) ** 2).sum(axis=1).mean())
+    heading = np.degrees(
+        np.sqrt((((est[:, 3] - truth[at, 6] + np.pi) % (2 * np.pi) - np.pi) ** 2).mean())
+    )
+    fixes = batch["gps"]
+    enu = enu_from_geodetic(fixes[:, 2], fixes[:, 3], fixes[:, 4], *world["datum"])
+    at_fix = np.searchsorted(truth[:, 0], fixes[:, 0])
+    raw = np.sqrt(((enu[:, :2] - truth[at_fix, 1:3]) ** 2).sum(axis=1).mean())
+    print(
+        f"\nATE RMSE {ate:.2f} m (raw GPS {raw:.2f} m), heading RMSE {heading:.1f} deg, "
+        f"mean NIS {out['gps_nis'].mean():.2f}"
+    )
+    assert out["started_at"] < 5.0 and out["rejected"] == 0 and out["gps_gated"] == 0
+    assert ate < 0.8 * raw
+    assert heading < 8.0
+    assert 1.0 < out["gps_nis"].mean() < 3.0  # chi-square with 2 dof has mean 2

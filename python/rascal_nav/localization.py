@@ -66,3 +66,22 @@ class AttitudeUkf:
     @property
     def bias(self):
         return self._core.bias
+
+
+def localize_batch(
+    batch: dict, world: dict, wheel_radius: float, *, attitude=None, pose=None
+) -> dict:
+    """Algorithm 1 over a recorded batch (the `rascal_nav.sim` layout): the attitude UKF
+    feeds roll, pitch and yaw rate to the pose UKF, which takes encoder travel and GPS.
+    Returns estimates (N, 6: t, x, y, heading, roll, pitch) at the encoder rate, the GPS
+    NIS values and counters."""
+    return _core.localize(
+        batch["imu"],
+        batch["wheels"],
+        batch["gps"],
+        world["datum"],
+        float(wheel_radius),
+        int(batch["ticks_per_rev"]),
+        attitude or {},
+        pose or {},
+    )

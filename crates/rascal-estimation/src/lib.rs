@@ -3,6 +3,7 @@
 
 pub mod attitude;
 pub mod error;
+pub mod pipeline;
 pub mod pose;
 pub mod ukf;
 

@@ -146,3 +146,97 @@ impl PyAttitudeUkf {
         [self.filter.bias[0], self.filter.bias[1], self.filter.bias[2]]
     }
 }
+
+fn configure<P: Params + Default>(config: Option<&Bound<'_, PyDict>>) -> PyResult<P> {
+    let mut c = P::default();
+    if let Some(config) = config {
+        for (key, value) in config.iter() {
+            let key: String = key.extract()?;
+            c.set(&key, &to_value(&value)?).map_err(Error::from)?;
+        }
+    }
+    Ok(c)
+}
+
+/// localize(imu, wheels, gps, datum, wheel_radius, ticks_per_rev, attitude=None, pose=None) -> dict
+///
+/// The whole pipeline over streams laid out as `rascal_nav.sim` batches: imu (N, 10),
+/// wheels (M, 3), gps (K, 10). Returns estimates (L, 6: t, x, y, heading, roll, pitch)
+/// at the encoder rate, the GPS NIS values and counters.
+#[pyfunction]
+#[pyo3(signature = (imu, wheels, gps, datum, wheel_radius, ticks_per_rev, attitude = None, pose = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn localize<'py>(
+    py: Python<'py>,
+    imu: numpy::PyReadonlyArray2<'py, f64>,
+    wheels: numpy::PyReadonlyArray2<'py, f64>,
+    gps: numpy::PyReadonlyArray2<'py, f64>,
+    datum: (f64, f64, f64),
+    wheel_radius: f64,
+    ticks_per_rev: u32,
+    attitude: Option<&Bound<'py, PyDict>>,
+    pose: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    use rascal_core::{EnuFrame, FixStatus, Geodetic, GpsFix, Imu, WheelEncoders};
+    let (imu, wheels, gps) = (imu.as_array(), wheels.as_array(), gps.as_array());
+    if imu.ncols() < 7 || wheels.ncols() < 3 || gps.ncols() < 10 {
+        return Err(pyo3::exceptions::PyValueError::new_err(
+            "imu needs 7+ columns, wheels 3, gps 10 (rascal_nav.sim layout)",
+        ));
+    }
+    let imu: Vec<Imu> = imu
+        .rows()
+        .into_iter()
+        .map(|r| Imu { t_s: r[0], gyro: [r[1], r[2], r[3]], accel: [r[4], r[5], r[6]], mag: None })
+        .collect();
+    let wheels: Vec<WheelEncoders> = wheels
+        .rows()
+        .into_iter()
+        .map(|r| WheelEncoders { t_s: r[0], left_ticks: r[1] as i64, right_ticks: r[2] as i64, ticks_per_rev })
+        .collect();
+    let gps: Vec<GpsFix> = gps
+        .rows()
+        .into_iter()
+        .map(|r| GpsFix {
+            t_s: r[0],
+            status: if r[1] >= 3.0 {
+                FixStatus::Fix3d
+            } else if r[1] >= 2.0 {
+                FixStatus::Fix2d
+            } else {
+                FixStatus::NoFix
+            },
+            lat_deg: r[2],
+            lon_deg: r[3],
+            alt_m: r[4],
+            h_acc_m: r[5],
+            v_acc_m: r[6],
+            ground_speed_mps: r[7],
+            course_deg: r[8],
+            num_sats: r[9] as u8,
+        })
+        .collect();
+    let frame = EnuFrame::new(Geodetic { lat_deg: datum.0, lon_deg: datum.1, alt_m: datum.2 });
+    let geometry = rascal_estimation::pipeline::Wheels { radius_m: wheel_radius, ticks_per_rev };
+    let attitude: rascal_estimation::AttitudeConfig = configure(attitude)?;
+    let pose: rascal_estimation::PoseUkfConfig = configure(pose)?;
+    let report = crate::detach::detached(py, || -> Result<_, Error> {
+        Ok(rascal_estimation::pipeline::localize(&imu, &wheels, &gps, &frame, geometry, attitude, pose))
+    })?;
+    let out = PyDict::new(py);
+    let flat: Vec<f64> = report.estimates.iter().flat_map(|e| [e.t_s, e.x, e.y, e.heading, e.roll, e.pitch]).collect();
+    out.set_item("estimates", PyArray1::from_vec(py, flat).reshape([report.estimates.len(), 6])?)?;
+    out.set_item("gps_nis", PyArray1::from_vec(py, report.gps_nis.clone()))?;
+    for (k, v) in [
+        ("gps_fused", report.gps_fused),
+        ("gps_heading_fused", report.gps_heading_fused),
+        ("gps_gated", report.gps_gated),
+        ("gps_resets", report.gps_resets),
+        ("gps_no_fix", report.gps_no_fix),
+        ("rejected", report.rejected),
+    ] {
+        out.set_item(k, v)?;
+    }
+    out.set_item("started_at", report.started_at_s)?;
+    Ok(out)
+}
