@@ -227,6 +227,81 @@ def cmd_config(args: argparse.Namespace) -> int:
     return 0
 
 
+FUSE_SETS = {("gps", "imu", "wheels"), ("imu", "wheels")}
+
+
+def cmd_localize(args: argparse.Namespace) -> int:
+    from rascal_nav import evaluation as ev
+    from rascal_nav.geodesy import enu_from_geodetic
+    from rascal_nav.localization import localize_batch
+    from rascal_nav.logs import read_sim_mcap
+
+    fuse = tuple(sorted(s.strip() for s in args.fuse.split(",") if s.strip()))
+    if fuse not in FUSE_SETS:
+        raise CliError(f"--fuse {args.fuse}: supported so far: imu,wheels,gps and imu,wheels")
+    log = read_sim_mcap(args.log)
+    batch = log.batch()
+    if "gps" not in fuse:
+        batch["gps"] = batch["gps"][:0]
+    out = localize_batch(
+        batch, {"datum": log.datum}, log.wheel_radius_m, pose={"track_m": log.track_m}
+    )
+    est = out["estimates"]
+    if len(est) == 0:
+        raise CliError(
+            f"{args.log}: the filter never started (no good GPS fix while driving straight)"
+        )
+    folder = Path(args.out)
+    folder.mkdir(parents=True, exist_ok=True)
+    ev.write_tum(folder / "trajectory.tum", est)
+    good = log.gps[(log.gps[:, 1] > 0) & np.isfinite(log.gps[:, 2])]
+    gps_enu = enu_from_geodetic(good[:, 2], good[:, 3], good[:, 4], *log.datum)
+    metres_per_tick = 2 * np.pi * log.wheel_radius_m / log.ticks_per_rev
+    dr = ev.dead_reckoning(log.wheels, gps_enu, good, metres_per_tick)
+    metrics = {
+        "log": str(args.log),
+        "fuse": list(fuse),
+        "frame": "enu" if "gps" in fuse else "odom",
+        "estimates": int(len(est)),
+        "started_at_s": out["started_at"],
+        "gps": {
+            k: out[k]
+            for k in ("gps_fused", "gps_heading_fused", "gps_gated", "gps_resets", "gps_no_fix")
+        },
+        "rejected": out["rejected"],
+        "skipped_messages": log.skipped,
+        "nis": {"gps": ev.nis_stats(out["gps_nis"])},
+    }
+    if log.truth is not None and "gps" in fuse:
+        truth_at_fix = ev.at_times(good[:, 0], log.truth[:, 0], log.truth[:, 1:3])
+        metrics["ate_m"] = ev.ate(est, log.truth)
+        metrics["rpe_m"] = ev.rpe(est, log.truth)
+        metrics["heading_rmse_deg"] = ev.heading_rmse_deg(est, log.truth)
+        metrics["raw_gps_ate_m"] = ev.ate(np.column_stack([good[:, 0], gps_enu[:, :2]]), log.truth)
+        metrics["gps_residual_rms_m"] = float(
+            np.sqrt(((gps_enu[:, :2] - truth_at_fix) ** 2).sum(1).mean())
+        )
+        if len(dr):
+            metrics["dead_reckoning_ate_m"] = ev.ate(dr, log.truth)
+    (folder / "metrics.json").write_text(json.dumps(metrics, indent=1) + "\n")
+    ev.plot_trajectories(
+        folder / "trajectory.png",
+        ukf=est,
+        gps_enu=gps_enu if "gps" in fuse else None,
+        dead_reckoning=dr if "gps" in fuse else None,
+        truth=log.truth if "gps" in fuse else None,
+        title=f"{Path(args.log).name}: fused {','.join(fuse)}",
+    )
+    summary = (
+        f"ATE RMSE {metrics['ate_m']['rmse']:.2f} m" if "ate_m" in metrics else f"{len(est)} poses"
+    )
+    written = ", ".join(
+        str(folder / n) for n in ("trajectory.tum", "metrics.json", "trajectory.png")
+    )
+    print(f"{summary} -> {written}")
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="rascal", description="rascal-nav: rover navigation")
     sub = p.add_subparsers(dest="command", required=True)
@@ -287,6 +362,16 @@ def parser() -> argparse.ArgumentParser:
     sm.add_argument("--out", required=True, help="output folder (log.mcap, world.png, camera.png)")
     sm.add_argument("--quiet", action="store_true", help="no progress on stderr")
     sm.set_defaults(run=cmd_sim)
+
+    lz = sub.add_parser("localize", help="run the UKFs over a log (rascal sim MCAP for now)")
+    lz.add_argument("log", help="log file (log.mcap from rascal sim)")
+    lz.add_argument(
+        "--fuse", default="imu,wheels,gps", help="sensors: imu,wheels,gps or imu,wheels"
+    )
+    lz.add_argument(
+        "--out", required=True, help="output folder (trajectory.tum/.png, metrics.json)"
+    )
+    lz.set_defaults(run=cmd_localize)
 
     cf = sub.add_parser("config", help="print every parameter with its value, unit and meaning")
     cf.add_argument(

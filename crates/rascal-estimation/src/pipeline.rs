@@ -87,6 +87,11 @@ pub fn localize(
     let mut courses: Vec<f64> = Vec::new();
     let metres_per_tick = std::f64::consts::TAU * geometry.radius_m / geometry.ticks_per_rev as f64;
     let (mut roll, mut pitch, mut yaw_rate) = (0.0, 0.0, 0.0);
+    if gps.is_empty() {
+        // No GPS fused: dead reckoning in an odom frame that starts at (0, 0), heading 0.
+        pose = Some(PoseUkf::new(pose_config.clone(), 0.0, 0.0, 0.0));
+        report.started_at_s = events.first().map(time_of);
+    }
     for event in &events {
         match event {
             Event::Imu(m) => {

@@ -1,0 +1,138 @@
+"""Scoring trajectories: ATE and RPE against ground truth (unaligned, in the ENU frame,
+as a GPS-referenced run should be scored), NIS statistics, the paper's baselines, TUM
+files and the figure of the paper's figures 2-4."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+#: Two-sided 95% bounds of a chi-square variable with 2 degrees of freedom (REFERENCES.md).
+NIS_95_2DOF = (0.051, 7.38)
+
+
+def at_times(t_query: np.ndarray, t: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Linear interpolation of the columns of `values` (angles are not unwrapped)."""
+    return np.stack([np.interp(t_query, t, v) for v in np.atleast_2d(values.T)], axis=1)
+
+
+def ate(estimate: np.ndarray, truth: np.ndarray) -> dict:
+    """Absolute trajectory error of (t, x, y, ...) against truth (t, x, y, ...) [m]."""
+    ref = at_times(estimate[:, 0], truth[:, 0], truth[:, 1:3])
+    err = np.linalg.norm(estimate[:, 1:3] - ref, axis=1)
+    return {
+        "rmse": float(np.sqrt((err**2).mean())),
+        "mean": float(err.mean()),
+        "max": float(err.max()),
+    }
+
+
+def rpe(estimate: np.ndarray, truth: np.ndarray, delta_s: float = 10.0) -> dict:
+    """Relative position error over `delta_s` windows [m]."""
+    t = estimate[:, 0]
+    later = np.searchsorted(t, t + delta_s)
+    ok = later < len(t)
+    i, j = np.nonzero(ok)[0], later[ok]
+    ref = at_times(t, truth[:, 0], truth[:, 1:3])
+    d_est = estimate[j, 1:3] - estimate[i, 1:3]
+    d_ref = ref[j] - ref[i]
+    err = np.linalg.norm(d_est - d_ref, axis=1)
+    if len(err) == 0:
+        return {"delta_s": delta_s, "rmse": math.nan, "mean": math.nan}
+    return {"delta_s": delta_s, "rmse": float(np.sqrt((err**2).mean())), "mean": float(err.mean())}
+
+
+def heading_rmse_deg(estimate: np.ndarray, truth: np.ndarray) -> float:
+    yaw = np.interp(estimate[:, 0], truth[:, 0], np.unwrap(truth[:, 6]))
+    e = (estimate[:, 3] - yaw + np.pi) % (2 * np.pi) - np.pi
+    return float(np.degrees(np.sqrt((e**2).mean())))
+
+
+def nis_stats(nis: np.ndarray, bounds=NIS_95_2DOF) -> dict:
+    if len(nis) == 0:
+        return {"count": 0}
+    inside = (nis >= bounds[0]) & (nis <= bounds[1])
+    return {"count": int(len(nis)), "mean": float(nis.mean()), "inside_95": float(inside.mean())}
+
+
+def dead_reckoning(
+    wheels: np.ndarray,
+    gps_enu: np.ndarray,
+    gps: np.ndarray,
+    metres_per_tick: float,
+    min_speed: float = 0.3,
+) -> np.ndarray:
+    """The paper's green baseline: encoder travel along the latest GPS course, from the first
+    good fix. Returns (N, 4): t, x, y, heading."""
+    moving = gps[:, 7] >= min_speed
+    if not moving.any():
+        return np.zeros((0, 4))
+    first = np.argmax(moving)
+    x, y = gps_enu[first, :2]
+    courses = np.pi / 2 - np.radians(gps[:, 8])
+    out = []
+    fix = first
+    for k in range(1, len(wheels)):
+        t = wheels[k, 0]
+        if t < gps[first, 0]:
+            continue
+        while fix + 1 < len(gps) and gps[fix + 1, 0] <= t:
+            fix += 1
+        heading = courses[fix] if moving[fix] else (out[-1][3] if out else courses[first])
+        d = (
+            (wheels[k, 1] - wheels[k - 1, 1] + wheels[k, 2] - wheels[k - 1, 2])
+            / 2
+            * metres_per_tick
+        )
+        x, y = x + d * math.cos(heading), y + d * math.sin(heading)
+        out.append((t, x, y, heading))
+    return np.array(out).reshape(-1, 4)
+
+
+def write_tum(path: str | Path, estimate: np.ndarray) -> None:
+    """timestamp x y z qx qy qz qw, one pose a line (z = 0; the orientation from roll,
+    pitch and heading)."""
+    with Path(path).open("w") as f:
+        for t, x, y, heading, roll, pitch in estimate[:, :6]:
+            cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+            cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+            cy, sy = math.cos(heading / 2), math.sin(heading / 2)
+            qx, qy = sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy
+            qz, qw = cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy
+            f.write(f"{t:.6f} {x:.6f} {y:.6f} 0.000000 {qx:.9f} {qy:.9f} {qz:.9f} {qw:.9f}\n")
+
+
+def plot_trajectories(
+    out: str | Path, *, ukf, gps_enu=None, dead_reckoning=None, truth=None, title: str = ""
+) -> Path:
+    """Like the paper's figures: raw GPS red, UKF blue, dead reckoning green, truth black."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 8), dpi=110)
+    if gps_enu is not None and len(gps_enu):
+        ax.plot(gps_enu[:, 0], gps_enu[:, 1], ".", color="red", markersize=2, label="raw GPS")
+    if dead_reckoning is not None and len(dead_reckoning):
+        ax.plot(
+            dead_reckoning[:, 1],
+            dead_reckoning[:, 2],
+            color="green",
+            linewidth=1.0,
+            label="encoders + GPS heading",
+        )
+    if truth is not None:
+        ax.plot(truth[:, 1], truth[:, 2], color="black", linewidth=1.2, label="ground truth")
+    ax.plot(ukf[:, 1], ukf[:, 2], color="tab:blue", linewidth=1.4, label="UKF")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x east [m]")
+    ax.set_ylabel("y north [m]")
+    ax.set_title(title)
+    ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return Path(out)

@@ -1,0 +1,126 @@
+"""Reading recorded logs into the stream layout the filters take (see rascal_nav.sim).
+
+Simulator MCAP files (rascal sim): /imu, /wheels, /gps/pvt (JSON) and
+/ground_truth/pose (Foxglove protobuf), the datum and the scenario from the metadata.
+A message that does not decode is skipped, counted per topic and reported; every good
+message is kept.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from rascal_nav.errors import BadFile
+
+PVT_FIELDS = (
+    "t",
+    "status",
+    "lat",
+    "lon",
+    "alt",
+    "h_acc",
+    "v_acc",
+    "ground_speed",
+    "course",
+    "sats",
+)
+
+
+@dataclass
+class Log:
+    path: Path
+    imu: np.ndarray  # (N, 10): t, gyro xyz, accel xyz, mag xyz (NaN when absent)
+    wheels: np.ndarray  # (M, 3): t, left ticks, right ticks
+    gps: np.ndarray  # (K, 10): PVT_FIELDS
+    truth: np.ndarray | None  # (L, 7): t, x, y, z, roll, pitch, yaw
+    datum: tuple[float, float, float]
+    ticks_per_rev: int
+    wheel_radius_m: float
+    track_m: float
+    skipped: dict = field(default_factory=dict)
+
+    def batch(self) -> dict:
+        return {
+            "imu": self.imu,
+            "wheels": self.wheels,
+            "gps": self.gps,
+            "ticks_per_rev": self.ticks_per_rev,
+        }
+
+
+def _euler(q) -> tuple[float, float, float]:
+    x, y, z, w = q.x, q.y, q.z, q.w
+    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+def read_sim_mcap(path: str | Path) -> Log:
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+    from mcap_protobuf.decoder import DecoderFactory
+
+    path = Path(path)
+    if not path.exists():
+        raise BadFile(f"{path}: no such file")
+    imu, wheels, gps, truth = [], [], [], []
+    skipped: dict[str, int] = {}
+    ticks_per_rev = None
+    try:
+        with path.open("rb") as f:
+            reader = make_reader(f)
+            metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+            epoch_ns = int(metadata.get("clock", {}).get("epoch_ns", 0))
+            factory, decoders = DecoderFactory(), {}
+            for schema, channel, message in reader.iter_messages(
+                topics=["/imu", "/wheels", "/gps/pvt", "/ground_truth/pose"]
+            ):
+                topic = channel.topic
+                try:
+                    if topic == "/ground_truth/pose":
+                        if channel.id not in decoders:
+                            decoders[channel.id] = factory.decoder_for(
+                                channel.message_encoding, schema
+                            )
+                        pose = decoders[channel.id](message.data).pose
+                        t = (message.log_time - epoch_ns) * 1e-9
+                        p = pose.position
+                        truth.append((t, p.x, p.y, p.z, *_euler(pose.orientation)))
+                        continue
+                    d = json.loads(message.data)
+                    if topic == "/imu":
+                        mag = d.get("mag") or [math.nan] * 3
+                        imu.append((d["t"], *d["gyro"], *d["accel"], *mag))
+                    elif topic == "/wheels":
+                        wheels.append((d["t"], d["left_ticks"], d["right_ticks"]))
+                        ticks_per_rev = d["ticks_per_rev"]
+                    else:
+                        gps.append(
+                            tuple(math.nan if d.get(k) is None else d[k] for k in PVT_FIELDS)
+                        )
+                except (KeyError, TypeError, ValueError, AttributeError):
+                    skipped[topic] = skipped.get(topic, 0) + 1
+    except (McapError, OSError, ValueError) as e:
+        raise BadFile(f"{path}: not a readable MCAP file: {e}") from None
+    if "datum" not in metadata:
+        raise BadFile(f"{path}: no 'datum' metadata record (not a rascal sim log?)")
+    datum = tuple(float(metadata["datum"][k]) for k in ("lat", "lon", "alt"))
+    scenario = metadata.get("scenario", {})
+    return Log(
+        path=path,
+        imu=np.array(imu, float).reshape(-1, 10),
+        wheels=np.array(wheels, float).reshape(-1, 3),
+        gps=np.array(gps, float).reshape(-1, 10),
+        truth=np.array(truth, float).reshape(-1, 7) if truth else None,
+        datum=datum,
+        ticks_per_rev=int(ticks_per_rev or scenario.get("encoders.ticks_per_rev", 4096)),
+        wheel_radius_m=float(scenario.get("rover.wheel_radius_m", 0.15)),
+        track_m=float(scenario.get("rover.track_m", 0.55)),
+        skipped=skipped,
+    )

@@ -1,0 +1,65 @@
+import json
+import subprocess
+import sys
+
+import foxglove
+import numpy as np
+import pytest
+
+from rascal_nav.errors import BadFile
+from rascal_nav.logs import read_sim_mcap
+
+
+def rascal(*args):
+    return subprocess.run(
+        [sys.executable, "-m", "rascal_nav.cli", *map(str, args)], capture_output=True, text=True
+    )
+
+
+@pytest.fixture(scope="module")
+def sim_log(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("sim")
+    r = rascal(
+        "sim", "--duration", "40", "--seed", "2", "--drive", "straight", "--out", folder, "--quiet"
+    )
+    assert r.returncode == 0, r.stderr
+    return folder / "log.mcap"
+
+
+def test_localize_writes_trajectory_metrics_and_figure(sim_log, tmp_path):
+    r = rascal("localize", sim_log, "--out", tmp_path)
+    assert r.returncode == 0, r.stderr
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["frame"] == "enu" and metrics["rejected"] == 0
+    assert metrics["ate_m"]["rmse"] < 3.0 and np.isfinite(metrics["rpe_m"]["rmse"])
+    assert metrics["nis"]["gps"]["count"] > 150 and 0.5 < metrics["nis"]["gps"]["mean"] < 4.0
+    assert {"raw_gps_ate_m", "dead_reckoning_ate_m", "heading_rmse_deg"} <= set(metrics)
+    lines = (tmp_path / "trajectory.tum").read_text().splitlines()
+    assert len(lines) > 1000 and len(lines[0].split()) == 8
+    assert (tmp_path / "trajectory.png").stat().st_size > 10_000
+
+
+def test_localize_without_gps_dead_reckons_in_an_odom_frame(sim_log, tmp_path):
+    r = rascal("localize", sim_log, "--fuse", "imu,wheels", "--out", tmp_path)
+    assert r.returncode == 0, r.stderr
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["frame"] == "odom" and metrics["gps"]["gps_fused"] == 0
+    first = (tmp_path / "trajectory.tum").read_text().splitlines()[0].split()
+    assert abs(float(first[1])) < 1e-3 and abs(float(first[2])) < 1e-3
+    r = rascal("localize", sim_log, "--fuse", "gps", "--out", tmp_path)
+    assert r.returncode != 0 and "supported so far" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_corrupt_message_is_skipped_counted_and_the_rest_kept(sim_log, tmp_path):
+    bad = tmp_path / "bad.mcap"
+    with foxglove.open_mcap(str(bad), allow_overwrite=True) as writer:
+        writer.write_metadata("datum", {"lat": "29.5", "lon": "-95.0", "alt": "0"})
+        imu = foxglove.Channel("/imu", message_encoding="json")
+        imu.log({"t": 0.0, "gyro": [0, 0, 0], "accel": [0, 0, 9.8], "mag": None}, log_time=1)
+        imu.log({"t": 0.01, "gyro": "garbage"}, log_time=2)
+        imu.log({"t": 0.02, "gyro": [0, 0, 0], "accel": [0, 0, 9.8], "mag": None}, log_time=3)
+    log = read_sim_mcap(bad)
+    assert log.imu.shape == (2, 10) and log.skipped == {"/imu": 1}
+    (tmp_path / "junk.mcap").write_bytes(b"not an mcap")
+    with pytest.raises(BadFile, match="junk.mcap"):
+        read_sim_mcap(tmp_path / "junk.mcap")
