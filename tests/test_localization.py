@@ -206,5 +206,5 @@ def test_the_pipeline_beats_raw_gps_on_a_simulated_drive():
     )
     assert out["started_at"] < 5.0 and out["rejected"] == 0 and out["gps_gated"] == 0
     assert ate < 0.8 * raw
-    assert heading < 8.0
+    assert heading < 5.0
     assert 1.0 < out["gps_nis"].mean() < 3.0  # chi-square with 2 dof has mean 2

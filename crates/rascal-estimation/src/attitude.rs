@@ -56,6 +56,8 @@ pub struct AttitudeUkf {
     weights: MerweWeights,
     /// Last bias-corrected body rate [rad/s].
     pub rate: Vector3<f64>,
+    /// A magnetometer has been fused (the z gyro bias is then observable).
+    pub heading_observed: bool,
     pub cholesky_repairs: u64,
 }
 
@@ -65,7 +67,16 @@ impl AttitudeUkf {
         let (a, b) = (config.initial_sigma_rad.powi(2), config.initial_bias_sigma_radps.powi(2));
         let p = M6::from_diagonal(&V6::new(a, a, a, b, b, b));
         let weights = MerweWeights::new(6, config.alpha, config.beta, config.kappa);
-        Self { config, q, bias: Vector3::zeros(), p, weights, rate: Vector3::zeros(), cholesky_repairs: 0 }
+        Self {
+            config,
+            q,
+            bias: Vector3::zeros(),
+            p,
+            weights,
+            rate: Vector3::zeros(),
+            heading_observed: false,
+            cholesky_repairs: 0,
+        }
     }
 
     /// The orientation that makes gravity read as `accel` (yaw 0).
@@ -186,6 +197,7 @@ impl AttitudeUkf {
         if let Some(v) = mag.iter().chain(field_world.iter()).find(|v| !v.is_finite()) {
             return Err(FilterError::NonFinite { what: "magnetometer", value: *v });
         }
+        self.heading_observed = true;
         self.update_vector(Vector3::from(mag), Vector3::from(field_world), self.config.mag_noise_ut)
     }
 
@@ -195,9 +207,14 @@ impl AttitudeUkf {
         [r, p, y]
     }
 
-    /// Yaw rate: the bias-corrected body rate's component about world z [rad/s].
+    /// Yaw rate: the body rate's component about world z [rad/s]. Without a magnetometer
+    /// only the x and y bias estimates are applied: the z bias is then unobservable from
+    /// gravity and its estimate wanders with cross-correlations (0.004 rad/s in a 5 min
+    /// drive), while the GPS course corrects the heading anyway.
     pub fn yaw_rate(&self) -> f64 {
-        (self.q * self.rate)[2]
+        let z_bias = if self.heading_observed { 0.0 } else { self.bias[2] };
+        let rate = Vector3::new(self.rate[0], self.rate[1], self.rate[2] + z_bias);
+        (self.q * rate)[2]
     }
 }
 

@@ -42,6 +42,9 @@ params! {
         gps_heading_min_speed_mps: f64 = 0.3, "m/s", 0.0, 100.0;
         /// ... and only below this yaw rate.
         gps_heading_max_yaw_rate_radps: f64 = 0.1, "rad/s", 0.0, 100.0;
+        /// GPS position noise over the receiver's reported accuracy. Receiver errors are
+        /// correlated over tens of seconds; fusing every fix as independent overweights them.
+        gps_noise_scale: f64 = 1.0, "-", 0.01, 100.0;
         /// Chi-square gate on the GPS position innovation (99% for 2 dof).
         gps_gate: f64 = 9.21, "-", 0.0, 1e9;
         /// Consecutive gated fixes after which the filter resets to GPS.
@@ -182,7 +185,7 @@ impl PoseUkf {
         let use_heading = heading.is_some_and(f64::is_finite)
             && speed_mps >= c.gps_heading_min_speed_mps
             && yaw_rate.abs() <= c.gps_heading_max_yaw_rate_radps;
-        let pos_var = sigma_m * sigma_m;
+        let pos_var = (c.gps_noise_scale * sigma_m).powi(2);
         // The position gate decides; the heading rides along when allowed.
         let z2 = SVector::<f64, 2>::new(east, north);
         let r2 = SMatrix::<f64, 2, 2>::from_diagonal(&SVector::<f64, 2>::new(pos_var, pos_var));
