@@ -44,6 +44,7 @@ bench: build ## benchmarks: planner beside its peers, one simulated hour of the 
 	cargo bench -p rascal-planning --bench astar -- --quiet
 	$(PY) benches/planners.py
 	cargo bench -p rascal-sim --bench sim_speed -- 3600
+	$(PY) benches/localization.py
 
 lint: build ## rustfmt, clippy, ruff
 	cargo fmt --all --check

@@ -2,120 +2,32 @@ import math
 
 import numpy as np
 import pytest
-from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
 
 from rascal_nav import errors
 from rascal_nav.localization import PoseUkf
+from rascal_nav.peers import FilterpyPoseUkf, rotation, wrap
 
 # alpha = 0.5: with robot_localization's 1e-3 the centre weight is about -1e6 and both
 # implementations lose about 1e-10 per step to cancellation, which no two codes share.
 ALPHA, BETA, KAPPA = 0.5, 2.0, 0.0
-TRACK = 0.55
-GYRO, ENC, FLOOR = 0.01, 0.05, 0.001
-
-
-def wrap(a):
-    return math.atan2(math.sin(a), math.cos(a))
-
-
-def residual(a, b):
-    d = np.asarray(a, float) - np.asarray(b, float)
-    if len(d) == 3:
-        d[2] = wrap(d[2])
-    return d
-
-
-def mean(sigmas, weights):
-    """Offsets from the first point (as the Rust UKF does; alpha=1e-3 makes the centre
-    weight about -1e6)."""
-    ref = sigmas[0]
-    x = ref + sum(w * residual(s, ref) for s, w in zip(sigmas, weights, strict=True))
-    if len(x) == 3:
-        x[2] = wrap(x[2])
-    return x
-
-
-def rotation(roll, pitch, yaw):
-    sr, cr, sp, cp, sy, cy = (
-        math.sin(roll),
-        math.cos(roll),
-        math.sin(pitch),
-        math.cos(pitch),
-        math.sin(yaw),
-        math.cos(yaw),
-    )
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
-
-
-def oracle(x0, p0):
-    """filterpy's UKF with the same models, noises and sigma-point parameters."""
-    points = MerweScaledSigmaPoints(3, ALPHA, BETA, KAPPA, subtract=residual)
-    f = UnscentedKalmanFilter(
-        dim_x=3,
-        dim_z=2,
-        dt=1.0,
-        hx=lambda s: s[:2],
-        fx=lambda s, dt: s,
-        points=points,
-        x_mean_fn=mean,
-        z_mean_fn=mean,
-        residual_x=residual,
-        residual_z=residual,
-    )
-    f.x, f.P = np.array(x0, float), np.array(p0, float)
-    return f
-
-
-def yaw_step(f, rate, dt):
-    f.Q = np.diag([0.0, 0.0, GYRO**2 * dt])
-    f.predict(fx=lambda s, dt_: np.array([s[0], s[1], wrap(s[2] + rate * dt)]))
-
-
-def encoder_step(f, left, right, roll, pitch):
-    d, turn = (left + right) / 2, (right - left) / TRACK
-    chord = 2 * d / turn * math.sin(turn / 2) if abs(turn) > 1e-9 else d
-    body = np.array([chord * math.cos(turn / 2), chord * math.sin(turn / 2), 0.0])
-    var = max(ENC**2 * abs(d), FLOOR**2)
-    f.Q = np.diag([var, var, 0.0])
-
-    def fx(s, dt_):
-        dw = rotation(roll, pitch, s[2]) @ body
-        return np.array([s[0] + dw[0], s[1] + dw[1], s[2]])
-
-    f.predict(fx=fx)
-
-
-def gps_step(f, e, n, sigma, heading=None, speed=0.0):
-    f.sigmas_f = f.points_fn.sigma_points(f.x, f.P)  # the Rust UKF redraws at each update
-    if heading is None:
-        f.update(np.array([e, n]), R=np.diag([sigma**2] * 2), hx=lambda s: s[:2])
-    else:
-        sh = 0.05 / speed
-        f.update(np.array([e, n, heading]), R=np.diag([sigma**2, sigma**2, sh**2]), hx=lambda s: s)
 
 
 def test_pose_ukf_equals_filterpy_to_1e_9_on_a_simulated_log():
     rng = np.random.default_rng(3)
     ours = PoseUkf(x=1.0, y=-2.0, heading=3.0, alpha=ALPHA, beta=BETA, kappa=KAPPA)  # near the wrap
-    ref = oracle(ours.x, ours.covariance)
+    ref = FilterpyPoseUkf(ours.x, ours.covariance, alpha=ALPHA, beta=BETA, kappa=KAPPA)
     truth = np.array([1.0, -2.0, 3.0])
     for k in range(1500):
         rate = 0.3 * math.sin(k / 90)
         ours.predict_yaw_rate(rate, 0.01)
-        yaw_step(ref, rate, 0.01)
+        ref.predict_yaw_rate(rate, 0.01)
         truth[2] = wrap(truth[2] + rate * 0.01)
         if k % 2 == 0:
             d = 0.01 + 0.002 * rng.standard_normal()
             left, right = d - 0.01 * rate, d + 0.01 * rate
             roll, pitch = 0.05 * math.sin(k / 40), 0.08 * math.cos(k / 55)
             ours.predict_encoders(left, right, roll, pitch)
-            encoder_step(ref, left, right, roll, pitch)
+            ref.predict_encoders(left, right, roll, pitch)
             truth[:2] += rotation(roll, pitch, truth[2])[:2] @ np.array([(left + right) / 2, 0, 0])
         if k % 20 == 0:
             e, n = truth[:2] + rng.normal(0, 1.0, 2)
@@ -123,11 +35,11 @@ def test_pose_ukf_equals_filterpy_to_1e_9_on_a_simulated_log():
             heading = wrap(truth[2] + rng.normal(0, 0.05)) if with_heading else None
             outcome, _ = ours.update_gps(e, n, 1.0, heading, 1.0 if with_heading else 0.0, 0.0)
             assert outcome == ("fused+heading" if with_heading else "fused")
-            gps_step(ref, e, n, 1.0, heading, 1.0)
+            ref.update_gps(e, n, 1.0, heading, 1.0)
         diff = ours.x - ref.x
         diff[2] = wrap(diff[2])
         assert np.abs(diff).max() < 1e-9, f"step {k}: {ours.x} vs {ref.x}"
-        np.testing.assert_allclose(ours.covariance, ref.P, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(ours.covariance, ref.covariance, rtol=1e-9, atol=1e-12)
 
 
 def test_bad_inputs_are_rejected_counted_and_harmless():

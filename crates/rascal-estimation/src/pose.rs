@@ -132,10 +132,12 @@ impl PoseUkf {
         if dt_s < 0.0 {
             return Err(FilterError::NegativeTimeStep { dt_s });
         }
-        let mut q = Matrix::<3>::zeros();
-        q[(HEADING, HEADING)] = self.config.gyro_noise.powi(2) * dt_s;
-        let turn = yaw_rate * dt_s;
-        self.ukf.predict(|s| Vector::<3>::new(s[X], s[Y], wrap_angle(s[HEADING] + turn)), &q)
+        // The process only shifts the heading, so the unscented transform is exact and equals
+        // the closed form: the mean moves, the heading variance grows. (At 100 Hz this is
+        // most of the filter's steps.)
+        self.ukf.x[HEADING] = wrap_angle(self.ukf.x[HEADING] + yaw_rate * dt_s);
+        self.ukf.p[(HEADING, HEADING)] += self.config.gyro_noise.powi(2) * dt_s;
+        Ok(())
     }
 
     /// Position process update from wheel travel (left, right) [m] since the last one, the
