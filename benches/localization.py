@@ -94,8 +94,8 @@ def main() -> int:
         f"{ours_s:.2f} s | {messages / ours_s / 1e3:.0f} k msg/s |"
     )
     print(
-        f"| pose UKF alone, first {args.filterpy_seconds:g} s, {len(events)} steps | rascal-nav from "
-        f"Python {ours_pose_s * 1e6 / len(events):.1f} us/step | filterpy "
+        f"| pose UKF alone, first {args.filterpy_seconds:g} s, {len(events)} steps | "
+        f"rascal-nav from Python {ours_pose_s * 1e6 / len(events):.1f} us/step | filterpy "
         f"{peer_s * 1e6 / len(events):.0f} us/step | {peer_s / ours_pose_s:.0f}x |"
     )
     print(
