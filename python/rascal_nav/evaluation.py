@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from rascal_nav.rotations import quaternion_from_rpy
+
 #: Two-sided 95% bounds of a chi-square variable with 2 degrees of freedom (REFERENCES.md).
 NIS_95_2DOF = (0.051, 7.38)
 
@@ -96,11 +98,7 @@ def write_tum(path: str | Path, estimate: np.ndarray) -> None:
     pitch and heading)."""
     with Path(path).open("w") as f:
         for t, x, y, heading, roll, pitch in estimate[:, :6]:
-            cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-            cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-            cy, sy = math.cos(heading / 2), math.sin(heading / 2)
-            qx, qy = sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy
-            qz, qw = cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy
+            qx, qy, qz, qw = quaternion_from_rpy(roll, pitch, heading)
             f.write(f"{t:.6f} {x:.6f} {y:.6f} 0.000000 {qx:.9f} {qy:.9f} {qz:.9f} {qw:.9f}\n")
 
 

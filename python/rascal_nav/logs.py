@@ -16,19 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from rascal_nav.errors import BadFile
-
-PVT_FIELDS = (
-    "t",
-    "status",
-    "lat",
-    "lon",
-    "alt",
-    "h_acc",
-    "v_acc",
-    "ground_speed",
-    "course",
-    "sats",
-)
+from rascal_nav.recording import PVT_FIELDS
+from rascal_nav.rotations import rpy_from_quaternion
 
 
 @dataclass
@@ -51,14 +40,6 @@ class Log:
             "gps": self.gps,
             "ticks_per_rev": self.ticks_per_rev,
         }
-
-
-def _euler(q) -> tuple[float, float, float]:
-    x, y, z, w = q.x, q.y, q.z, q.w
-    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
-    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return roll, pitch, yaw
 
 
 def read_sim_mcap(path: str | Path) -> Log:
@@ -91,7 +72,8 @@ def read_sim_mcap(path: str | Path) -> Log:
                         pose = decoders[channel.id](message.data).pose
                         t = (message.log_time - epoch_ns) * 1e-9
                         p = pose.position
-                        truth.append((t, p.x, p.y, p.z, *_euler(pose.orientation)))
+                        o = pose.orientation
+                        truth.append((t, p.x, p.y, p.z, *rpy_from_quaternion(o.x, o.y, o.z, o.w)))
                         continue
                     d = json.loads(message.data)
                     if topic == "/imu":

@@ -49,6 +49,8 @@ from foxglove.messages import (
     Vector3,
 )
 
+from rascal_nav.rotations import quaternion_from_rpy
+
 #: Log time of simulated t = 0: 2026-01-01T00:00:00Z [ns].
 EPOCH_NS = 1_767_225_600 * 10**9
 
@@ -70,24 +72,20 @@ WHEELS_SCHEMA = {
         "ticks_per_rev": {"type": "integer"},
     },
 }
-PVT_SCHEMA = {
-    "type": "object",
-    "properties": {
-        k: {"type": "number"}
-        for k in (
-            "t",
-            "status",
-            "lat",
-            "lon",
-            "alt",
-            "h_acc",
-            "v_acc",
-            "ground_speed",
-            "course",
-            "sats",
-        )
-    },
-}
+#: Columns of a GPS fix, as /gps/pvt carries them and rascal_nav.sim lays them out.
+PVT_FIELDS = (
+    "t",
+    "status",
+    "lat",
+    "lon",
+    "alt",
+    "h_acc",
+    "v_acc",
+    "ground_speed",
+    "course",
+    "sats",
+)
+PVT_SCHEMA = {"type": "object", "properties": {k: {"type": "number"} for k in PVT_FIELDS}}
 TILT_SCHEMA = {
     "type": "object",
     "properties": {"t": {"type": "number"}, "tilt_rad": {"type": "number"}},
@@ -125,15 +123,8 @@ def _stamp(t: float) -> Timestamp:
 
 
 def _quaternion(roll: float, pitch: float, yaw: float) -> Quaternion:
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return Quaternion(
-        x=sr * cp * cy - cr * sp * sy,
-        y=cr * sp * cy + sr * cp * sy,
-        z=cr * cp * sy - sr * sp * cy,
-        w=cr * cp * cy + sr * sp * sy,
-    )
+    x, y, z, w = quaternion_from_rpy(roll, pitch, yaw)
+    return Quaternion(x=x, y=y, z=z, w=w)
 
 
 def world_json(world: dict) -> dict:
