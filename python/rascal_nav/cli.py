@@ -235,6 +235,7 @@ def cmd_localize(args: argparse.Namespace) -> int:
     from rascal_nav.geodesy import enu_from_geodetic
     from rascal_nav.localization import localize_batch
     from rascal_nav.logs import read_sim_mcap
+    from rascal_nav.plots import plot_trajectories
 
     fuse = tuple(sorted(s.strip() for s in args.fuse.split(",") if s.strip()))
     if fuse not in FUSE_SETS:
@@ -284,7 +285,7 @@ def cmd_localize(args: argparse.Namespace) -> int:
         if len(dr):
             metrics["dead_reckoning_ate_m"] = ev.ate(dr, log.truth)
     (folder / "metrics.json").write_text(json.dumps(metrics, indent=1) + "\n")
-    ev.plot_trajectories(
+    plot_trajectories(
         folder / "trajectory.png",
         ukf=est,
         gps_enu=gps_enu if "gps" in fuse else None,

@@ -1,6 +1,6 @@
 """Scoring trajectories: ATE and RPE against ground truth (unaligned, in the ENU frame,
-as a GPS-referenced run should be scored), NIS statistics, the paper's baselines, TUM
-files and the figure of the paper's figures 2-4."""
+as a GPS-referenced run should be scored), NIS statistics, the paper's dead-reckoning
+baseline and TUM files (the figure is rascal_nav.plots.plot_trajectories)."""
 
 from __future__ import annotations
 
@@ -100,37 +100,3 @@ def write_tum(path: str | Path, estimate: np.ndarray) -> None:
         for t, x, y, heading, roll, pitch in estimate[:, :6]:
             qx, qy, qz, qw = quaternion_from_rpy(roll, pitch, heading)
             f.write(f"{t:.6f} {x:.6f} {y:.6f} 0.000000 {qx:.9f} {qy:.9f} {qz:.9f} {qw:.9f}\n")
-
-
-def plot_trajectories(
-    out: str | Path, *, ukf, gps_enu=None, dead_reckoning=None, truth=None, title: str = ""
-) -> Path:
-    """Like the paper's figures: raw GPS red, UKF blue, dead reckoning green, truth black."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(8, 8), dpi=110)
-    if gps_enu is not None and len(gps_enu):
-        ax.plot(gps_enu[:, 0], gps_enu[:, 1], ".", color="red", markersize=2, label="raw GPS")
-    if dead_reckoning is not None and len(dead_reckoning):
-        ax.plot(
-            dead_reckoning[:, 1],
-            dead_reckoning[:, 2],
-            color="green",
-            linewidth=1.0,
-            label="encoders + GPS heading",
-        )
-    if truth is not None:
-        ax.plot(truth[:, 1], truth[:, 2], color="black", linewidth=1.2, label="ground truth")
-    ax.plot(ukf[:, 1], ukf[:, 2], color="tab:blue", linewidth=1.4, label="UKF")
-    ax.set_aspect("equal")
-    ax.set_xlabel("x east [m]")
-    ax.set_ylabel("y north [m]")
-    ax.set_title(title)
-    ax.legend(loc="best", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
-    return Path(out)

@@ -165,3 +165,32 @@ def save_rgb(out, image: np.ndarray) -> Path:
     out = Path(out)
     Image.fromarray(np.ascontiguousarray(image), mode="RGB").save(out)
     return out
+
+
+def plot_trajectories(
+    out: str | Path, *, ukf, gps_enu=None, dead_reckoning=None, truth=None, title: str = ""
+) -> Path:
+    """Like the paper's figures: raw GPS red, UKF blue, dead reckoning green, truth black."""
+    fig, ax = plt.subplots(figsize=(8, 8), dpi=110)
+    if gps_enu is not None and len(gps_enu):
+        ax.plot(gps_enu[:, 0], gps_enu[:, 1], ".", color="red", markersize=2, label="raw GPS")
+    if dead_reckoning is not None and len(dead_reckoning):
+        ax.plot(
+            dead_reckoning[:, 1],
+            dead_reckoning[:, 2],
+            color="green",
+            linewidth=1.0,
+            label="encoders + GPS heading",
+        )
+    if truth is not None:
+        ax.plot(truth[:, 1], truth[:, 2], color="black", linewidth=1.2, label="ground truth")
+    ax.plot(ukf[:, 1], ukf[:, 2], color="tab:blue", linewidth=1.4, label="UKF")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x east [m]")
+    ax.set_ylabel("y north [m]")
+    ax.set_title(title)
+    ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return Path(out)

@@ -21,6 +21,22 @@ fn blind() -> ScenarioConfig {
     c
 }
 
+/// `small()` with only the LIDAR, noiseless, its servo parked at `tilt_deg`.
+fn fixed_lidar(tilt_deg: f64) -> ScenarioConfig {
+    let mut c = small();
+    c.camera.enabled = false;
+    c.lidar.range_noise_m = 0.0;
+    c.lidar.tilt_rate_dps = 0.0;
+    c.lidar.tilt_min_deg = tilt_deg;
+    c.lidar.tilt_max_deg = tilt_deg;
+    c
+}
+
+/// The first scan of a fresh run.
+fn first_scan(sim: &mut Simulator) -> rascal_core::LaserScan {
+    run(sim, 0.0).into_iter().find_map(|m| if let SimMessage::Scan(s) = m { Some(s) } else { None }).unwrap()
+}
+
 fn flat_world(size: f64, rocks: &[(f64, f64, f64, RockColour)]) -> World {
     let cells = (size / 0.1) as usize;
     let terrain = Heightmap::from_fn((-size / 2.0, -size / 2.0), 0.1, cells, cells, |_, _| 0.0);
@@ -196,15 +212,8 @@ fn driving_into_a_rock_is_a_collision_and_the_rover_stops() {
 
 #[test]
 fn lidar_ranges_match_flat_ground_and_a_rock() {
-    let mut config = small();
-    config.camera.enabled = false;
-    config.lidar.range_noise_m = 0.0;
-    config.lidar.tilt_rate_dps = 0.0;
-    config.lidar.tilt_min_deg = 20.0;
-    config.lidar.tilt_max_deg = 20.0;
-    let mut sim = Simulator::with_world(config.clone(), flat_world(60.0, &[]), 1).unwrap();
-    let scan =
-        run(&mut sim, 0.0).into_iter().find_map(|m| if let SimMessage::Scan(s) = m { Some(s) } else { None }).unwrap();
+    let mut sim = Simulator::with_world(fixed_lidar(20.0), flat_world(60.0, &[]), 1).unwrap();
+    let scan = first_scan(&mut sim);
     assert!((scan.tilt_rad - 20f64.to_radians()).abs() < 1e-12);
     // The centre ray leaves the optical centre at height H, pointing 20 degrees down.
     let (origin, _) = sim.lidar.pose(&sim.rover, scan.tilt_rad);
@@ -217,13 +226,10 @@ fn lidar_ranges_match_flat_ground_and_a_rock() {
     assert!((scan.ranges[side] as f64 - expected_side).abs() < 3e-3);
 
     // Level scan plane, a rock dead ahead at the LIDAR's height: range = distance - radius.
-    config.lidar.tilt_min_deg = 0.0;
-    config.lidar.tilt_max_deg = 0.0;
     let world = flat_world(60.0, &[(8.0, 0.0, 0.6, RockColour::Grey)]);
-    let mut sim = Simulator::with_world(config, world, 1).unwrap();
+    let mut sim = Simulator::with_world(fixed_lidar(0.0), world, 1).unwrap();
     let rock_centre = sim.world.rocks[0].centre;
-    let scan =
-        run(&mut sim, 0.0).into_iter().find_map(|m| if let SimMessage::Scan(s) = m { Some(s) } else { None }).unwrap();
+    let scan = first_scan(&mut sim);
     let (origin, _) = sim.lidar.pose(&sim.rover, 0.0);
     let dz = origin[2] - rock_centre[2];
     let expected = (rock_centre[0] - origin[0]) - (0.6f64.powi(2) - dz * dz).sqrt();
@@ -272,19 +278,12 @@ fn bad_parameters_name_their_key() {
 
 #[test]
 fn lidar_range_to_a_box_face_at_a_known_distance() {
-    let mut config = small();
-    config.camera.enabled = false;
-    config.lidar.range_noise_m = 0.0;
-    config.lidar.tilt_rate_dps = 0.0;
-    config.lidar.tilt_min_deg = 0.0;
-    config.lidar.tilt_max_deg = 0.0;
     // A 1 m tall box whose near face is at x = 8 m (cell edges fall on it).
     let terrain = Heightmap::from_fn((-30.0, -30.0), 0.1, 600, 600, |x, y| {
         if (8.0..9.0).contains(&x) && y.abs() < 2.0 { 1.0 } else { 0.0 }
     });
-    let mut sim = Simulator::with_world(config, World::assemble(terrain, vec![], vec![]), 1).unwrap();
-    let scan =
-        run(&mut sim, 0.0).into_iter().find_map(|m| if let SimMessage::Scan(s) = m { Some(s) } else { None }).unwrap();
+    let mut sim = Simulator::with_world(fixed_lidar(0.0), World::assemble(terrain, vec![], vec![]), 1).unwrap();
+    let scan = first_scan(&mut sim);
     let (origin, _) = sim.lidar.pose(&sim.rover, 0.0);
     let centre = scan.ranges.len() / 2;
     // Heights live at cell centres and interpolate linearly between them, so the face rises
