@@ -38,6 +38,16 @@ def _two(convert, what: str):
     return parse
 
 
+def _three(text: str) -> tuple[float, float, float]:
+    try:
+        a, b, c = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected YAW,PITCH,ROLL (three numbers), got {text!r}"
+        ) from None
+    return a, b, c
+
+
 _cell = _two(int, "ROW,COL (two integers)")
 _pair = _two(float, "X,Y (two numbers)")
 
@@ -228,6 +238,43 @@ def cmd_config(args: argparse.Namespace) -> int:
 
 
 FUSE_SETS = {("gps", "imu", "wheels"), ("imu", "wheels")}
+BAG_FUSE_SETS = {("imu-yaw", "wheels")}
+
+
+def localize_bag(args: argparse.Namespace, fuse: tuple) -> int:
+    """`--fuse wheels,imu-yaw` on a ROS bag: odometry twist + the IMU's absolute yaw."""
+    from rascal_nav import _core
+    from rascal_nav import evaluation as ev
+    from rascal_nav.logs import read_ros_bag
+    from rascal_nav.plots import plot_trajectories
+
+    if fuse not in BAG_FUSE_SETS:
+        raise CliError(f"--fuse {args.fuse}: on a bag, supported so far: wheels,imu-yaw")
+    mount = args.imu_mount or (0.0, 0.0, 0.0)
+    log = read_ros_bag(args.log, imu_mount_ypr=mount)
+    out = _core.localize_odometry(
+        log.twist, log.headings, args.heading_sigma, {"gyro_noise": args.odom_yaw_noise}
+    )
+    est = out["estimates"]
+    folder = Path(args.out)
+    folder.mkdir(parents=True, exist_ok=True)
+    ev.write_tum(folder / "trajectory.tum", est)
+    metrics = {
+        "log": str(args.log),
+        "fuse": list(fuse),
+        "frame": "odom (axes of the IMU yaw)",
+        "imu_mount_ypr": list(mount),
+        "estimates": int(len(est)),
+        "final_xy": [float(est[-1, 1]), float(est[-1, 2])] if len(est) else None,
+        "rejected": out["rejected"],
+        "skipped_messages": log.skipped,
+    }
+    (folder / "metrics.json").write_text(json.dumps(metrics, indent=1) + "\n")
+    plot_trajectories(
+        folder / "trajectory.png", ukf=est, title=f"{Path(args.log).name}: wheels + IMU yaw"
+    )
+    print(f"final (x, y) = ({est[-1, 1]:.2f}, {est[-1, 2]:.2f}) m -> {folder}")
+    return 0
 
 
 def cmd_localize(args: argparse.Namespace) -> int:
@@ -238,6 +285,8 @@ def cmd_localize(args: argparse.Namespace) -> int:
     from rascal_nav.plots import plot_trajectories
 
     fuse = tuple(sorted(s.strip() for s in args.fuse.split(",") if s.strip()))
+    if Path(args.log).suffix in (".bag", ".db3") or Path(args.log).is_dir():
+        return localize_bag(args, fuse)
     if fuse not in FUSE_SETS:
         raise CliError(f"--fuse {args.fuse}: supported so far: imu,wheels,gps and imu,wheels")
     log = read_sim_mcap(args.log)
@@ -364,10 +413,25 @@ def parser() -> argparse.ArgumentParser:
     sm.add_argument("--quiet", action="store_true", help="no progress on stderr")
     sm.set_defaults(run=cmd_sim)
 
-    lz = sub.add_parser("localize", help="run the UKFs over a log (rascal sim MCAP for now)")
-    lz.add_argument("log", help="log file (log.mcap from rascal sim)")
+    lz = sub.add_parser("localize", help="run the UKFs over a log (rascal sim MCAP or a ROS bag)")
+    lz.add_argument("log", help="log.mcap from rascal sim, or a ROS 1/2 bag")
     lz.add_argument(
-        "--fuse", default="imu,wheels,gps", help="sensors: imu,wheels,gps or imu,wheels"
+        "--fuse",
+        default="imu,wheels,gps",
+        help="sensors: imu,wheels,gps or imu,wheels (sim logs); wheels,imu-yaw (bags)",
+    )
+    lz.add_argument(
+        "--imu-mount",
+        type=_three,
+        default=None,
+        help="base_link -> imu_link rotation YAW,PITCH,ROLL [rad] (bags)",
+    )
+    lz.add_argument("--heading-sigma", type=float, default=0.01, help="IMU yaw noise [rad] (bags)")
+    lz.add_argument(
+        "--odom-yaw-noise",
+        type=float,
+        default=0.05,
+        help="odometry yaw-rate noise density [rad/sqrt(s)] (bags)",
     )
     lz.add_argument(
         "--out", required=True, help="output folder (trajectory.tum/.png, metrics.json)"

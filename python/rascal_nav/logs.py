@@ -106,3 +106,82 @@ def read_sim_mcap(path: str | Path) -> Log:
         track_m=float(scenario.get("rover.track_m", 0.55)),
         skipped=skipped,
     )
+
+
+@dataclass
+class OdometryLog:
+    """A robot log for `--fuse wheels,imu-yaw`: odometry twist and IMU headings."""
+
+    path: Path
+    twist: np.ndarray  # (N, 3): t, forward speed [m/s], yaw rate [rad/s]
+    headings: np.ndarray  # (M, 2): t, base_link heading from the IMU orientation [rad]
+    skipped: dict = field(default_factory=dict)
+
+
+def read_ros_bag(
+    path: str | Path,
+    *,
+    imu_topic: str | None = None,
+    odom_topic: str | None = None,
+    imu_mount_ypr=(0.0, 0.0, 0.0),
+) -> OdometryLog:
+    """sensor_msgs/Imu and nav_msgs/Odometry from a ROS 1 or 2 bag (read by rosbags, no ROS).
+
+    `imu_mount_ypr` is the base_link -> imu_link rotation (yaw, pitch, roll) [rad], as a
+    static transform gives it; the heading is that of base_link:
+    `R_base = R_imu * R_mount^T`. Topics default to the bag's only Imu and Odometry ones.
+    Times are header stamps.
+    """
+    from rosbags.highlevel import AnyReader
+    from scipy.spatial.transform import Rotation
+
+    path = Path(path)
+    if not path.exists():
+        raise BadFile(f"{path}: no such file")
+    mount_inv = Rotation.from_euler("ZYX", imu_mount_ypr).inv()
+    skipped: dict[str, int] = {}
+    try:
+        with AnyReader([path]) as reader:
+
+            def pick(msgtype, wanted):
+                found = [
+                    c
+                    for c in reader.connections
+                    if c.msgtype == msgtype and (wanted is None or c.topic == wanted)
+                ]
+                if not found:
+                    topics = ", ".join(f"{c.topic} ({c.msgtype})" for c in reader.connections)
+                    raise BadFile(f"{path}: no {msgtype} topic {wanted or ''} (has {topics})")
+                return found[:1]
+
+            imu_c, odom_c = (
+                pick("sensor_msgs/msg/Imu", imu_topic),
+                pick("nav_msgs/msg/Odometry", odom_topic),
+            )
+            quats, imu_t, twist = [], [], []
+            for connection, _t, raw in reader.messages(connections=imu_c + odom_c):
+                try:
+                    m = reader.deserialize(raw, connection.msgtype)
+                    stamp = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+                    if connection in imu_c:
+                        o = m.orientation
+                        quats.append((o.x, o.y, o.z, o.w))
+                        imu_t.append(stamp)
+                    else:
+                        twist.append((stamp, m.twist.twist.linear.x, m.twist.twist.angular.z))
+                except (AttributeError, ValueError, KeyError, AssertionError):
+                    skipped[connection.topic] = skipped.get(connection.topic, 0) + 1
+    except BadFile:
+        raise
+    except Exception as e:  # rosbags raises its own error types for damaged bags
+        raise BadFile(f"{path}: not a readable bag: {e}") from None
+    if not quats or not twist:
+        raise BadFile(f"{path}: needs both IMU orientation and odometry messages")
+    base = Rotation.from_quat(np.array(quats)) * mount_inv
+    headings = base.as_euler("ZYX")[:, 0]
+    return OdometryLog(
+        path=path,
+        twist=np.array(twist),
+        skipped=skipped,
+        headings=np.column_stack([np.array(imu_t), headings]),
+    )

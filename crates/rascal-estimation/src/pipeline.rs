@@ -175,3 +175,74 @@ pub fn localize(
     }
     report
 }
+
+/// Odometry twist: forward speed [m/s] and yaw rate [rad/s] at a time [s] (for example
+/// nav_msgs/Odometry from a wheel controller).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Twist {
+    pub t_s: f64,
+    pub v_mps: f64,
+    pub omega_radps: f64,
+}
+
+/// An absolute heading [rad] at a time [s] (an IMU's orientation, a magnetometer).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Heading {
+    pub t_s: f64,
+    pub heading: f64,
+}
+
+/// Wheels + absolute yaw (`--fuse wheels,imu-yaw`): odometry twist drives x and y (as
+/// wheel travel over the configured track) and, through its yaw rate, the heading's
+/// process update (with the gyro noise); the absolute heading is a measurement with
+/// standard deviation `heading_sigma_rad`. The frame starts at (0, 0) with the axes of the
+/// heading reference (its first reading sets the initial heading).
+pub fn localize_odometry(
+    twist: &[Twist],
+    headings: &[Heading],
+    heading_sigma_rad: f64,
+    pose_config: PoseUkfConfig,
+) -> RunReport {
+    let mut events: Vec<(f64, usize, usize)> = Vec::with_capacity(twist.len() + headings.len());
+    events.extend(twist.iter().enumerate().map(|(i, m)| (m.t_s, 0, i)));
+    events.extend(headings.iter().enumerate().map(|(i, m)| (m.t_s, 1, i)));
+    events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut report = RunReport::default();
+    let half_track = pose_config.track_m / 2.0;
+    let mut pose: Option<PoseUkf> = None;
+    let mut last_twist: Option<Twist> = None;
+    for &(_, kind, i) in &events {
+        if kind == 1 {
+            let h = headings[i];
+            match pose.as_mut() {
+                None => {
+                    pose = Some(PoseUkf::new(pose_config.clone(), 0.0, 0.0, h.heading));
+                    report.started_at_s = Some(h.t_s);
+                }
+                Some(p) => {
+                    if p.update_heading(h.heading, heading_sigma_rad).is_err() {
+                        report.rejected += 1;
+                    }
+                }
+            }
+            continue;
+        }
+        let m = twist[i];
+        if let (Some(prev), Some(p)) = (last_twist, pose.as_mut()) {
+            // The speed over the interval is the earlier sample's (zero-order hold).
+            let dt = m.t_s - prev.t_s;
+            let (left, right) =
+                ((prev.v_mps - prev.omega_radps * half_track) * dt, (prev.v_mps + prev.omega_radps * half_track) * dt);
+            if dt < 0.0
+                || p.predict_yaw_rate(prev.omega_radps, dt).is_err()
+                || p.predict_encoders(left, right, 0.0, 0.0).is_err()
+            {
+                report.rejected += 1;
+            }
+            let [x, y, heading] = p.state();
+            report.estimates.push(PoseEstimate { t_s: m.t_s, x, y, heading, roll: 0.0, pitch: 0.0 });
+        }
+        last_twist = Some(m);
+    }
+    report
+}

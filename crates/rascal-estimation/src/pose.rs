@@ -166,6 +166,27 @@ impl PoseUkf {
         )
     }
 
+    /// Absolute heading measurement [rad] (an IMU's own orientation, a magnetometer) with its
+    /// standard deviation [rad]; returns the NIS.
+    ///
+    /// # Errors
+    /// [`FilterError::NonFinite`] (counted, state unchanged), [`FilterError::SingularInnovation`].
+    pub fn update_heading(&mut self, heading: f64, sigma_rad: f64) -> Result<f64, FilterError> {
+        if !(heading.is_finite() && sigma_rad.is_finite()) || sigma_rad <= 0.0 {
+            return self.reject(FilterError::NonFinite { what: "heading", value: heading + sigma_rad });
+        }
+        let z = SVector::<f64, 1>::new(heading);
+        let r = SMatrix::<f64, 1, 1>::new(sigma_rad * sigma_rad);
+        let innovation = self.ukf.update(
+            &z,
+            |s| SVector::<f64, 1>::new(s[HEADING]),
+            &r,
+            |a, b| SVector::<f64, 1>::new(wrap_angle(a[0] - b[0])),
+            None,
+        )?;
+        Ok(innovation.nis)
+    }
+
     /// GPS measurement update: position (ENU) [m] with its standard deviation [m], and the
     /// course as an ENU heading [rad] when speed and yaw rate allow it.
     ///

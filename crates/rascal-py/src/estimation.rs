@@ -223,6 +223,10 @@ pub fn localize<'py>(
     let report = crate::detach::detached(py, || -> Result<_, Error> {
         Ok(rascal_estimation::pipeline::localize(&imu, &wheels, &gps, &frame, geometry, attitude, pose))
     })?;
+    report_dict(py, &report)
+}
+
+fn report_dict<'py>(py: Python<'py>, report: &rascal_estimation::pipeline::RunReport) -> PyResult<Bound<'py, PyDict>> {
     let out = PyDict::new(py);
     let flat: Vec<f64> = report.estimates.iter().flat_map(|e| [e.t_s, e.x, e.y, e.heading, e.roll, e.pitch]).collect();
     out.set_item("estimates", PyArray1::from_vec(py, flat).reshape([report.estimates.len(), 6])?)?;
@@ -239,4 +243,31 @@ pub fn localize<'py>(
     }
     out.set_item("started_at", report.started_at_s)?;
     Ok(out)
+}
+
+/// localize_odometry(twist (N, 3: t, v, omega), headings (M, 2: t, heading), heading_sigma, pose=None) -> dict
+///
+/// `--fuse wheels,imu-yaw`: odometry twist drives x, y; the absolute heading is measured.
+#[pyfunction]
+#[pyo3(signature = (twist, headings, heading_sigma, pose = None))]
+pub fn localize_odometry<'py>(
+    py: Python<'py>,
+    twist: numpy::PyReadonlyArray2<'py, f64>,
+    headings: numpy::PyReadonlyArray2<'py, f64>,
+    heading_sigma: f64,
+    pose: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    use rascal_estimation::pipeline::{Heading, Twist, localize_odometry};
+    let (twist, headings) = (twist.as_array(), headings.as_array());
+    if twist.ncols() < 3 || headings.ncols() < 2 {
+        return Err(pyo3::exceptions::PyValueError::new_err("twist needs (t, v, omega), headings (t, heading)"));
+    }
+    let twist: Vec<Twist> =
+        twist.rows().into_iter().map(|r| Twist { t_s: r[0], v_mps: r[1], omega_radps: r[2] }).collect();
+    let headings: Vec<Heading> = headings.rows().into_iter().map(|r| Heading { t_s: r[0], heading: r[1] }).collect();
+    let pose: rascal_estimation::PoseUkfConfig = configure(pose)?;
+    let report = crate::detach::detached(py, || -> Result<_, Error> {
+        Ok(localize_odometry(&twist, &headings, heading_sigma, pose))
+    })?;
+    report_dict(py, &report)
 }
