@@ -47,6 +47,9 @@ def test_plan_npy_writes_png_and_json(tmp_path):
     expected = rascal_nav.plan(cells, (20, 5), (20, 55), resolution=0.1)
     assert result["cost"] == pytest.approx(expected.cost)
     assert result["resolution"] == 0.1 and result["origin"] == [5.0, 5.0]
+    # Given geometry wins over the sidecar.
+    assert load_costmap(tmp_path / "map.npy", resolution=0.5).resolution == 0.5
+    assert load_costmap(tmp_path / "map.npy").origin == (5.0, 5.0)
     assert result["cells"][0] == [20, 5] and result["cells"][-1] == [20, 55]
     assert result["shortened"]["cost"] <= expected.cost
     with Image.open(out / "plan.png") as image:

@@ -66,13 +66,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from rascal_nav.costmap_io import load_costmap
     from rascal_nav.plots import plot_costmap_path
 
-    costmap = load_costmap(
-        args.map, resolution=args.resolution or 1.0, origin=args.origin or (0, 0)
-    )
-    if args.resolution or args.origin:
-        costmap = rascal_nav.Costmap(
-            costmap.cells, args.resolution or costmap.resolution, args.origin or costmap.origin
-        )
+    costmap = load_costmap(args.map, resolution=args.resolution, origin=args.origin)
     plan = rascal_nav.plan(
         costmap,
         args.start,

@@ -20,31 +20,32 @@ from rascal_nav.planning import Costmap
 SUFFIXES = (".map", ".npy", ".png")
 
 
-def load_costmap(path: str | Path, resolution: float = 1.0, origin=(0.0, 0.0)) -> Costmap:
+def load_costmap(path: str | Path, resolution: float | None = None, origin=None) -> Costmap:
     """Loads a costmap from ``.map``, ``.npy`` (2-D uint8) or ``.png`` (8-bit grayscale).
 
-    A ``.npy`` or ``.png`` with a sidecar ``.json`` holding ``resolution`` and ``origin``
-    (as written by :func:`save_costmap`) takes its geometry from there. Raises BadFile
-    naming the file and the problem.
+    Geometry: ``resolution`` [m/cell] and ``origin`` (x, y) [m] when given; else, for a
+    ``.npy`` or ``.png``, a sidecar ``.json`` (as written by :func:`save_costmap`); else
+    1 m per cell at (0, 0). Raises BadFile naming the file and the problem.
     """
     path = Path(path)
     if not path.exists():
         raise BadFile(f"{path}: no such file")
     suffix = path.suffix.lower()
     meta = path.with_suffix(".json")
+    stored_resolution, stored_origin = 1.0, (0.0, 0.0)
     if suffix in (".npy", ".png") and meta.exists():
         try:
             info = json.loads(meta.read_text())
-            resolution, origin = (
-                float(info["resolution"]),
-                tuple(float(v) for v in info["origin"][:2]),
-            )
+            stored_resolution = float(info["resolution"])
+            stored_origin = tuple(float(v) for v in info["origin"][:2])
         except (ValueError, KeyError, TypeError) as e:
             raise BadFile(f"{meta}: needs 'resolution' and 'origin' [x, y]: {e}") from None
+    resolution = stored_resolution if resolution is None else float(resolution)
+    origin = stored_origin if origin is None else tuple(origin)
     if suffix == ".map":
         from rascal_nav.movingai import read_map
 
-        return read_map(path).costmap
+        return Costmap(read_map(path).costmap.cells, resolution, origin)
     if suffix == ".npy":
         try:
             cells = np.load(path, allow_pickle=False)

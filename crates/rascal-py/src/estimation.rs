@@ -1,5 +1,5 @@
 use crate::errors::Error;
-use crate::sim::to_value;
+use crate::params::configure;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -18,11 +18,7 @@ impl PyPoseUkf {
     #[new]
     #[pyo3(signature = (config, x = 0.0, y = 0.0, heading = 0.0))]
     fn new(config: &Bound<'_, PyDict>, x: f64, y: f64, heading: f64) -> PyResult<Self> {
-        let mut c = PoseUkfConfig::default();
-        for (key, value) in config.iter() {
-            let key: String = key.extract()?;
-            c.set(&key, &to_value(&value)?).map_err(Error::from)?;
-        }
+        let c: PoseUkfConfig = configure(Some(config))?;
         Ok(Self { filter: PoseUkf::new(c, x, y, heading) })
     }
 
@@ -104,11 +100,7 @@ impl PyAttitudeUkf {
     /// Starts level from the first accelerometer reading `accel` (yaw 0).
     #[new]
     fn new(config: &Bound<'_, PyDict>, accel: [f64; 3]) -> PyResult<Self> {
-        let mut c = rascal_estimation::AttitudeConfig::default();
-        for (key, value) in config.iter() {
-            let key: String = key.extract()?;
-            c.set(&key, &to_value(&value)?).map_err(Error::from)?;
-        }
+        let c: rascal_estimation::AttitudeConfig = configure(Some(config))?;
         let q = rascal_estimation::AttitudeUkf::level_from(accel);
         Ok(Self { filter: rascal_estimation::AttitudeUkf::new(c, q) })
     }
@@ -145,17 +137,6 @@ impl PyAttitudeUkf {
     fn bias(&self) -> [f64; 3] {
         [self.filter.bias[0], self.filter.bias[1], self.filter.bias[2]]
     }
-}
-
-fn configure<P: Params + Default>(config: Option<&Bound<'_, PyDict>>) -> PyResult<P> {
-    let mut c = P::default();
-    if let Some(config) = config {
-        for (key, value) in config.iter() {
-            let key: String = key.extract()?;
-            c.set(&key, &to_value(&value)?).map_err(Error::from)?;
-        }
-    }
-    Ok(c)
 }
 
 /// localize(imu, wheels, gps, datum, wheel_radius, ticks_per_rev, attitude=None, pose=None) -> dict

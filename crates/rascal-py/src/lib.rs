@@ -7,6 +7,7 @@ mod detach;
 mod errors;
 mod estimation;
 mod geodesy;
+mod params;
 mod planning;
 mod sim;
 

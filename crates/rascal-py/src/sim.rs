@@ -1,45 +1,16 @@
 use crate::detach::detached;
 use crate::errors::Error;
+use crate::params::{configure, from_value};
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use rascal_core::params::{ParamValue, Params};
+use rascal_core::params::Params;
 use rascal_core::{CmdVel, FixStatus};
 use rascal_sim::rover::RoverEvent;
 use rascal_sim::{ScenarioConfig, SimMessage, Simulator};
 
-pub fn to_value(v: &Bound<'_, PyAny>) -> PyResult<ParamValue> {
-    // bool first: Python's bool is an int.
-    if let Ok(b) = v.cast::<pyo3::types::PyBool>() {
-        return Ok(ParamValue::Bool(b.is_true()));
-    }
-    if let Ok(i) = v.extract::<i64>() {
-        return Ok(ParamValue::Int(i));
-    }
-    if let Ok(f) = v.extract::<f64>() {
-        return Ok(ParamValue::Float(f));
-    }
-    if let Ok(s) = v.extract::<String>() {
-        return Ok(ParamValue::Text(s));
-    }
-    Ok(ParamValue::Text(v.repr()?.to_string()))
-}
-
-fn from_value<'py>(py: Python<'py>, v: &ParamValue) -> PyResult<Bound<'py, PyAny>> {
-    Ok(match v {
-        ParamValue::Float(f) => f.into_pyobject(py)?.into_any(),
-        ParamValue::Int(i) => i.into_pyobject(py)?.into_any(),
-        ParamValue::Bool(b) => b.into_pyobject(py)?.to_owned().into_any(),
-        ParamValue::Text(s) => s.into_pyobject(py)?.into_any(),
-    })
-}
-
 fn config_from(overrides: &Bound<'_, PyDict>) -> PyResult<ScenarioConfig> {
-    let mut config = ScenarioConfig::default();
-    for (key, value) in overrides.iter() {
-        let key: String = key.extract()?;
-        config.set(&key, &to_value(&value)?).map_err(Error::from)?;
-    }
+    let config: ScenarioConfig = configure(Some(overrides))?;
     config.validate().map_err(Error::from)?;
     Ok(config)
 }
