@@ -82,7 +82,8 @@ def main() -> int:
     ours_s = time.perf_counter() - t0
 
     events = pose_inputs(batch, world, args.filterpy_seconds)
-    ours_pose, peer = PoseUkf(), FilterpyPoseUkf(PoseUkf().x, PoseUkf().covariance)
+    ours_pose = PoseUkf()
+    peer = FilterpyPoseUkf.like_rascal(ours_pose.x, ours_pose.covariance)
     t0 = time.perf_counter()
     run_pose(ours_pose, events)
     ours_pose_s = time.perf_counter() - t0

@@ -14,8 +14,9 @@ ALPHA, BETA, KAPPA = 0.5, 2.0, 0.0
 
 def test_pose_ukf_equals_filterpy_to_1e_9_on_a_simulated_log():
     rng = np.random.default_rng(3)
-    ours = PoseUkf(x=1.0, y=-2.0, heading=3.0, alpha=ALPHA, beta=BETA, kappa=KAPPA)  # near the wrap
-    ref = FilterpyPoseUkf(ours.x, ours.covariance, alpha=ALPHA, beta=BETA, kappa=KAPPA)
+    same = {"alpha": ALPHA, "beta": BETA, "kappa": KAPPA}
+    ours = PoseUkf(x=1.0, y=-2.0, heading=3.0, **same)  # near the wrap
+    ref = FilterpyPoseUkf.like_rascal(ours.x, ours.covariance, **same)
     truth = np.array([1.0, -2.0, 3.0])
     for k in range(1500):
         rate = 0.3 * math.sin(k / 90)
@@ -81,42 +82,65 @@ def test_geodesy_agrees_with_pymap3d_to_a_millimetre_within_10_km():
     np.testing.assert_allclose(ours[:, 2], alt, atol=1e-3)
 
 
-def test_the_pipeline_beats_raw_gps_on_a_simulated_drive():
+def simulated_drive(seed: int, seconds: float = 300.0):
+    """A lawnmower drive over the rock yard (rocks removed so that it never collides)."""
     from rascal_nav import sim
-    from rascal_nav.geodesy import enu_from_geodetic
-    from rascal_nav.localization import localize_batch
 
     s = sim.Simulator(
         "rockyard",
-        seed=1,
+        seed=seed,
         overrides={"camera.enabled": False, "lidar.enabled": False, "world.rocks": 0},
     )
     parts = []
-    for k in range(3000):
+    for k in range(int(seconds * 10)):
         s.command(*sim.lawnmower(k / 10))
         parts.append(s.run((k + 1) / 10))
     batch = {
         key: np.concatenate([p[key] for p in parts]) for key in ("imu", "wheels", "gps", "truth")
     }
     batch["ticks_per_rev"] = parts[0]["ticks_per_rev"]
-    world = s.world()
-    out = localize_batch(batch, world, wheel_radius=0.15)
-    truth = batch["truth"]
-    est = out["estimates"]
-    at = np.searchsorted(truth[:, 0], est[:, 0])
-    ate = np.sqrt(((est[:, 1:3] - truth[at, 1:3]) ** 2).sum(axis=1).mean())
-    heading = np.degrees(
-        np.sqrt((((est[:, 3] - truth[at, 6] + np.pi) % (2 * np.pi) - np.pi) ** 2).mean())
-    )
-    fixes = batch["gps"]
-    enu = enu_from_geodetic(fixes[:, 2], fixes[:, 3], fixes[:, 4], *world["datum"])
-    at_fix = np.searchsorted(truth[:, 0], fixes[:, 0])
-    raw = np.sqrt(((enu[:, :2] - truth[at_fix, 1:3]) ** 2).sum(axis=1).mean())
+    return batch, s.world()
+
+
+def test_the_pipeline_is_accurate_and_consistent_on_ten_simulated_drives():
+    """The issue's check: ATE <= 0.5 m with GPS error about 1.5 m, better than raw GPS and
+    dead reckoning on the same log, heading <= 3 deg, and average NEES and NIS inside their
+    95% chi-square bands over the Monte Carlo runs (Bar-Shalom)."""
+    from rascal_nav import evaluation as ev
+    from rascal_nav.geodesy import enu_from_geodetic
+    from rascal_nav.localization import localize_batch
+
+    runs = 10
+    rows = []
+    for seed in range(1, runs + 1):
+        batch, world = simulated_drive(seed)
+        out = localize_batch(batch, world, wheel_radius=0.15)
+        est, truth, fixes = out["estimates"], batch["truth"], batch["gps"]
+        enu = enu_from_geodetic(fixes[:, 2], fixes[:, 3], fixes[:, 4], *world["datum"])
+        per_tick = 2 * np.pi * 0.15 / batch["ticks_per_rev"]
+        dr = ev.dead_reckoning(batch["wheels"], enu, fixes, per_tick)
+        rows.append(
+            (
+                ev.ate(est, truth)["rmse"],
+                ev.ate(np.column_stack([fixes[:, 0], enu[:, :2]]), truth)["rmse"],
+                ev.ate(dr, truth)["rmse"],
+                ev.heading_rmse_deg(est, truth),
+                ev.nees(est, out["covariance"], truth).mean(),
+                out["gps_nis"].mean(),
+            )
+        )
+        assert out["started_at"] < 5.0 and out["rejected"] == 0 and out["gps_resets"] == 0
+    ate, raw, dead, heading, nees, nis = np.array(rows).T
     print(
-        f"\nATE RMSE {ate:.2f} m (raw GPS {raw:.2f} m), heading RMSE {heading:.1f} deg, "
-        f"mean NIS {out['gps_nis'].mean():.2f}"
+        f"\nover {runs} drives of 300 s: ATE RMSE {ate.mean():.2f} m (max {ate.max():.2f}), raw "
+        f"GPS {raw.mean():.2f} m, dead reckoning {dead.mean():.2f} m, heading RMSE "
+        f"{heading.mean():.2f} deg (max {heading.max():.2f}), NEES {nees.mean():.2f} in "
+        f"{ev.average_band(runs, 3)}, NIS {nis.mean():.2f} in {ev.average_band(runs, 2)}"
     )
-    assert out["started_at"] < 5.0 and out["rejected"] == 0 and out["gps_gated"] == 0
-    assert ate < 0.8 * raw
-    assert heading < 5.0
-    assert 1.0 < out["gps_nis"].mean() < 3.0  # chi-square with 2 dof has mean 2
+    assert 1.3 < raw.mean() < 1.7  # the issue's "GPS error about 1.5 m"
+    assert ate.mean() <= 0.5 and (ate < raw).all() and (ate < dead).all()
+    assert heading.mean() <= 3.0
+    low, high = ev.average_band(runs, 3)
+    assert low < nees.mean() < high
+    low, high = ev.average_band(runs, 2)
+    assert low < nis.mean() < high

@@ -52,6 +52,40 @@ def heading_rmse_deg(estimate: np.ndarray, truth: np.ndarray) -> float:
     return float(np.degrees(np.sqrt((e**2).mean())))
 
 
+def nees(estimate: np.ndarray, covariance: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """Normalized estimation error squared of [x, y, heading] at each estimate, from the
+    (L, 6) covariance rows (xx, xy, xh, yy, yh, hh) the pipeline reports; truth rows are
+    (t, x, y, z, roll, pitch, yaw, ...)."""
+    ref = at_times(estimate[:, 0], truth[:, 0], truth[:, 1:3])
+    yaw = np.interp(estimate[:, 0], truth[:, 0], np.unwrap(truth[:, 6]))
+    e = np.column_stack(
+        [estimate[:, 1:3] - ref, (estimate[:, 3] - yaw + np.pi) % (2 * np.pi) - np.pi]
+    )
+    p = np.empty((len(e), 3, 3))
+    for k, (i, j) in enumerate(((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))):
+        p[:, i, j] = p[:, j, i] = covariance[:, k]
+    return np.einsum("ni,ni->n", e, np.linalg.solve(p, e[..., None])[..., 0])
+
+
+def average_band(runs: int, dof: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Two-sided band of a chi-square variable with `dof` degrees of freedom averaged over
+    `runs` independent Monte Carlo runs (Bar-Shalom's ANEES / ANIS test). The quantiles
+    are Wilson-Hilferty's, within 0.5% of the exact ones from 10 degrees of freedom.
+
+    >>> [round(b, 2) for b in average_band(10, 3)]  # scipy: 1.68, 4.70
+    [1.68, 4.7]
+    """
+    from statistics import NormalDist
+
+    k = runs * dof
+    z = NormalDist().inv_cdf(1 - (1 - confidence) / 2)
+
+    def quantile(zz: float) -> float:
+        return k * (1 - 2 / (9 * k) + zz * math.sqrt(2 / (9 * k))) ** 3 / runs
+
+    return quantile(-z), quantile(z)
+
+
 def nis_stats(nis: np.ndarray, bounds=NIS_95_2DOF) -> dict:
     if len(nis) == 0:
         return {"count": 0}

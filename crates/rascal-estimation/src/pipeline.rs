@@ -30,6 +30,17 @@ pub struct PoseEstimate {
     pub heading: f64,
     pub roll: f64,
     pub pitch: f64,
+    /// Pose covariance, upper triangle row by row: xx, xy, xh, yy, yh, hh.
+    pub cov: [f64; 6],
+}
+
+impl PoseEstimate {
+    fn of(pose: &PoseUkf, t_s: f64, roll: f64, pitch: f64) -> Self {
+        let [x, y, heading] = pose.state();
+        let p = &pose.ukf.p;
+        let cov = [p[(0, 0)], p[(0, 1)], p[(0, 2)], p[(1, 1)], p[(1, 2)], p[(2, 2)]];
+        Self { t_s, x, y, heading, roll, pitch, cov }
+    }
 }
 
 /// What the run saw.
@@ -126,8 +137,7 @@ pub fn localize(
                 }
                 last_ticks = Some((m.left_ticks, m.right_ticks));
                 if let Some(p) = &pose {
-                    let [x, y, heading] = p.state();
-                    report.estimates.push(PoseEstimate { t_s: m.t_s, x, y, heading, roll, pitch });
+                    report.estimates.push(PoseEstimate::of(p, m.t_s, roll, pitch));
                 }
             }
             Event::Gps(m) => {
@@ -239,8 +249,7 @@ pub fn localize_odometry(
             {
                 report.rejected += 1;
             }
-            let [x, y, heading] = p.state();
-            report.estimates.push(PoseEstimate { t_s: m.t_s, x, y, heading, roll: 0.0, pitch: 0.0 });
+            report.estimates.push(PoseEstimate::of(p, m.t_s, 0.0, 0.0));
         }
         last_twist = Some(m);
     }

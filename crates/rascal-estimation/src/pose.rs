@@ -5,8 +5,14 @@
 //! are used as measurement updates."
 //!
 //! Process noise is added after propagation (the standard additive UKF); for the
-//! heading update, which only shifts the state, that equals the paper's sigma points of
+//! heading update, which is linear, that equals the paper's sigma points of
 //! `const * R + GyroProcessNoise`.
+//!
+//! One state beyond the paper's: the gyro's yaw-rate bias, a random walk. The attitude
+//! filter cannot see it (gravity says nothing about yaw), and unestimated it turns every
+//! turn into a heading error that only GPS course, fused when driving straight, undoes;
+//! the GPS heading makes it observable here. With `initial_gyro_bias_sigma_radps` and
+//! `gyro_bias_walk` at 0 the filter is the paper's three-state one.
 
 use crate::FilterError;
 use crate::ukf::{Matrix, StateSpace, Ukf, Vector};
@@ -18,6 +24,10 @@ use rascal_core::rotation::{mul_vec, rpy_to_matrix, wrap_angle};
 pub const X: usize = 0;
 pub const Y: usize = 1;
 pub const HEADING: usize = 2;
+/// The gyro yaw-rate bias [rad/s] (subtracted from the IMU yaw rate).
+pub const GYRO_BIAS: usize = 3;
+/// State size.
+pub const N: usize = 4;
 
 params! {
     /// Pose UKF noises, sigma-point parameters and GPS checks.
@@ -30,8 +40,9 @@ params! {
         kappa: f64 = 0.0, "-", -3.0, 10.0;
         /// Gyro yaw-rate noise density: heading variance grows by this squared times dt.
         gyro_noise: f64 = 0.01, "rad/sqrt(s)", 0.0, 10.0;
-        /// Encoder distance noise: position variance grows by this squared per metre driven.
-        encoder_noise: f64 = 0.05, "m/sqrt(m)", 0.0, 10.0;
+        /// Encoder distance noise: position variance grows by this squared per metre driven
+        /// (it also covers slip and the wheel radii's error).
+        encoder_noise: f64 = 0.12, "m/sqrt(m)", 0.0, 10.0;
         /// Floor on the position process noise per encoder step.
         encoder_floor_m: f64 = 0.001, "m", 0.0, 1.0;
         /// Track width of the differential drive.
@@ -43,8 +54,10 @@ params! {
         /// ... and only below this yaw rate.
         gps_heading_max_yaw_rate_radps: f64 = 0.1, "rad/s", 0.0, 100.0;
         /// GPS position noise over the receiver's reported accuracy. Receiver errors are
-        /// correlated over tens of seconds; fusing every fix as independent overweights them.
-        gps_noise_scale: f64 = 1.0, "-", 0.01, 100.0;
+        /// correlated over tens of seconds; fusing every fix as independent overweights them
+        /// (1.7 puts both NEES and NIS inside their 95% bands on the simulator, whose bias
+        /// wanders over 60 s).
+        gps_noise_scale: f64 = 1.7, "-", 0.01, 100.0;
         /// Chi-square gate on the GPS position innovation (99% for 2 dof).
         gps_gate: f64 = 9.21, "-", 0.0, 1e9;
         /// Consecutive gated fixes after which the filter resets to GPS.
@@ -53,20 +66,24 @@ params! {
         initial_position_sigma_m: f64 = 1.0, "m", 0.0, 1e6;
         /// Initial heading standard deviation.
         initial_heading_sigma_rad: f64 = 0.5, "rad", 0.0, 10.0;
+        /// Initial gyro yaw-rate bias standard deviation (0: bias not estimated).
+        initial_gyro_bias_sigma_radps: f64 = 0.005, "rad/s", 0.0, 1.0;
+        /// Gyro bias random walk: its variance grows by this squared times dt.
+        gyro_bias_walk: f64 = 0.0001, "rad/s/sqrt(s)", 0.0, 1.0;
     }
 }
 
-/// `[x, y, heading]` with the heading wrapped to (-pi, pi].
+/// `[x, y, heading, gyro bias]` with the heading wrapped to (-pi, pi].
 #[derive(Debug, Clone, Copy)]
 pub struct PoseSpace;
 
-impl StateSpace<3> for PoseSpace {
-    fn add(x: &Vector<3>, dx: &Vector<3>) -> Vector<3> {
+impl StateSpace<N> for PoseSpace {
+    fn add(x: &Vector<N>, dx: &Vector<N>) -> Vector<N> {
         let mut s = x + dx;
         s[HEADING] = wrap_angle(s[HEADING]);
         s
     }
-    fn sub(a: &Vector<3>, b: &Vector<3>) -> Vector<3> {
+    fn sub(a: &Vector<N>, b: &Vector<N>) -> Vector<N> {
         let mut d = a - b;
         d[HEADING] = wrap_angle(d[HEADING]);
         d
@@ -97,21 +114,28 @@ pub struct PoseCounters {
 /// The pose filter.
 pub struct PoseUkf {
     pub config: PoseUkfConfig,
-    pub ukf: Ukf<PoseSpace, 3>,
+    pub ukf: Ukf<PoseSpace, N>,
     pub counters: PoseCounters,
     gated_in_a_row: u32,
 }
 
 impl PoseUkf {
     pub fn new(config: PoseUkfConfig, x: f64, y: f64, heading: f64) -> Self {
-        let (sp, sh) = (config.initial_position_sigma_m, config.initial_heading_sigma_rad);
-        let p = Matrix::<3>::from_diagonal(&Vector::<3>::new(sp * sp, sp * sp, sh * sh));
-        let ukf = Ukf::new(Vector::<3>::new(x, y, wrap_angle(heading)), p, config.alpha, config.beta, config.kappa);
+        let (sp, sh, sb) =
+            (config.initial_position_sigma_m, config.initial_heading_sigma_rad, config.initial_gyro_bias_sigma_radps);
+        let p = Matrix::<N>::from_diagonal(&Vector::<N>::new(sp * sp, sp * sp, sh * sh, sb * sb));
+        let state = Vector::<N>::new(x, y, wrap_angle(heading), 0.0);
+        let ukf = Ukf::new(state, p, config.alpha, config.beta, config.kappa);
         Self { config, ukf, counters: PoseCounters::default(), gated_in_a_row: 0 }
     }
 
     pub fn state(&self) -> [f64; 3] {
         [self.ukf.x[X], self.ukf.x[Y], self.ukf.x[HEADING]]
+    }
+
+    /// The estimated gyro yaw-rate bias [rad/s].
+    pub fn gyro_bias(&self) -> f64 {
+        self.ukf.x[GYRO_BIAS]
     }
 
     fn reject<T>(&mut self, e: FilterError) -> Result<T, FilterError> {
@@ -132,11 +156,17 @@ impl PoseUkf {
         if dt_s < 0.0 {
             return Err(FilterError::NegativeTimeStep { dt_s });
         }
-        // The process only shifts the heading, so the unscented transform is exact and equals
-        // the closed form: the mean moves, the heading variance grows. (At 100 Hz this is
-        // most of the filter's steps.)
-        self.ukf.x[HEADING] = wrap_angle(self.ukf.x[HEADING] + yaw_rate * dt_s);
+        // The process is linear (heading += (rate - bias) dt), so the unscented transform is
+        // exact and equals the closed form F P F' + Q. (At 100 Hz this is most of the
+        // filter's steps.)
+        let x = &mut self.ukf.x;
+        x[HEADING] = wrap_angle(x[HEADING] + (yaw_rate - x[GYRO_BIAS]) * dt_s);
+        let mut f = Matrix::<N>::identity();
+        f[(HEADING, GYRO_BIAS)] = -dt_s;
+        let p = f * self.ukf.p * f.transpose();
+        self.ukf.p = (p + p.transpose()) * 0.5;
         self.ukf.p[(HEADING, HEADING)] += self.config.gyro_noise.powi(2) * dt_s;
+        self.ukf.p[(GYRO_BIAS, GYRO_BIAS)] += self.config.gyro_bias_walk.powi(2) * dt_s;
         Ok(())
     }
 
@@ -156,11 +186,11 @@ impl PoseUkf {
         let chord = if turn.abs() > 1e-9 { 2.0 * distance / turn * (turn / 2.0).sin() } else { distance };
         let body = [chord * (turn / 2.0).cos(), chord * (turn / 2.0).sin(), 0.0];
         let var = (self.config.encoder_noise.powi(2) * distance.abs()).max(self.config.encoder_floor_m.powi(2));
-        let q = Matrix::<3>::from_diagonal(&Vector::<3>::new(var, var, 0.0));
+        let q = Matrix::<N>::from_diagonal(&Vector::<N>::new(var, var, 0.0, 0.0));
         self.ukf.predict(
             |s| {
                 let d = mul_vec(&rpy_to_matrix(roll, pitch, s[HEADING]), body);
-                Vector::<3>::new(s[X] + d[0], s[Y] + d[1], s[HEADING])
+                Vector::<N>::new(s[X] + d[0], s[Y] + d[1], s[HEADING], s[GYRO_BIAS])
             },
             &q,
         )
@@ -212,7 +242,7 @@ impl PoseUkf {
         // The position gate decides; the heading rides along when allowed.
         let z2 = SVector::<f64, 2>::new(east, north);
         let r2 = SMatrix::<f64, 2, 2>::from_diagonal(&SVector::<f64, 2>::new(pos_var, pos_var));
-        let h2 = |s: &Vector<3>| SVector::<f64, 2>::new(s[X], s[Y]);
+        let h2 = |s: &Vector<N>| SVector::<f64, 2>::new(s[X], s[Y]);
         let mut probe = self.ukf.clone();
         let outcome = probe.update(&z2, h2, &r2, |a, b| a - b, Some(c.gps_gate));
         match outcome {
@@ -220,13 +250,15 @@ impl PoseUkf {
                 self.counters.gps_gated += 1;
                 self.gated_in_a_row += 1;
                 if self.gated_in_a_row >= c.gps_reset_after {
-                    // Filter and GPS have disagreed for too long: trust the GPS position.
+                    // Filter and GPS have disagreed for too long: trust the GPS position (and
+                    // forget how the old one correlated with heading and bias).
                     self.ukf.x[X] = east;
                     self.ukf.x[Y] = north;
-                    self.ukf.p[(X, X)] = pos_var;
-                    self.ukf.p[(Y, Y)] = pos_var;
-                    self.ukf.p[(X, Y)] = 0.0;
-                    self.ukf.p[(Y, X)] = 0.0;
+                    for i in [X, Y] {
+                        self.ukf.p.row_mut(i).fill(0.0);
+                        self.ukf.p.column_mut(i).fill(0.0);
+                        self.ukf.p[(i, i)] = pos_var;
+                    }
                     self.gated_in_a_row = 0;
                     self.counters.gps_resets += 1;
                     return Ok(GpsOutcome::Reset);
@@ -244,7 +276,7 @@ impl PoseUkf {
             let r = SMatrix::<f64, 3, 3>::from_diagonal(&SVector::<f64, 3>::new(pos_var, pos_var, sh * sh));
             let innovation = self.ukf.update(
                 &z,
-                |s| *s,
+                |s| SVector::<f64, 3>::new(s[X], s[Y], s[HEADING]),
                 &r,
                 |a, b| {
                     let mut d = a - b;
@@ -274,6 +306,9 @@ mod tests {
             initial_heading_sigma_rad: 1e-6,
             initial_position_sigma_m: 1e-6,
             gyro_noise: 0.0,
+            // The paper's three states: a bias known to be zero.
+            initial_gyro_bias_sigma_radps: 0.0,
+            gyro_bias_walk: 0.0,
             ..Default::default()
         }
     }
@@ -334,5 +369,23 @@ mod tests {
             f.update_gps(0.0, 0.0, 1.0, Some(1.0), 1.0, 0.0).unwrap();
         }
         assert!((f.state()[2] - 1.0).abs() < 0.05, "heading {}", f.state()[2]);
+    }
+
+    #[test]
+    fn a_constant_gyro_bias_is_learned_from_gps_heading() {
+        // Driving straight east at 1 m/s with a gyro that reads 0.003 rad/s too much.
+        let mut f = PoseUkf::new(PoseUkfConfig::default(), 0.0, 0.0, 0.0);
+        for k in 1..=3000 {
+            f.predict_yaw_rate(0.003, 0.01).unwrap();
+            if k % 4 == 0 {
+                f.predict_encoders(0.04, 0.04, 0.0, 0.0).unwrap();
+            }
+            if k % 20 == 0 {
+                let x = k as f64 * 0.01;
+                f.update_gps(x, 0.0, 1.0, Some(0.0), 1.0, 0.0).unwrap();
+            }
+        }
+        assert!((f.gyro_bias() - 0.003).abs() < 0.0005, "bias {}", f.gyro_bias());
+        assert!(f.state()[2].abs() < 0.02, "heading {}", f.state()[2]);
     }
 }

@@ -61,18 +61,19 @@ impl PyPoseUkf {
         })
     }
 
-    /// [x, y, heading].
+    /// [x, y, heading, gyro yaw-rate bias].
     #[getter]
     fn x<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_vec(py, self.filter.state().to_vec())
+        PyArray1::from_vec(py, self.filter.ukf.x.iter().copied().collect())
     }
 
-    /// 3 x 3 covariance.
+    /// 4 x 4 covariance of `x`.
     #[getter]
     fn covariance<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let p = &self.filter.ukf.p;
-        let rows: Vec<f64> = (0..3).flat_map(|i| (0..3).map(move |j| p[(i, j)])).collect();
-        PyArray1::from_vec(py, rows).reshape([3, 3])
+        let n = rascal_estimation::pose::N;
+        let rows: Vec<f64> = (0..n).flat_map(|i| (0..n).map(move |j| p[(i, j)])).collect();
+        PyArray1::from_vec(py, rows).reshape([n, n])
     }
 
     #[getter]
@@ -143,7 +144,8 @@ impl PyAttitudeUkf {
 ///
 /// The whole pipeline over streams laid out as `rascal_nav.sim` batches: imu (N, 10),
 /// wheels (M, 3), gps (K, 10). Returns estimates (L, 6: t, x, y, heading, roll, pitch)
-/// at the encoder rate, the GPS NIS values and counters.
+/// at the encoder rate, their covariance (L, 6: xx, xy, xh, yy, yh, hh), the GPS NIS values
+/// and counters.
 #[pyfunction]
 #[pyo3(signature = (imu, wheels, gps, datum, wheel_radius, ticks_per_rev, attitude = None, pose = None))]
 #[allow(clippy::too_many_arguments)]
@@ -211,6 +213,8 @@ fn report_dict<'py>(py: Python<'py>, report: &rascal_estimation::pipeline::RunRe
     let out = PyDict::new(py);
     let flat: Vec<f64> = report.estimates.iter().flat_map(|e| [e.t_s, e.x, e.y, e.heading, e.roll, e.pitch]).collect();
     out.set_item("estimates", PyArray1::from_vec(py, flat).reshape([report.estimates.len(), 6])?)?;
+    let cov: Vec<f64> = report.estimates.iter().flat_map(|e| e.cov).collect();
+    out.set_item("covariance", PyArray1::from_vec(py, cov).reshape([report.estimates.len(), 6])?)?;
     out.set_item("gps_nis", PyArray1::from_vec(py, report.gps_nis.clone()))?;
     for (k, v) in [
         ("gps_fused", report.gps_fused),

@@ -152,12 +152,15 @@ params! {
     pub struct GpsConfig {
         /// Fix rate.
         rate_hz: f64 = 5.0, "Hz", 0.1, 100.0;
-        /// Slowly wandering bias, stationary standard deviation per horizontal axis.
-        bias_sigma_m: f64 = 0.9, "m", 0.0, 100.0;
+        /// Slowly wandering bias, stationary standard deviation per horizontal axis. With
+        /// the white noise, about 1.5 m horizontal (the paper's 1-1.5 m); a receiver with
+        /// SBAS is white-dominated like this. No filter can remove this part without a
+        /// second absolute reference: it bounds the achievable error (docs/benchmarks.md).
+        bias_sigma_m: f64 = 0.3, "m", 0.0, 100.0;
         /// Correlation time of the bias (first-order Gauss-Markov).
         bias_tau_s: f64 = 60.0, "s", 0.1, 100000.0;
         /// White noise per horizontal axis.
-        white_sigma_m: f64 = 0.4, "m", 0.0, 100.0;
+        white_sigma_m: f64 = 1.0, "m", 0.0, 100.0;
         /// Vertical error over horizontal error.
         vertical_scale: f64 = 1.5, "-", 0.0, 10.0;
         /// Velocity noise per axis (sets the course error at low speed).
