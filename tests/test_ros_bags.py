@@ -12,7 +12,7 @@ from rascal_nav.errors import BadFile
 from rascal_nav.logs import read_ros_bag
 
 
-def localize(bag, out, *extra):
+def localize(bag, out, *extra, fuse="wheels,imu-yaw"):
     r = subprocess.run(
         [
             sys.executable,
@@ -21,7 +21,7 @@ def localize(bag, out, *extra):
             "localize",
             str(bag),
             "--fuse",
-            "wheels,imu-yaw",
+            fuse,
             "--out",
             str(out),
             *extra,
@@ -49,6 +49,28 @@ def test_ends_where_robot_localization_ends(tmp_path, bag, mount, expected, tole
     assert math.hypot(x - expected[0], y - expected[1]) < tolerance, (x, y)
     assert metrics["rejected"] == 0 and metrics["skipped_messages"] == {}
     assert (tmp_path / "trajectory.png").stat().st_size > 10_000
+
+
+HUSKY_MOUNT = f"--imu-mount={-math.pi / 2},0,{math.pi / 2}"
+
+
+@pytest.mark.parametrize("fuse", ["wheels,imu,gps", "wheels,gps", "wheels,imu-yaw,gps"])
+def test_with_gps_the_husky_follows_the_gps_track_without_jumps(tmp_path, fuse):
+    """test1.bag's NavSatFix at 2.5 Hz: after the straight-drive calibration the filter
+    follows the GPS (residual about 1 m) with no fix gated, no reset and no jump."""
+    path = data_dir("ros_bags") / "test1.bag"
+    metrics = localize(path, tmp_path, HUSKY_MOUNT, fuse=fuse)
+    gps, nis = metrics["gps"], metrics["nis"]["gps"]
+    print(f"\n{fuse}: residual {metrics['gps_residual_rms_m']:.2f} m, NIS {nis}")
+    assert metrics["frame"] == "enu" and metrics["started_at_s"] is not None
+    assert gps["gps_gated"] == 0 and gps["gps_resets"] == 0 and gps["gps_fused"] > 800
+    assert metrics["largest_step_m"] < 0.5  # 10 Hz odometry at up to 1 m/s plus corrections
+    assert metrics["gps_residual_rms_m"] < (1.4 if "imu-yaw" in fuse else 1.1)
+    # With the IMU's yaw the mean NIS is inside its 95% band (over the effective number of
+    # independent fixes); on yaw rates alone the filter is conservative, never overconfident.
+    if "imu-yaw" in fuse:
+        assert nis["in_band"]
+    assert nis["mean"] <= nis["band_95"][1] and nis["inside_95"] > 0.85
 
 
 def test_bag_errors_are_clear(tmp_path):

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -232,40 +233,84 @@ def cmd_config(args: argparse.Namespace) -> int:
 
 
 FUSE_SETS = {("gps", "imu", "wheels"), ("imu", "wheels")}
-BAG_FUSE_SETS = {("imu-yaw", "wheels")}
+BAG_FUSE_SETS = {
+    ("imu-yaw", "wheels"),
+    ("imu", "wheels"),
+    ("gps", "imu-yaw", "wheels"),
+    ("gps", "imu", "wheels"),
+    ("gps", "wheels"),
+}
 
 
 def localize_bag(args: argparse.Namespace, fuse: tuple) -> int:
-    """`--fuse wheels,imu-yaw` on a ROS bag: odometry twist + the IMU's absolute yaw."""
+    """A ROS bag: odometry twist (wheels), the IMU's yaw rate (imu) or absolute yaw
+    (imu-yaw), NavSatFix (gps)."""
     from rascal_nav import _core
     from rascal_nav import evaluation as ev
+    from rascal_nav.geodesy import enu_from_geodetic
     from rascal_nav.logs import read_ros_bag
     from rascal_nav.plots import plot_trajectories
 
     if fuse not in BAG_FUSE_SETS:
-        raise CliError(f"--fuse {args.fuse}: on a bag, supported so far: wheels,imu-yaw")
+        choices = "; ".join(",".join(f) for f in sorted(BAG_FUSE_SETS))
+        raise CliError(f"--fuse {args.fuse}: on a bag, one of {choices}")
     mount = args.imu_mount or (0.0, 0.0, 0.0)
     log = read_ros_bag(args.log, imu_mount_ypr=mount)
+    none = np.zeros((0, 4))
+    fixes, gps_enu, datum = log.good_fixes(), None, None
+    if "gps" in fuse:
+        if len(fixes) == 0:
+            raise CliError(f"{args.log}: --fuse gps, but the bag has no NavSatFix with a fix")
+        datum = tuple(float(v) for v in fixes[0, 1:4])
+        gps_enu = enu_from_geodetic(fixes[:, 1], fixes[:, 2], fixes[:, 3], *datum)
     out = _core.localize_odometry(
-        log.twist, log.headings, args.heading_sigma, {"gyro_noise": args.odom_yaw_noise}
+        log.twist,
+        log.yaw_rates if "imu" in fuse else none[:, :2],
+        log.headings if "imu-yaw" in fuse else none[:, :2],
+        np.column_stack([fixes[:, 0], gps_enu[:, :2], fixes[:, 5]]) if "gps" in fuse else none,
+        # With GPS as the absolute reference, the IMU's magnetic yaw (whose error wanders
+        # with nearby steel) is fused at 1 Hz and 0.1 rad, not at 100 Hz and 0.01 rad.
+        args.heading_sigma or (0.1 if "gps" in fuse else 0.01),
+        {"gyro_noise": args.odom_yaw_noise, "gps_noise_scale": args.gps_noise_scale or 1.0},
+        heading_interval=args.heading_interval or (1.0 if "gps" in fuse else 0.0),
     )
     est = out["estimates"]
+    if len(est) == 0:
+        raise CliError(f"{args.log}: the filter never started (no straight stretch with GPS)")
     folder = Path(args.out)
     folder.mkdir(parents=True, exist_ok=True)
     ev.write_tum(folder / "trajectory.tum", est)
+    steps = np.linalg.norm(np.diff(est[:, 1:3], axis=0), axis=1)
     metrics = {
         "log": str(args.log),
         "fuse": list(fuse),
-        "frame": "odom (axes of the IMU yaw)",
+        "frame": "enu" if "gps" in fuse else "odom (axes of the IMU yaw)",
+        "datum": datum,
         "imu_mount_ypr": list(mount),
         "estimates": int(len(est)),
-        "final_xy": [float(est[-1, 1]), float(est[-1, 2])] if len(est) else None,
+        "started_at_s": out["started_at"],
+        "final_xy": [float(est[-1, 1]), float(est[-1, 2])],
+        "largest_step_m": float(steps.max()) if len(steps) else 0.0,
         "rejected": out["rejected"],
+        "late": out["late"],
         "skipped_messages": log.skipped,
     }
+    if "gps" in fuse:
+        after = fixes[:, 0] >= out["started_at"]
+        at_fix = ev.at_times(fixes[after, 0], est[:, 0], est[:, 1:3])
+        metrics["gps"] = {k: out[k] for k in ("gps_fused", "gps_gated", "gps_resets")}
+        metrics["nis"] = {"gps": ev.nis_stats(out["gps_nis"])}
+        metrics["gps_residual_rms_m"] = float(
+            np.sqrt(((gps_enu[after, :2] - at_fix) ** 2).sum(1).mean())
+        )
+        if out["heading_offset"] is not None:
+            metrics["imu_yaw_offset_deg"] = math.degrees(out["heading_offset"])
     (folder / "metrics.json").write_text(json.dumps(metrics, indent=1) + "\n")
     plot_trajectories(
-        folder / "trajectory.png", ukf=est, title=f"{Path(args.log).name}: wheels + IMU yaw"
+        folder / "trajectory.png",
+        ukf=est,
+        gps_enu=gps_enu,
+        title=f"{Path(args.log).name}: fused {','.join(fuse)}",
     )
     print(f"final (x, y) = ({est[-1, 1]:.2f}, {est[-1, 2]:.2f}) m -> {folder}")
     return 0
@@ -288,7 +333,11 @@ def cmd_localize(args: argparse.Namespace) -> int:
     if "gps" not in fuse:
         batch["gps"] = batch["gps"][:0]
     out = localize_batch(
-        batch, {"datum": log.datum}, log.wheel_radius_m, pose={"track_m": log.track_m}
+        batch,
+        {"datum": log.datum},
+        log.wheel_radius_m,
+        pose={"track_m": log.track_m}
+        | ({"gps_noise_scale": args.gps_noise_scale} if args.gps_noise_scale else {}),
     )
     est = out["estimates"]
     if len(est) == 0:
@@ -412,7 +461,8 @@ def parser() -> argparse.ArgumentParser:
     lz.add_argument(
         "--fuse",
         default="imu,wheels,gps",
-        help="sensors: imu,wheels,gps or imu,wheels (sim logs); wheels,imu-yaw (bags)",
+        help="sensors: imu,wheels,gps or imu,wheels (sim logs); on bags also imu-yaw "
+        "(the IMU's orientation) and wheels alone with gps",
     )
     lz.add_argument(
         "--imu-mount",
@@ -420,12 +470,30 @@ def parser() -> argparse.ArgumentParser:
         default=None,
         help="base_link -> imu_link rotation YAW,PITCH,ROLL [rad] (bags)",
     )
-    lz.add_argument("--heading-sigma", type=float, default=0.01, help="IMU yaw noise [rad] (bags)")
+    lz.add_argument(
+        "--heading-sigma",
+        type=float,
+        default=None,
+        help="IMU yaw noise [rad] (bags; default 0.01, or 0.1 with gps)",
+    )
+    lz.add_argument(
+        "--heading-interval",
+        type=float,
+        default=None,
+        help="fuse the IMU yaw at most this often [s] (bags; default every sample, 1 with gps)",
+    )
     lz.add_argument(
         "--odom-yaw-noise",
         type=float,
         default=0.05,
         help="odometry yaw-rate noise density [rad/sqrt(s)] (bags)",
+    )
+    lz.add_argument(
+        "--gps-noise-scale",
+        type=float,
+        default=None,
+        help="GPS sigma over the receiver's reported accuracy (default: the pose UKF's "
+        "1.7 on simulator logs, 1 on bags, whose NavSatFix covariance is used as it is)",
     )
     lz.add_argument(
         "--out", required=True, help="output folder (trajectory.tum/.png, metrics.json)"

@@ -86,11 +86,30 @@ def average_band(runs: int, dof: int, confidence: float = 0.95) -> tuple[float, 
     return quantile(-z), quantile(z)
 
 
-def nis_stats(nis: np.ndarray, bounds=NIS_95_2DOF) -> dict:
+def nis_stats(nis: np.ndarray, dof: int = 2, bounds=NIS_95_2DOF) -> dict:
+    """Mean NIS, the share of samples inside the per-sample 95% interval, and the 95% band
+    of the mean. Successive NIS values of a real receiver are correlated (its errors wander
+    slowly), so the band uses the effective number of independent samples, N over the
+    integrated autocorrelation time (summed until the autocorrelation first turns
+    negative)."""
+    nis = np.asarray(nis, float)
     if len(nis) == 0:
         return {"count": 0}
     inside = (nis >= bounds[0]) & (nis <= bounds[1])
-    return {"count": int(len(nis)), "mean": float(nis.mean()), "inside_95": float(inside.mean())}
+    d = nis - nis.mean()
+    acf = np.correlate(d, d, "full")[len(d) - 1 :] / max(float(d @ d), 1e-300)
+    negative = np.nonzero(acf < 0)[0]
+    tau = 1 + 2 * acf[1 : negative[0] if len(negative) else len(acf)].sum()
+    effective = max(1, int(len(nis) / tau))
+    low, high = average_band(effective, dof)
+    return {
+        "count": int(len(nis)),
+        "mean": float(nis.mean()),
+        "inside_95": float(inside.mean()),
+        "effective_samples": effective,
+        "band_95": [low, high],
+        "in_band": bool(low <= nis.mean() <= high),
+    }
 
 
 def dead_reckoning(

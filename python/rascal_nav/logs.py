@@ -110,12 +110,19 @@ def read_sim_mcap(path: str | Path) -> Log:
 
 @dataclass
 class OdometryLog:
-    """A robot log for `--fuse wheels,imu-yaw`: odometry twist and IMU headings."""
+    """A robot log: odometry twist, IMU headings and yaw rates, GPS fixes."""
 
     path: Path
     twist: np.ndarray  # (N, 3): t, forward speed [m/s], yaw rate [rad/s]
     headings: np.ndarray  # (M, 2): t, base_link heading from the IMU orientation [rad]
+    yaw_rates: np.ndarray  # (M, 2): t, base_link yaw rate from the IMU gyro [rad/s]
+    gps: np.ndarray  # (K, 6): t, lat, lon, alt [deg, deg, m], NavSatFix status, sigma [m]
     skipped: dict = field(default_factory=dict)
+
+    def good_fixes(self) -> np.ndarray:
+        """Fixes with a position (status >= STATUS_FIX) and finite values."""
+        ok = (self.gps[:, 4] >= 0) & np.isfinite(self.gps[:, 1:4]).all(axis=1)
+        return self.gps[ok]
 
 
 def read_ros_bag(
@@ -123,13 +130,18 @@ def read_ros_bag(
     *,
     imu_topic: str | None = None,
     odom_topic: str | None = None,
+    gps_topic: str | None = None,
     imu_mount_ypr=(0.0, 0.0, 0.0),
+    gps_sigma_m: float = 1.5,
 ) -> OdometryLog:
-    """sensor_msgs/Imu and nav_msgs/Odometry from a ROS 1 or 2 bag (read by rosbags, no ROS).
+    """sensor_msgs/Imu, nav_msgs/Odometry and (when there is one) sensor_msgs/NavSatFix
+    from a ROS 1 or 2 bag (read by rosbags, no ROS).
 
     `imu_mount_ypr` is the base_link -> imu_link rotation (yaw, pitch, roll) [rad], as a
     static transform gives it; the heading is that of base_link:
-    `R_base = R_imu * R_mount^T`. Topics default to the bag's only Imu and Odometry ones.
+    `R_base = R_imu * R_mount^T`, and the yaw rate is the z of `R_mount * gyro`. Topics
+    default to the bag's only Imu, Odometry and NavSatFix ones. A fix's sigma is the root
+    of its larger horizontal covariance, or `gps_sigma_m` when the covariance is unknown.
     Times are header stamps.
     """
     from rosbags.highlevel import AnyReader
@@ -158,15 +170,24 @@ def read_ros_bag(
                 pick("sensor_msgs/msg/Imu", imu_topic),
                 pick("nav_msgs/msg/Odometry", odom_topic),
             )
-            quats, imu_t, twist = [], [], []
-            for connection, _t, raw in reader.messages(connections=imu_c + odom_c):
+            has_fix = any(c.msgtype == "sensor_msgs/msg/NavSatFix" for c in reader.connections)
+            fix_c = pick("sensor_msgs/msg/NavSatFix", gps_topic) if has_fix or gps_topic else []
+            quats, gyros, imu_t, twist, fixes = [], [], [], [], []
+            for connection, _t, raw in reader.messages(connections=imu_c + odom_c + fix_c):
                 try:
                     m = reader.deserialize(raw, connection.msgtype)
                     stamp = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
                     if connection in imu_c:
-                        o = m.orientation
+                        o, w = m.orientation, m.angular_velocity
                         quats.append((o.x, o.y, o.z, o.w))
+                        gyros.append((w.x, w.y, w.z))
                         imu_t.append(stamp)
+                    elif connection in fix_c:
+                        c = m.position_covariance
+                        known = m.position_covariance_type > 0 and max(c[0], c[4]) > 0
+                        sigma = math.sqrt(max(c[0], c[4])) if known else gps_sigma_m
+                        row = (stamp, m.latitude, m.longitude, m.altitude, m.status.status, sigma)
+                        fixes.append(row)
                     else:
                         twist.append((stamp, m.twist.twist.linear.x, m.twist.twist.angular.z))
                 except (AttributeError, ValueError, KeyError, AssertionError):
@@ -179,9 +200,12 @@ def read_ros_bag(
         raise BadFile(f"{path}: needs both IMU orientation and odometry messages")
     base = Rotation.from_quat(np.array(quats)) * mount_inv
     headings = base.as_euler("ZYX")[:, 0]
+    rates = mount_inv.inv().apply(np.array(gyros))[:, 2]
     return OdometryLog(
         path=path,
         twist=np.array(twist),
         skipped=skipped,
         headings=np.column_stack([np.array(imu_t), headings]),
+        yaw_rates=np.column_stack([np.array(imu_t), rates]),
+        gps=np.array(fixes, float).reshape(-1, 6),
     )

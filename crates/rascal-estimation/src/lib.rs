@@ -3,6 +3,8 @@
 
 pub mod attitude;
 pub mod error;
+pub mod merge;
+pub mod odometry;
 pub mod pipeline;
 pub mod pose;
 pub mod ukf;

@@ -7,6 +7,7 @@
 //! from the GPS."
 
 use crate::attitude::{AttitudeConfig, AttitudeUkf};
+use crate::merge::merge;
 use crate::pose::{GpsOutcome, PoseUkf, PoseUkfConfig};
 use rascal_core::rotation::wrap_angle;
 use rascal_core::{EnuFrame, FixStatus, GpsFix, Imu, WheelEncoders};
@@ -17,6 +18,9 @@ pub struct Wheels {
     pub radius_m: f64,
     pub ticks_per_rev: u32,
 }
+
+/// Default reorder window [s] (see `merge`).
+pub const REORDER_WINDOW_S: f64 = 0.5;
 
 /// Calibration fixes: courses averaged before the filter starts.
 pub const CALIBRATION_FIXES: usize = 5;
@@ -35,7 +39,7 @@ pub struct PoseEstimate {
 }
 
 impl PoseEstimate {
-    fn of(pose: &PoseUkf, t_s: f64, roll: f64, pitch: f64) -> Self {
+    pub(crate) fn of(pose: &PoseUkf, t_s: f64, roll: f64, pitch: f64) -> Self {
         let [x, y, heading] = pose.state();
         let p = &pose.ukf.p;
         let cov = [p[(0, 0)], p[(0, 1)], p[(0, 2)], p[(1, 1)], p[(1, 2)], p[(2, 2)]];
@@ -54,9 +58,14 @@ pub struct RunReport {
     pub gps_gated: u64,
     pub gps_resets: u64,
     pub gps_no_fix: u64,
+    /// Non-finite stamps and values the filters refused.
     pub rejected: u64,
+    /// Arrived after the reorder window (see `merge`), not applied.
+    pub late: u64,
     /// Time the calibration ended and the filter started [s].
     pub started_at_s: Option<f64>,
+    /// What the calibration found the absolute heading reference reads less than ENU [rad].
+    pub heading_offset_rad: Option<f64>,
 }
 
 enum Event<'a> {
@@ -65,15 +74,9 @@ enum Event<'a> {
     Gps(&'a GpsFix),
 }
 
-fn time_of(e: &Event<'_>) -> f64 {
-    match e {
-        Event::Imu(m) => m.t_s,
-        Event::Wheels(m) => m.t_s,
-        Event::Gps(m) => m.t_s,
-    }
-}
-
-/// Runs the pipeline over time-sorted streams; GPS positions become ENU in `frame`.
+/// Runs the pipeline over streams in arrival order (`merge` puts them in stamp order within
+/// `reorder_window_s`); GPS positions become ENU in `frame`.
+#[allow(clippy::too_many_arguments)]
 pub fn localize(
     imu: &[Imu],
     wheels: &[WheelEncoders],
@@ -82,15 +85,21 @@ pub fn localize(
     geometry: Wheels,
     attitude_config: AttitudeConfig,
     pose_config: PoseUkfConfig,
+    reorder_window_s: f64,
 ) -> RunReport {
-    let mut events: Vec<Event<'_>> = Vec::with_capacity(imu.len() + wheels.len() + gps.len());
-    events.extend(imu.iter().map(Event::Imu));
-    events.extend(wheels.iter().map(Event::Wheels));
-    events.extend(gps.iter().map(Event::Gps));
-    // A stable sort keeps each stream's own order for equal times.
-    events.sort_by(|a, b| time_of(a).total_cmp(&time_of(b)));
-
-    let mut report = RunReport::default();
+    let stamps: [Vec<f64>; 3] = [
+        imu.iter().map(|m| m.t_s).collect(),
+        wheels.iter().map(|m| m.t_s).collect(),
+        gps.iter().map(|m| m.t_s).collect(),
+    ];
+    let merged = merge(&[&stamps[0], &stamps[1], &stamps[2]], reorder_window_s);
+    let events = merged.order.iter().map(|slot| match slot.stream {
+        0 => Event::Imu(&imu[slot.index]),
+        1 => Event::Wheels(&wheels[slot.index]),
+        _ => Event::Gps(&gps[slot.index]),
+    });
+    let mut report =
+        RunReport { late: merged.late.len() as u64, rejected: merged.bad_stamp.len() as u64, ..RunReport::default() };
     let mut attitude: Option<AttitudeUkf> = None;
     let mut pose: Option<PoseUkf> = None;
     let mut last_imu_t: Option<f64> = None;
@@ -101,9 +110,9 @@ pub fn localize(
     if gps.is_empty() {
         // No GPS fused: dead reckoning in an odom frame that starts at (0, 0), heading 0.
         pose = Some(PoseUkf::new(pose_config.clone(), 0.0, 0.0, 0.0));
-        report.started_at_s = events.first().map(time_of);
+        report.started_at_s = merged.order.first().map(|s| stamps[s.stream][s.index]);
     }
-    for event in &events {
+    for event in events {
         match event {
             Event::Imu(m) => {
                 let a = attitude
@@ -182,76 +191,6 @@ pub fn localize(
         report.gps_heading_fused = c.gps_heading_fused;
         report.gps_gated = c.gps_gated;
         report.gps_resets = c.gps_resets;
-    }
-    report
-}
-
-/// Odometry twist: forward speed [m/s] and yaw rate [rad/s] at a time [s] (for example
-/// nav_msgs/Odometry from a wheel controller).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Twist {
-    pub t_s: f64,
-    pub v_mps: f64,
-    pub omega_radps: f64,
-}
-
-/// An absolute heading [rad] at a time [s] (an IMU's orientation, a magnetometer).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Heading {
-    pub t_s: f64,
-    pub heading: f64,
-}
-
-/// Wheels + absolute yaw (`--fuse wheels,imu-yaw`): odometry twist drives x and y (as
-/// wheel travel over the configured track) and, through its yaw rate, the heading's
-/// process update (with the gyro noise); the absolute heading is a measurement with
-/// standard deviation `heading_sigma_rad`. The frame starts at (0, 0) with the axes of the
-/// heading reference (its first reading sets the initial heading).
-pub fn localize_odometry(
-    twist: &[Twist],
-    headings: &[Heading],
-    heading_sigma_rad: f64,
-    pose_config: PoseUkfConfig,
-) -> RunReport {
-    let mut events: Vec<(f64, usize, usize)> = Vec::with_capacity(twist.len() + headings.len());
-    events.extend(twist.iter().enumerate().map(|(i, m)| (m.t_s, 0, i)));
-    events.extend(headings.iter().enumerate().map(|(i, m)| (m.t_s, 1, i)));
-    events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    let mut report = RunReport::default();
-    let half_track = pose_config.track_m / 2.0;
-    let mut pose: Option<PoseUkf> = None;
-    let mut last_twist: Option<Twist> = None;
-    for &(_, kind, i) in &events {
-        if kind == 1 {
-            let h = headings[i];
-            match pose.as_mut() {
-                None => {
-                    pose = Some(PoseUkf::new(pose_config.clone(), 0.0, 0.0, h.heading));
-                    report.started_at_s = Some(h.t_s);
-                }
-                Some(p) => {
-                    if p.update_heading(h.heading, heading_sigma_rad).is_err() {
-                        report.rejected += 1;
-                    }
-                }
-            }
-            continue;
-        }
-        let m = twist[i];
-        if let (Some(prev), Some(p)) = (last_twist, pose.as_mut()) {
-            // The speed over the interval is the earlier sample's (zero-order hold).
-            let dt = m.t_s - prev.t_s;
-            let (left, right) =
-                ((prev.v_mps - prev.omega_radps * half_track) * dt, (prev.v_mps + prev.omega_radps * half_track) * dt);
-            if dt < 0.0
-                || p.predict_yaw_rate(prev.omega_radps, dt).is_err()
-                || p.predict_encoders(left, right, 0.0, 0.0).is_err()
-            {
-                report.rejected += 1;
-            }
-            report.estimates.push(PoseEstimate::of(p, m.t_s, 0.0, 0.0));
-        }
-        last_twist = Some(m);
     }
     report
 }

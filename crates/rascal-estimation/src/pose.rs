@@ -58,8 +58,10 @@ params! {
         /// (1.7 puts both NEES and NIS inside their 95% bands on the simulator, whose bias
         /// wanders over 60 s).
         gps_noise_scale: f64 = 1.7, "-", 0.01, 100.0;
-        /// Chi-square gate on the GPS position innovation (99% for 2 dof).
-        gps_gate: f64 = 9.21, "-", 0.0, 1e9;
+        /// Chi-square gate on the GPS position innovation: a Mahalanobis distance of 5, the
+        /// rejection threshold robot_localization users typically set. Tighter gates reject
+        /// a real receiver's slow multipath shifts for seconds and then reset with a jump.
+        gps_gate: f64 = 25.0, "-", 0.0, 1e9;
         /// Consecutive gated fixes after which the filter resets to GPS.
         gps_reset_after: u32 = 25, "fixes", 1, 100000;
         /// Initial position standard deviation.

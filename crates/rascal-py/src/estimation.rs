@@ -140,14 +140,15 @@ impl PyAttitudeUkf {
     }
 }
 
-/// localize(imu, wheels, gps, datum, wheel_radius, ticks_per_rev, attitude=None, pose=None) -> dict
+/// localize(imu, wheels, gps, datum, wheel_radius, ticks_per_rev, attitude=None, pose=None,
+/// reorder_window=0.5) -> dict
 ///
 /// The whole pipeline over streams laid out as `rascal_nav.sim` batches: imu (N, 10),
 /// wheels (M, 3), gps (K, 10). Returns estimates (L, 6: t, x, y, heading, roll, pitch)
 /// at the encoder rate, their covariance (L, 6: xx, xy, xh, yy, yh, hh), the GPS NIS values
 /// and counters.
 #[pyfunction]
-#[pyo3(signature = (imu, wheels, gps, datum, wheel_radius, ticks_per_rev, attitude = None, pose = None))]
+#[pyo3(signature = (imu, wheels, gps, datum, wheel_radius, ticks_per_rev, attitude = None, pose = None, reorder_window = rascal_estimation::pipeline::REORDER_WINDOW_S))]
 #[allow(clippy::too_many_arguments)]
 pub fn localize<'py>(
     py: Python<'py>,
@@ -159,6 +160,7 @@ pub fn localize<'py>(
     ticks_per_rev: u32,
     attitude: Option<&Bound<'py, PyDict>>,
     pose: Option<&Bound<'py, PyDict>>,
+    reorder_window: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     use rascal_core::{EnuFrame, FixStatus, Geodetic, GpsFix, Imu, WheelEncoders};
     let (imu, wheels, gps) = (imu.as_array(), wheels.as_array(), gps.as_array());
@@ -204,7 +206,8 @@ pub fn localize<'py>(
     let attitude: rascal_estimation::AttitudeConfig = configure(attitude)?;
     let pose: rascal_estimation::PoseUkfConfig = configure(pose)?;
     let report = crate::detach::detached(py, || -> Result<_, Error> {
-        Ok(rascal_estimation::pipeline::localize(&imu, &wheels, &gps, &frame, geometry, attitude, pose))
+        let window = reorder_window;
+        Ok(rascal_estimation::pipeline::localize(&imu, &wheels, &gps, &frame, geometry, attitude, pose, window))
     })?;
     report_dict(py, &report)
 }
@@ -223,36 +226,61 @@ fn report_dict<'py>(py: Python<'py>, report: &rascal_estimation::pipeline::RunRe
         ("gps_resets", report.gps_resets),
         ("gps_no_fix", report.gps_no_fix),
         ("rejected", report.rejected),
+        ("late", report.late),
     ] {
         out.set_item(k, v)?;
     }
     out.set_item("started_at", report.started_at_s)?;
+    out.set_item("heading_offset", report.heading_offset_rad)?;
     Ok(out)
 }
 
-/// localize_odometry(twist (N, 3: t, v, omega), headings (M, 2: t, heading), heading_sigma, pose=None) -> dict
+/// localize_odometry(twist (N, 3: t, v, omega), yaw_rates (K, 2: t, rate), headings (M, 2: t,
+/// heading), gps (G, 4: t, east, north, sigma), heading_sigma, pose=None,
+/// calibration_distance=8.0, heading_interval=0.0, reorder_window=0.5) -> dict
 ///
-/// `--fuse wheels,imu-yaw`: odometry twist drives x, y; the absolute heading is measured.
+/// The pose UKF on a robot's odometry (rascal_estimation::odometry): empty streams are
+/// not fused; with GPS the frame is ENU after the straight-drive calibration.
 #[pyfunction]
-#[pyo3(signature = (twist, headings, heading_sigma, pose = None))]
+#[pyo3(signature = (twist, yaw_rates, headings, gps, heading_sigma, pose = None, calibration_distance = 8.0, heading_interval = 0.0, reorder_window = rascal_estimation::pipeline::REORDER_WINDOW_S))]
+#[allow(clippy::too_many_arguments)]
 pub fn localize_odometry<'py>(
     py: Python<'py>,
     twist: numpy::PyReadonlyArray2<'py, f64>,
+    yaw_rates: numpy::PyReadonlyArray2<'py, f64>,
     headings: numpy::PyReadonlyArray2<'py, f64>,
+    gps: numpy::PyReadonlyArray2<'py, f64>,
     heading_sigma: f64,
     pose: Option<&Bound<'py, PyDict>>,
+    calibration_distance: f64,
+    heading_interval: f64,
+    reorder_window: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    use rascal_estimation::pipeline::{Heading, Twist, localize_odometry};
-    let (twist, headings) = (twist.as_array(), headings.as_array());
-    if twist.ncols() < 3 || headings.ncols() < 2 {
-        return Err(pyo3::exceptions::PyValueError::new_err("twist needs (t, v, omega), headings (t, heading)"));
+    use rascal_estimation::odometry::{EnuFix, Heading, OdometryConfig, OdometryStreams, Twist, YawRate};
+    let (twist, rates, headings, gps) = (twist.as_array(), yaw_rates.as_array(), headings.as_array(), gps.as_array());
+    let columns = [("twist", twist.ncols(), 3), ("yaw_rates", rates.ncols(), 2), ("headings", headings.ncols(), 2)];
+    for (name, have, need) in columns.into_iter().chain([("gps", gps.ncols(), 4)]) {
+        if have < need && (name == "twist" || have > 0) {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!("{name} needs {need} columns, has {have}")));
+        }
     }
-    let twist: Vec<Twist> =
-        twist.rows().into_iter().map(|r| Twist { t_s: r[0], v_mps: r[1], omega_radps: r[2] }).collect();
-    let headings: Vec<Heading> = headings.rows().into_iter().map(|r| Heading { t_s: r[0], heading: r[1] }).collect();
-    let pose: rascal_estimation::PoseUkfConfig = configure(pose)?;
+    let rows = |a: &numpy::ndarray::ArrayView2<'_, f64>| a.rows().into_iter().map(|r| r.to_vec()).collect::<Vec<_>>();
+    let twist: Vec<Twist> = rows(&twist).iter().map(|r| Twist { t_s: r[0], v_mps: r[1], omega_radps: r[2] }).collect();
+    let rates: Vec<YawRate> = rows(&rates).iter().map(|r| YawRate { t_s: r[0], yaw_rate: r[1] }).collect();
+    let headings: Vec<Heading> = rows(&headings).iter().map(|r| Heading { t_s: r[0], heading: r[1] }).collect();
+    let gps: Vec<EnuFix> =
+        rows(&gps).iter().map(|r| EnuFix { t_s: r[0], east: r[1], north: r[2], sigma_m: r[3] }).collect();
+    let config = OdometryConfig {
+        pose: configure(pose)?,
+        heading_sigma_rad: heading_sigma,
+        calibration_distance_m: calibration_distance,
+        heading_interval_s: heading_interval,
+        reorder_window_s: reorder_window,
+        ..OdometryConfig::default()
+    };
     let report = crate::detach::detached(py, || -> Result<_, Error> {
-        Ok(localize_odometry(&twist, &headings, heading_sigma, pose))
+        let streams = OdometryStreams { twist: &twist, yaw_rates: &rates, headings: &headings, gps: &gps };
+        Ok(rascal_estimation::odometry::localize_odometry(streams, &config))
     })?;
     report_dict(py, &report)
 }
