@@ -144,3 +144,25 @@ def test_the_pipeline_is_accurate_and_consistent_on_ten_simulated_drives():
     assert low < nees.mean() < high
     low, high = ev.average_band(runs, 2)
     assert low < nis.mean() < high
+
+
+def test_out_of_order_messages_are_reordered_within_the_window_and_late_ones_counted():
+    from rascal_nav.localization import localize_batch
+
+    batch, world = simulated_drive(seed=4, seconds=60.0)
+    reference = localize_batch(batch, world, wheel_radius=0.15)
+    gps = batch["gps"]
+    # Two fixes 0.2 s apart swapped, and encoder and IMU samples swapped: within 0.5 s.
+    shuffled = dict(batch)
+    for key, k in (("gps", 100), ("wheels", 800), ("imu", 2000)):
+        rows = batch[key].copy()
+        rows[[k, k + 1]] = rows[[k + 1, k]]
+        shuffled[key] = rows
+    out = localize_batch(shuffled, world, wheel_radius=0.15)
+    np.testing.assert_array_equal(out["estimates"], reference["estimates"])
+    assert out["late"] == 0
+    # A fix that reaches the log 2 s late (after ten later ones) is rejected and counted.
+    late = dict(batch)
+    late["gps"] = np.concatenate([gps[:100], gps[101:111], gps[100:101], gps[111:]])
+    out = localize_batch(late, world, wheel_radius=0.15)
+    assert out["late"] == 1 and out["gps_fused"] == reference["gps_fused"] - 1

@@ -316,6 +316,60 @@ def localize_bag(args: argparse.Namespace, fuse: tuple) -> int:
     return 0
 
 
+GNSS_SUFFIXES = (".ubx", ".nmea", ".log")
+
+
+def localize_gnss(args: argparse.Namespace, fuse: tuple) -> int:
+    """A receiver log (UBX or NMEA): GNSS velocity (speed, course rate) as the motion
+    model and the fixes as measurements."""
+    from rascal_nav import _core
+    from rascal_nav.geodesy import enu_from_geodetic
+    from rascal_nav.gnss import read_gnss_log
+    from rascal_nav.plots import plot_trajectories
+
+    if fuse != ("gps",):
+        raise CliError(f"--fuse {args.fuse}: a receiver log has only gps")
+    log = read_gnss_log(args.log)
+    print(log.report(), file=sys.stderr)
+    fixes = log.fixes[(log.fixes[:, 1] >= 2) & np.isfinite(log.fixes[:, 5])]
+    if len(fixes) < 3:
+        raise CliError(f"{args.log}: fewer than 3 good fixes ({log.report()})")
+    datum = tuple(float(v) for v in fixes[0, 2:5])
+    enu = enu_from_geodetic(fixes[:, 2], fixes[:, 3], fixes[:, 4], *datum)
+    heading = np.unwrap(np.pi / 2 - np.radians(fixes[:, 8]))
+    moving = fixes[:, 7] > 0.5
+    rate = np.where(moving, np.gradient(heading, fixes[:, 0]), 0.0)
+    twist = np.column_stack([fixes[:, 0], fixes[:, 7], rate])
+    gps = np.column_stack([fixes[:, 0], enu[:, :2], fixes[:, 5]])
+    none = np.zeros((0, 2))
+    out = _core.localize_odometry(twist, none, none, gps, 0.1, {"gps_noise_scale": 1.0})
+    est = out["estimates"]
+    if len(est) == 0:
+        raise CliError(f"{args.log}: the filter never started (no straight stretch)")
+    folder = Path(args.out)
+    folder.mkdir(parents=True, exist_ok=True)
+    from rascal_nav import evaluation as ev
+
+    ev.write_tum(folder / "trajectory.tum", est)
+    metrics = {
+        "log": str(args.log),
+        "fuse": list(fuse),
+        "frame": "enu",
+        "datum": datum,
+        "messages": dict(log.messages),
+        "skipped_messages": dict(log.errors),
+        "skipped_examples": log.error_examples,
+        "fixes": int(len(log.fixes)),
+        "estimates": int(len(est)),
+        "gps": {k: out[k] for k in ("gps_fused", "gps_gated", "gps_resets")},
+        "nis": {"gps": ev.nis_stats(out["gps_nis"])},
+    }
+    (folder / "metrics.json").write_text(json.dumps(metrics, indent=1) + "\n")
+    plot_trajectories(folder / "trajectory.png", ukf=est, gps_enu=enu, title=log.path.name)
+    print(f"{len(est)} poses -> {folder}")
+    return 0
+
+
 def cmd_localize(args: argparse.Namespace) -> int:
     from rascal_nav import evaluation as ev
     from rascal_nav.geodesy import enu_from_geodetic
@@ -326,6 +380,8 @@ def cmd_localize(args: argparse.Namespace) -> int:
     fuse = tuple(sorted(s.strip() for s in args.fuse.split(",") if s.strip()))
     if Path(args.log).suffix in (".bag", ".db3") or Path(args.log).is_dir():
         return localize_bag(args, fuse)
+    if Path(args.log).suffix in GNSS_SUFFIXES:
+        return localize_gnss(args, fuse)
     if fuse not in FUSE_SETS:
         raise CliError(f"--fuse {args.fuse}: supported so far: imu,wheels,gps and imu,wheels")
     log = read_sim_mcap(args.log)
