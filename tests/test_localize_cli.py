@@ -47,7 +47,26 @@ def test_localize_without_gps_dead_reckons_in_an_odom_frame(sim_log, tmp_path):
     first = (tmp_path / "trajectory.tum").read_text().splitlines()[0].split()
     assert abs(float(first[1])) < 1e-3 and abs(float(first[2])) < 1e-3
     r = rascal("localize", sim_log, "--fuse", "gps", "--out", tmp_path)
-    assert r.returncode != 0 and "supported so far" in r.stderr and "Traceback" not in r.stderr
+    assert r.returncode != 0 and "one of" in r.stderr and "Traceback" not in r.stderr
+    r = rascal("localize", sim_log, "--fuse", "imu,wheels,imu-yaw", "--out", tmp_path)
+    assert r.returncode != 0 and "magnetometer" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_magnetometer_gives_an_enu_heading_without_gps(tmp_path):
+    scenario = tmp_path / "magnetic.toml"
+    scenario.write_text('[world]\nkind = "rockyard"\nrocks = 0\n[imu]\nmagnetometer = true\n')
+    log = tmp_path / "sim"
+    r = rascal(
+        "sim", "--scenario", scenario, "--duration", "60", "--drive", "figure-eight",
+        "--out", log, "--quiet",
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    out = tmp_path / "loc"
+    r = rascal("localize", log / "log.mcap", "--fuse", "imu,wheels,imu-yaw", "--out", out)
+    assert r.returncode == 0, r.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["frame"].startswith("odom (ENU axes") and metrics["started_at_s"] <= 1.1
+    assert metrics["heading_rmse_deg"] < 2.0, metrics
 
 
 def test_a_corrupt_message_is_skipped_counted_and_the_rest_kept(sim_log, tmp_path):
@@ -63,3 +82,9 @@ def test_a_corrupt_message_is_skipped_counted_and_the_rest_kept(sim_log, tmp_pat
     (tmp_path / "junk.mcap").write_bytes(b"not an mcap")
     with pytest.raises(BadFile, match="junk.mcap"):
         read_sim_mcap(tmp_path / "junk.mcap")
+    # With GPS too the filter starts at the first fix, no calibration drive needed.
+    r = rascal("localize", log / "log.mcap", "--fuse", "imu,wheels,gps,imu-yaw", "--out", out)
+    assert r.returncode == 0, r.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["frame"] == "enu" and metrics["started_at_s"] <= 1.3
+    assert metrics["heading_rmse_deg"] < 2.0 and metrics["ate_m"]["rmse"] < 1.0, metrics

@@ -232,7 +232,12 @@ def cmd_config(args: argparse.Namespace) -> int:
     return 0
 
 
-FUSE_SETS = {("gps", "imu", "wheels"), ("imu", "wheels")}
+FUSE_SETS = {
+    ("gps", "imu", "wheels"),
+    ("imu", "wheels"),
+    ("gps", "imu", "imu-yaw", "wheels"),
+    ("imu", "imu-yaw", "wheels"),
+}
 BAG_FUSE_SETS = {
     ("imu-yaw", "wheels"),
     ("imu", "wheels"),
@@ -373,7 +378,7 @@ def localize_gnss(args: argparse.Namespace, fuse: tuple) -> int:
 def cmd_localize(args: argparse.Namespace) -> int:
     from rascal_nav import evaluation as ev
     from rascal_nav.geodesy import enu_from_geodetic
-    from rascal_nav.localization import localize_batch
+    from rascal_nav.localization import localize_batch, magnetic_field_enu
     from rascal_nav.logs import read_sim_mcap
     from rascal_nav.plots import plot_trajectories
 
@@ -383,17 +388,29 @@ def cmd_localize(args: argparse.Namespace) -> int:
     if Path(args.log).suffix in GNSS_SUFFIXES:
         return localize_gnss(args, fuse)
     if fuse not in FUSE_SETS:
-        raise CliError(f"--fuse {args.fuse}: supported so far: imu,wheels,gps and imu,wheels")
+        choices = "; ".join(",".join(f) for f in sorted(FUSE_SETS))
+        raise CliError(f"--fuse {args.fuse}: on a simulator log, one of {choices}")
     log = read_sim_mcap(args.log)
     batch = log.batch()
     if "gps" not in fuse:
         batch["gps"] = batch["gps"][:0]
+    field = None
+    if "imu-yaw" in fuse:
+        if not np.isfinite(log.imu[:, 7]).any() or log.magnetic_field is None:
+            raise CliError(
+                f"{args.log}: --fuse imu-yaw needs a magnetometer in the log "
+                "(a scenario with imu.magnetometer = true)"
+            )
+        field = magnetic_field_enu(*log.magnetic_field)
     out = localize_batch(
         batch,
         {"datum": log.datum},
         log.wheel_radius_m,
         pose={"track_m": log.track_m}
         | ({"gps_noise_scale": args.gps_noise_scale} if args.gps_noise_scale else {}),
+        magnetic_field=field,
+        heading_sigma=args.heading_sigma or 0.05,
+        heading_interval=args.heading_interval or 1.0,
     )
     est = out["estimates"]
     if len(est) == 0:
@@ -410,9 +427,12 @@ def cmd_localize(args: argparse.Namespace) -> int:
     metrics = {
         "log": str(args.log),
         "fuse": list(fuse),
-        "frame": "enu" if "gps" in fuse else "odom",
+        "frame": "enu"
+        if "gps" in fuse
+        else ("odom (ENU axes, from the magnetometer)" if field else "odom"),
         "estimates": int(len(est)),
         "started_at_s": out["started_at"],
+        "late": out["late"],
         "gps": {
             k: out[k]
             for k in ("gps_fused", "gps_heading_fused", "gps_gated", "gps_resets", "gps_no_fix")
@@ -430,8 +450,11 @@ def cmd_localize(args: argparse.Namespace) -> int:
         metrics["gps_residual_rms_m"] = float(
             np.sqrt(((gps_enu[:, :2] - truth_at_fix) ** 2).sum(1).mean())
         )
+        metrics["nees"] = {"mean": float(ev.nees(est, out["covariance"], log.truth).mean())}
         if len(dr):
             metrics["dead_reckoning_ate_m"] = ev.ate(dr, log.truth)
+    elif log.truth is not None and field is not None:
+        metrics["heading_rmse_deg"] = ev.heading_rmse_deg(est, log.truth)
     (folder / "metrics.json").write_text(json.dumps(metrics, indent=1) + "\n")
     plot_trajectories(
         folder / "trajectory.png",

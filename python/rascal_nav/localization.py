@@ -9,6 +9,8 @@
 
 from __future__ import annotations
 
+import math
+
 from rascal_nav import _core
 
 
@@ -68,13 +70,38 @@ class AttitudeUkf:
         return self._core.bias
 
 
+def magnetic_field_enu(strength_ut: float, inclination_deg: float, declination_deg: float):
+    """The Earth's field in ENU [uT] from its strength, dip (down positive) and declination
+    (east of true north positive), as a world magnetic model gives them."""
+    dip, dec = math.radians(inclination_deg), math.radians(declination_deg)
+    horizontal = strength_ut * math.cos(dip)
+    return (
+        horizontal * math.sin(dec),
+        horizontal * math.cos(dec),
+        -strength_ut * math.sin(dip),
+    )
+
+
 def localize_batch(
-    batch: dict, world: dict, wheel_radius: float, *, attitude=None, pose=None
+    batch: dict,
+    world: dict,
+    wheel_radius: float,
+    *,
+    attitude=None,
+    pose=None,
+    magnetic_field=None,
+    heading_sigma: float = 0.05,
+    heading_interval: float = 1.0,
 ) -> dict:
     """Algorithm 1 over a recorded batch (the `rascal_nav.sim` layout): the attitude UKF
     feeds roll, pitch and yaw rate to the pose UKF, which takes encoder travel and GPS.
-    Returns estimates (N, 6: t, x, y, heading, roll, pitch) at the encoder rate, the GPS
-    NIS values and counters."""
+    With `magnetic_field` (ENU [uT], see `magnetic_field_enu`) the IMU's magnetometer is
+    fused too and the attitude's yaw becomes a heading measurement (`heading_sigma` [rad],
+    at most every `heading_interval` [s]). Returns estimates (N, 6: t, x, y, heading, roll,
+    pitch) at the encoder rate, their covariance, the GPS NIS values and counters."""
+    aiding = None
+    if magnetic_field is not None:
+        aiding = (*(float(v) for v in magnetic_field), heading_sigma, heading_interval)
     return _core.localize(
         batch["imu"],
         batch["wheels"],
@@ -84,4 +111,5 @@ def localize_batch(
         int(batch["ticks_per_rev"]),
         attitude or {},
         pose or {},
+        magnetometer=aiding,
     )

@@ -32,6 +32,9 @@ class Log:
     wheel_radius_m: float
     track_m: float
     skipped: dict = field(default_factory=dict)
+    #: The site's magnetic field (strength [uT], dip [deg], declination [deg]) the
+    #: simulator used; a real robot takes it from a world magnetic model.
+    magnetic_field: tuple[float, float, float] | None = None
 
     def batch(self) -> dict:
         return {
@@ -105,6 +108,13 @@ def read_sim_mcap(path: str | Path) -> Log:
         wheel_radius_m=float(scenario.get("rover.wheel_radius_m", 0.15)),
         track_m=float(scenario.get("rover.track_m", 0.55)),
         skipped=skipped,
+        magnetic_field=tuple(
+            float(scenario[k])
+            for k in ("imu.mag_field_ut", "imu.mag_inclination_deg", "imu.mag_declination_deg")
+        )
+        if all(k in scenario for k in ("imu.mag_field_ut", "imu.mag_inclination_deg"))
+        and "imu.mag_declination_deg" in scenario
+        else None,
     )
 
 

@@ -74,19 +74,44 @@ enum Event<'a> {
     Gps(&'a GpsFix),
 }
 
+/// A magnetometer's absolute heading (`--fuse imu-yaw` on encoder logs): the attitude UKF
+/// fuses the field, and its yaw is a heading measurement of the pose UKF.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MagnetometerAiding {
+    /// The Earth's field at the site in ENU [uT] (strength, dip and declination, as a
+    /// world magnetic model gives them).
+    pub field_enu_ut: [f64; 3],
+    /// Standard deviation of the attitude UKF's yaw as a heading measurement [rad].
+    pub heading_sigma_rad: f64,
+    /// Fuse that yaw at most this often [s]: its errors wander slowly.
+    pub interval_s: f64,
+}
+
+/// Everything the pipeline is configured with.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PipelineConfig {
+    pub geometry: Wheels,
+    pub attitude: AttitudeConfig,
+    pub pose: PoseUkfConfig,
+    pub reorder_window_s: f64,
+    pub magnetometer: Option<MagnetometerAiding>,
+}
+
 /// Runs the pipeline over streams in arrival order (`merge` puts them in stamp order within
-/// `reorder_window_s`); GPS positions become ENU in `frame`.
-#[allow(clippy::too_many_arguments)]
+/// `reorder_window_s`); GPS positions become ENU in `frame`. Without GPS the frame starts at
+/// (0, 0) with heading 0, or with the magnetometer's heading when one is fused; with a
+/// magnetometer and GPS the filter starts at the first good fix, no calibration drive
+/// needed.
 pub fn localize(
     imu: &[Imu],
     wheels: &[WheelEncoders],
     gps: &[GpsFix],
     frame: &EnuFrame,
-    geometry: Wheels,
-    attitude_config: AttitudeConfig,
-    pose_config: PoseUkfConfig,
-    reorder_window_s: f64,
+    config: &PipelineConfig,
 ) -> RunReport {
+    let (geometry, attitude_config, pose_config) = (config.geometry, &config.attitude, &config.pose);
+    let reorder_window_s = config.reorder_window_s;
+    let aiding = config.magnetometer;
     let stamps: [Vec<f64>; 3] = [
         imu.iter().map(|m| m.t_s).collect(),
         wheels.iter().map(|m| m.t_s).collect(),
@@ -106,8 +131,9 @@ pub fn localize(
     let mut last_ticks: Option<(i64, i64)> = None;
     let mut courses: Vec<f64> = Vec::new();
     let metres_per_tick = std::f64::consts::TAU * geometry.radius_m / geometry.ticks_per_rev as f64;
-    let (mut roll, mut pitch, mut yaw_rate) = (0.0, 0.0, 0.0);
-    if gps.is_empty() {
+    let (mut roll, mut pitch, mut yaw_rate, mut yaw) = (0.0, 0.0, 0.0, None);
+    let mut last_heading_update: Option<f64> = None;
+    if gps.is_empty() && aiding.is_none() {
         // No GPS fused: dead reckoning in an odom frame that starts at (0, 0), heading 0.
         pose = Some(PoseUkf::new(pose_config.clone(), 0.0, 0.0, 0.0));
         report.started_at_s = merged.order.first().map(|s| stamps[s.stream][s.index]);
@@ -126,6 +152,12 @@ pub fn localize(
                     if a.update_accel(m.accel).is_err() {
                         report.rejected += 1;
                     }
+                    if let (Some(aid), Some(mag)) = (aiding, m.mag) {
+                        if a.update_mag(mag, aid.field_enu_ut).is_err() {
+                            report.rejected += 1;
+                        }
+                        yaw = Some(a.rpy()[2]);
+                    }
                     [roll, pitch, _] = a.rpy();
                     yaw_rate = a.yaw_rate();
                     if let Some(p) = pose.as_mut()
@@ -133,10 +165,28 @@ pub fn localize(
                     {
                         report.rejected += 1;
                     }
+                    if let (Some(aid), Some(h), Some(p)) = (aiding, yaw, pose.as_mut())
+                        && last_heading_update.is_none_or(|t0| m.t_s - t0 >= aid.interval_s)
+                    {
+                        last_heading_update = Some(m.t_s);
+                        if p.update_heading(h, aid.heading_sigma_rad).is_err() {
+                            report.rejected += 1;
+                        }
+                    }
                 }
                 last_imu_t = Some(m.t_s);
             }
             Event::Wheels(m) => {
+                // The magnetometer's heading starts a GPS-less run once the attitude has
+                // seen a second of the field.
+                if pose.is_none()
+                    && gps.is_empty()
+                    && let (Some(h), Some(t0)) = (yaw, stamps[0].first())
+                    && m.t_s - t0 >= 1.0
+                {
+                    pose = Some(PoseUkf::new(pose_config.clone(), 0.0, 0.0, h));
+                    report.started_at_s = Some(m.t_s);
+                }
                 if let (Some((l0, r0)), Some(p)) = (last_ticks, pose.as_mut()) {
                     let (dl, dr) =
                         ((m.left_ticks - l0) as f64 * metres_per_tick, (m.right_ticks - r0) as f64 * metres_per_tick);
@@ -159,6 +209,10 @@ pub fn localize(
                 // Course over ground, clockwise from north -> ENU heading, counter-clockwise from east.
                 let heading = wrap_angle(std::f64::consts::FRAC_PI_2 - m.course_deg.to_radians());
                 match pose.as_mut() {
+                    None if yaw.is_some() && last_imu_t.is_some_and(|t| t - stamps[0][0] >= 1.0) => {
+                        pose = Some(PoseUkf::new(pose_config.clone(), enu[0], enu[1], yaw.unwrap_or(0.0)));
+                        report.started_at_s = Some(m.t_s);
+                    }
                     None => {
                         let straight = m.ground_speed_mps >= pose_config.gps_heading_min_speed_mps
                             && yaw_rate.abs() <= pose_config.gps_heading_max_yaw_rate_radps;

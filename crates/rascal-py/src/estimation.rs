@@ -141,14 +141,17 @@ impl PyAttitudeUkf {
 }
 
 /// localize(imu, wheels, gps, datum, wheel_radius, ticks_per_rev, attitude=None, pose=None,
-/// reorder_window=0.5) -> dict
+/// reorder_window=0.5, magnetometer=None) -> dict
+///
+/// `magnetometer`: (field east, north, up [uT], heading sigma [rad], interval [s]) fuses
+/// the IMU's magnetometer (imu columns 7-9) as an absolute heading.
 ///
 /// The whole pipeline over streams laid out as `rascal_nav.sim` batches: imu (N, 10),
 /// wheels (M, 3), gps (K, 10). Returns estimates (L, 6: t, x, y, heading, roll, pitch)
 /// at the encoder rate, their covariance (L, 6: xx, xy, xh, yy, yh, hh), the GPS NIS values
 /// and counters.
 #[pyfunction]
-#[pyo3(signature = (imu, wheels, gps, datum, wheel_radius, ticks_per_rev, attitude = None, pose = None, reorder_window = rascal_estimation::pipeline::REORDER_WINDOW_S))]
+#[pyo3(signature = (imu, wheels, gps, datum, wheel_radius, ticks_per_rev, attitude = None, pose = None, reorder_window = rascal_estimation::pipeline::REORDER_WINDOW_S, magnetometer = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn localize<'py>(
     py: Python<'py>,
@@ -161,6 +164,7 @@ pub fn localize<'py>(
     attitude: Option<&Bound<'py, PyDict>>,
     pose: Option<&Bound<'py, PyDict>>,
     reorder_window: f64,
+    magnetometer: Option<(f64, f64, f64, f64, f64)>,
 ) -> PyResult<Bound<'py, PyDict>> {
     use rascal_core::{EnuFrame, FixStatus, Geodetic, GpsFix, Imu, WheelEncoders};
     let (imu, wheels, gps) = (imu.as_array(), wheels.as_array(), gps.as_array());
@@ -172,7 +176,10 @@ pub fn localize<'py>(
     let imu: Vec<Imu> = imu
         .rows()
         .into_iter()
-        .map(|r| Imu { t_s: r[0], gyro: [r[1], r[2], r[3]], accel: [r[4], r[5], r[6]], mag: None })
+        .map(|r| {
+            let mag = (r.len() >= 10 && r[7].is_finite()).then(|| [r[7], r[8], r[9]]);
+            Imu { t_s: r[0], gyro: [r[1], r[2], r[3]], accel: [r[4], r[5], r[6]], mag }
+        })
         .collect();
     let wheels: Vec<WheelEncoders> = wheels
         .rows()
@@ -203,11 +210,19 @@ pub fn localize<'py>(
         .collect();
     let frame = EnuFrame::new(Geodetic { lat_deg: datum.0, lon_deg: datum.1, alt_m: datum.2 });
     let geometry = rascal_estimation::pipeline::Wheels { radius_m: wheel_radius, ticks_per_rev };
-    let attitude: rascal_estimation::AttitudeConfig = configure(attitude)?;
-    let pose: rascal_estimation::PoseUkfConfig = configure(pose)?;
+    let config = rascal_estimation::pipeline::PipelineConfig {
+        geometry,
+        attitude: configure(attitude)?,
+        pose: configure(pose)?,
+        reorder_window_s: reorder_window,
+        magnetometer: magnetometer.map(|(e, n, u, sigma, interval)| rascal_estimation::pipeline::MagnetometerAiding {
+            field_enu_ut: [e, n, u],
+            heading_sigma_rad: sigma,
+            interval_s: interval,
+        }),
+    };
     let report = crate::detach::detached(py, || -> Result<_, Error> {
-        let window = reorder_window;
-        Ok(rascal_estimation::pipeline::localize(&imu, &wheels, &gps, &frame, geometry, attitude, pose, window))
+        Ok(rascal_estimation::pipeline::localize(&imu, &wheels, &gps, &frame, &config))
     })?;
     report_dict(py, &report)
 }
