@@ -67,6 +67,12 @@ def test_a_magnetometer_gives_an_enu_heading_without_gps(tmp_path):
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["frame"].startswith("odom (ENU axes") and metrics["started_at_s"] <= 1.1
     assert metrics["heading_rmse_deg"] < 2.0, metrics
+    # With GPS too the filter starts at the first fix, no calibration drive needed.
+    r = rascal("localize", log / "log.mcap", "--fuse", "imu,wheels,gps,imu-yaw", "--out", out)
+    assert r.returncode == 0, r.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["frame"] == "enu" and metrics["started_at_s"] <= 1.3
+    assert metrics["heading_rmse_deg"] < 2.0 and metrics["ate_m"]["rmse"] < 1.0, metrics
 
 
 def test_a_corrupt_message_is_skipped_counted_and_the_rest_kept(sim_log, tmp_path):
@@ -82,9 +88,3 @@ def test_a_corrupt_message_is_skipped_counted_and_the_rest_kept(sim_log, tmp_pat
     (tmp_path / "junk.mcap").write_bytes(b"not an mcap")
     with pytest.raises(BadFile, match="junk.mcap"):
         read_sim_mcap(tmp_path / "junk.mcap")
-    # With GPS too the filter starts at the first fix, no calibration drive needed.
-    r = rascal("localize", log / "log.mcap", "--fuse", "imu,wheels,gps,imu-yaw", "--out", out)
-    assert r.returncode == 0, r.stderr
-    metrics = json.loads((out / "metrics.json").read_text())
-    assert metrics["frame"] == "enu" and metrics["started_at_s"] <= 1.3
-    assert metrics["heading_rmse_deg"] < 2.0 and metrics["ate_m"]["rmse"] < 1.0, metrics
