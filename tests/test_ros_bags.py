@@ -82,3 +82,19 @@ def test_bag_errors_are_clear(tmp_path):
         read_ros_bag(junk)
     with pytest.raises(BadFile, match="no sensor_msgs/msg/Imu topic /nope"):
         read_ros_bag(data_dir("ros_bags") / "test2.bag", imu_topic="/nope")
+
+
+def test_a_ros2_bag_gives_the_same_trajectory(tmp_path):
+    """test2.bag converted to ROS 2 (sqlite3) by rosbags: the same final pose."""
+    from pathlib import Path
+
+    from rosbags.convert import convert
+    from rosbags.typesys import Stores, get_typestore
+
+    ros1 = data_dir("ros_bags") / "test2.bag"
+    ros2 = tmp_path / "test2_ros2"
+    humble = get_typestore(Stores.ROS2_HUMBLE)
+    convert([Path(ros1)], ros2, "sqlite3", 8, None, "file", humble, None, [], [], [], [])
+    one = localize(ros1, tmp_path / "one")
+    two = localize(ros2, tmp_path / "two")
+    assert two["final_xy"] == pytest.approx(one["final_xy"], abs=1e-9)

@@ -411,6 +411,7 @@ def cmd_localize(args: argparse.Namespace) -> int:
         magnetic_field=field,
         heading_sigma=args.heading_sigma or 0.05,
         heading_interval=args.heading_interval or 1.0,
+        initial_heading=args.initial_heading,
     )
     est = out["estimates"]
     if len(est) == 0:
@@ -566,6 +567,13 @@ def parser() -> argparse.ArgumentParser:
         type=float,
         default=0.05,
         help="odometry yaw-rate noise density [rad/sqrt(s)] (bags)",
+    )
+    lz.add_argument(
+        "--initial-heading",
+        choices=("calibrate", "zero"),
+        default="calibrate",
+        help="calibrate: drive straight and average GPS courses (the paper's); zero: start "
+        "at 0 and converge (simulator logs)",
     )
     lz.add_argument(
         "--gps-noise-scale",

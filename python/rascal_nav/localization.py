@@ -92,13 +92,16 @@ def localize_batch(
     magnetic_field=None,
     heading_sigma: float = 0.05,
     heading_interval: float = 1.0,
+    initial_heading: str = "calibrate",
 ) -> dict:
     """Algorithm 1 over a recorded batch (the `rascal_nav.sim` layout): the attitude UKF
     feeds roll, pitch and yaw rate to the pose UKF, which takes encoder travel and GPS.
     With `magnetic_field` (ENU [uT], see `magnetic_field_enu`) the IMU's magnetometer is
     fused too and the attitude's yaw becomes a heading measurement (`heading_sigma` [rad],
     at most every `heading_interval` [s]). Returns estimates (N, 6: t, x, y, heading, roll,
-    pitch) at the encoder rate, their covariance, the GPS NIS values and counters."""
+    pitch) at the encoder rate, their covariance, the GPS NIS values and counters.
+    `initial_heading`: "calibrate" (the paper's straight drive, averaging GPS courses) or
+    "zero" (start at the first good fix with heading 0 and let GPS pull it in)."""
     aiding = None
     if magnetic_field is not None:
         aiding = (*(float(v) for v in magnetic_field), heading_sigma, heading_interval)
@@ -112,4 +115,5 @@ def localize_batch(
         attitude or {},
         pose or {},
         magnetometer=aiding,
+        initial_heading=initial_heading,
     )

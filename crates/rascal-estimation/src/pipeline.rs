@@ -57,6 +57,8 @@ pub struct RunReport {
     pub gps_heading_fused: u64,
     pub gps_gated: u64,
     pub gps_resets: u64,
+    /// Not fused: accuracy reported worse than `gps_max_accuracy_m`.
+    pub gps_poor: u64,
     pub gps_no_fix: u64,
     /// Non-finite stamps and values the filters refused.
     pub rejected: u64,
@@ -95,6 +97,18 @@ pub struct PipelineConfig {
     pub pose: PoseUkfConfig,
     pub reorder_window_s: f64,
     pub magnetometer: Option<MagnetometerAiding>,
+    pub initial_heading: InitialHeading,
+}
+
+/// Where the heading starts when GPS is fused and no magnetometer is.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum InitialHeading {
+    /// The paper's calibration: drive straight, take the circular mean of the GPS courses.
+    #[default]
+    Calibrate,
+    /// The alternative the paper mentions: start at the first good fix with heading 0, as
+    /// uncertain as a heading can be, and let GPS course and positions pull it in.
+    Zero,
 }
 
 /// Runs the pipeline over streams in arrival order (`merge` puts them in stamp order within
@@ -213,6 +227,12 @@ pub fn localize(
                         pose = Some(PoseUkf::new(pose_config.clone(), enu[0], enu[1], yaw.unwrap_or(0.0)));
                         report.started_at_s = Some(m.t_s);
                     }
+                    None if config.initial_heading == InitialHeading::Zero => {
+                        let unknown =
+                            PoseUkfConfig { initial_heading_sigma_rad: std::f64::consts::PI, ..pose_config.clone() };
+                        pose = Some(PoseUkf::new(unknown, enu[0], enu[1], 0.0));
+                        report.started_at_s = Some(m.t_s);
+                    }
                     None => {
                         let straight = m.ground_speed_mps >= pose_config.gps_heading_min_speed_mps
                             && yaw_rate.abs() <= pose_config.gps_heading_max_yaw_rate_radps;
@@ -245,6 +265,7 @@ pub fn localize(
         report.gps_heading_fused = c.gps_heading_fused;
         report.gps_gated = c.gps_gated;
         report.gps_resets = c.gps_resets;
+        report.gps_poor = c.gps_poor;
     }
     report
 }

@@ -62,6 +62,8 @@ params! {
         /// rejection threshold robot_localization users typically set. Tighter gates reject
         /// a real receiver's slow multipath shifts for seconds and then reset with a jump.
         gps_gate: f64 = 25.0, "-", 0.0, 1e9;
+        /// Fixes reporting a worse horizontal accuracy are not fused (counted).
+        gps_max_accuracy_m: f64 = 10.0, "m", 0.0, 1e6;
         /// Consecutive gated fixes after which the filter resets to GPS.
         gps_reset_after: u32 = 25, "fixes", 1, 100000;
         /// Initial position standard deviation.
@@ -101,6 +103,8 @@ pub enum GpsOutcome {
     Gated { nis: f64 },
     /// Too many fixes in a row disagreed: the position was reset to the GPS.
     Reset,
+    /// The receiver reported an accuracy worse than `gps_max_accuracy_m`: not fused.
+    Poor,
 }
 
 /// Counts the checks' verdicts.
@@ -110,6 +114,7 @@ pub struct PoseCounters {
     pub gps_heading_fused: u64,
     pub gps_gated: u64,
     pub gps_resets: u64,
+    pub gps_poor: u64,
     pub rejected_non_finite: u64,
 }
 
@@ -237,6 +242,10 @@ impl PoseUkf {
             return self.reject(FilterError::NonFinite { what: "GPS position", value: east + north + sigma_m });
         }
         let c = &self.config;
+        if sigma_m > c.gps_max_accuracy_m {
+            self.counters.gps_poor += 1;
+            return Ok(GpsOutcome::Poor);
+        }
         let use_heading = heading.is_some_and(f64::is_finite)
             && speed_mps >= c.gps_heading_min_speed_mps
             && yaw_rate.abs() <= c.gps_heading_max_yaw_rate_radps;
@@ -389,5 +398,13 @@ mod tests {
         }
         assert!((f.gyro_bias() - 0.003).abs() < 0.0005, "bias {}", f.gyro_bias());
         assert!(f.state()[2].abs() < 0.02, "heading {}", f.state()[2]);
+    }
+
+    #[test]
+    fn a_fix_reporting_poor_accuracy_is_not_fused() {
+        let mut f = PoseUkf::new(PoseUkfConfig::default(), 0.0, 0.0, 0.0);
+        assert_eq!(f.update_gps(5.0, 5.0, 25.0, None, 0.0, 0.0).unwrap(), GpsOutcome::Poor);
+        assert_eq!(f.state(), [0.0, 0.0, 0.0]);
+        assert_eq!(f.counters.gps_poor, 1);
     }
 }

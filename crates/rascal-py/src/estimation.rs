@@ -40,7 +40,7 @@ impl PyPoseUkf {
         self.filter.predict_encoders(left, right, roll, pitch).map_err(|e| Error::from(e).0)
     }
 
-    /// Returns (outcome, nis): outcome is "fused", "fused+heading", "gated" or "reset".
+    /// Returns (outcome, nis): outcome is "fused", "fused+heading", "gated", "reset" or "poor".
     #[pyo3(signature = (east, north, sigma, heading = None, speed = 0.0, yaw_rate = 0.0))]
     fn update_gps(
         &mut self,
@@ -58,6 +58,7 @@ impl PyPoseUkf {
             GpsOutcome::Fused { nis, with_heading: true } => ("fused+heading", nis),
             GpsOutcome::Gated { nis } => ("gated", nis),
             GpsOutcome::Reset => ("reset", f64::NAN),
+            GpsOutcome::Poor => ("poor", f64::NAN),
         })
     }
 
@@ -84,6 +85,7 @@ impl PyPoseUkf {
         d.set_item("gps_heading_fused", c.gps_heading_fused)?;
         d.set_item("gps_gated", c.gps_gated)?;
         d.set_item("gps_resets", c.gps_resets)?;
+        d.set_item("gps_poor", c.gps_poor)?;
         d.set_item("rejected_non_finite", c.rejected_non_finite)?;
         d.set_item("cholesky_repairs", self.filter.ukf.cholesky_repairs)?;
         Ok(d)
@@ -141,17 +143,18 @@ impl PyAttitudeUkf {
 }
 
 /// localize(imu, wheels, gps, datum, wheel_radius, ticks_per_rev, attitude=None, pose=None,
-/// reorder_window=0.5, magnetometer=None) -> dict
+/// reorder_window=0.5, magnetometer=None, initial_heading="calibrate") -> dict
 ///
 /// `magnetometer`: (field east, north, up [uT], heading sigma [rad], interval [s]) fuses
-/// the IMU's magnetometer (imu columns 7-9) as an absolute heading.
+/// the IMU's magnetometer (imu columns 7-9) as an absolute heading. `initial_heading`:
+/// "calibrate" (the paper's straight drive) or "zero" (start at 0 and converge).
 ///
 /// The whole pipeline over streams laid out as `rascal_nav.sim` batches: imu (N, 10),
 /// wheels (M, 3), gps (K, 10). Returns estimates (L, 6: t, x, y, heading, roll, pitch)
 /// at the encoder rate, their covariance (L, 6: xx, xy, xh, yy, yh, hh), the GPS NIS values
 /// and counters.
 #[pyfunction]
-#[pyo3(signature = (imu, wheels, gps, datum, wheel_radius, ticks_per_rev, attitude = None, pose = None, reorder_window = rascal_estimation::pipeline::REORDER_WINDOW_S, magnetometer = None))]
+#[pyo3(signature = (imu, wheels, gps, datum, wheel_radius, ticks_per_rev, attitude = None, pose = None, reorder_window = rascal_estimation::pipeline::REORDER_WINDOW_S, magnetometer = None, initial_heading = "calibrate"))]
 #[allow(clippy::too_many_arguments)]
 pub fn localize<'py>(
     py: Python<'py>,
@@ -165,7 +168,18 @@ pub fn localize<'py>(
     pose: Option<&Bound<'py, PyDict>>,
     reorder_window: f64,
     magnetometer: Option<(f64, f64, f64, f64, f64)>,
+    initial_heading: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
+    use rascal_estimation::pipeline::InitialHeading;
+    let initial_heading = match initial_heading {
+        "calibrate" => InitialHeading::Calibrate,
+        "zero" => InitialHeading::Zero,
+        other => {
+            return Err(crate::errors::InvalidConfig::new_err(format!(
+                "initial_heading = {other:?}: use \"calibrate\" or \"zero\""
+            )));
+        }
+    };
     use rascal_core::{EnuFrame, FixStatus, Geodetic, GpsFix, Imu, WheelEncoders};
     let (imu, wheels, gps) = (imu.as_array(), wheels.as_array(), gps.as_array());
     if imu.ncols() < 7 || wheels.ncols() < 3 || gps.ncols() < 10 {
@@ -220,6 +234,7 @@ pub fn localize<'py>(
             heading_sigma_rad: sigma,
             interval_s: interval,
         }),
+        initial_heading,
     };
     let report = crate::detach::detached(py, || -> Result<_, Error> {
         Ok(rascal_estimation::pipeline::localize(&imu, &wheels, &gps, &frame, &config))
@@ -239,6 +254,7 @@ fn report_dict<'py>(py: Python<'py>, report: &rascal_estimation::pipeline::RunRe
         ("gps_heading_fused", report.gps_heading_fused),
         ("gps_gated", report.gps_gated),
         ("gps_resets", report.gps_resets),
+        ("gps_poor", report.gps_poor),
         ("gps_no_fix", report.gps_no_fix),
         ("rejected", report.rejected),
         ("late", report.late),
