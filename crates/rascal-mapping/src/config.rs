@@ -1,0 +1,45 @@
+//! Mapping parameters, declared once with unit, meaning and range.
+
+use rascal_core::params;
+
+params! {
+    /// How sweeps become costmaps.
+    pub struct MappingConfig {
+        /// Cell size.
+        resolution_m: f64 = 0.1, "m", 0.01, 5.0;
+        /// Returns farther than this (horizontally) from the sensor are not mapped.
+        max_range_m: f64 = 12.0, "m", 0.5, 200.0;
+        /// Tallest step the rover drives over (its ground clearance): higher is lethal.
+        clearance_m: f64 = 0.15, "m", 0.01, 5.0;
+        /// Steepest slope it drives (tip-over is at 34 deg): steeper is lethal.
+        max_slope_deg: f64 = 20.0, "deg", 1.0, 80.0;
+        /// Plane-fit residual (RMS) at which roughness alone makes a cell cost 252.
+        roughness_crit_m: f64 = 0.05, "m", 0.001, 1.0;
+        /// A drop deeper than this over the gap where returns are missing is lethal.
+        negative_depth_m: f64 = 0.15, "m", 0.01, 10.0;
+        /// A stretch without ground returns at least this long, followed by lower ground, is a drop-off.
+        dropoff_gap_m: f64 = 0.3, "m", 0.05, 10.0;
+        /// Widest obstacle the ground filter removes (its largest opening window).
+        ground_window_m: f64 = 1.7, "m", 0.1, 20.0;
+        /// Height tolerance of the ground filter at its smallest window.
+        ground_tolerance_m: f64 = 0.05, "m", 0.0, 1.0;
+        /// Side of the window of the local plane fits (slope, roughness, ground height).
+        plane_window_m: f64 = 0.5, "m", 0.1, 10.0;
+        /// Trace every n-th ray of a scan to clear space it passed through.
+        clear_ray_stride: u32 = 4, "rays", 1, 1000;
+        /// Robot footprint: the inscribed radius (half the 0.6 m width).
+        inscribed_radius_m: f64 = 0.3, "m", 0.0, 10.0;
+        /// Inflation reaches this far from a lethal cell (beyond the 0.54 m circumscribed radius).
+        inflation_radius_m: f64 = 0.75, "m", 0.0, 50.0;
+        /// Nav2's exponential decay of the inflated cost.
+        cost_scaling_factor: f64 = 10.0, "1/m", 0.0, 1000.0;
+        /// Global map: log-odds added by a sweep that saw an obstacle in a cell.
+        hit_log_odds: f64 = 0.85, "-", 0.0, 10.0;
+        /// ... and by a sweep that saw ground there or cleared it.
+        miss_log_odds: f64 = -0.4, "-", -10.0, 0.0;
+        /// Log-odds above which a global cell is lethal.
+        lethal_log_odds: f64 = 0.6, "-", -10.0, 10.0;
+        /// Log-odds bounds (so that evidence can be overturned).
+        log_odds_limit: f64 = 3.5, "-", 0.1, 100.0;
+    }
+}

@@ -1,0 +1,206 @@
+//! The global map: sweeps fused into one persistent grid in the world frame as the robot
+//! moves (the paper's "pose information may be integrated with the map to create a global
+//! map"). Each cell keeps the log-odds that it is lethal: a sweep that saw an obstacle
+//! there adds `hit_log_odds`, one that saw ground or cleared it adds `miss_log_odds`,
+//! within `+-log_odds_limit`. So one spurious return is overturned by the next sweep that
+//! sees ground, and an obstacle passed earlier stays until something shows it gone. The
+//! terrain cost and ground height of the latest sweep that saw ground are kept; sweeps
+//! are registered vertically on the ground they share with the map (the pose has no z).
+//! After each sweep only the window it touched is re-inflated.
+
+use crate::MappingError;
+use crate::config::MappingConfig;
+use crate::inflate::{Inflation, Scratch};
+use crate::sweep::Sweep;
+use crate::terrain::{self, CellClass, Terrain};
+use rascal_core::costmap::cost;
+use rascal_core::{Cell, Costmap, GridGeometry};
+
+/// Shared ground cells needed to register a sweep vertically.
+const MIN_SHARED_GROUND: usize = 30;
+
+/// What one sweep changed.
+#[derive(Debug, Clone)]
+pub struct Update {
+    /// The sweep's terrain over its window.
+    pub terrain: Terrain,
+    /// The window's first row and column in the global grid.
+    pub row0: usize,
+    pub col0: usize,
+    /// Height added to the sweep to register it on the map [m].
+    pub z_offset_m: f64,
+    /// Ground cells the registration used.
+    pub shared_ground: usize,
+}
+
+pub struct GlobalMap {
+    pub geometry: GridGeometry,
+    pub config: MappingConfig,
+    inflation: Inflation,
+    log_odds: Vec<f32>,
+    terrain_cost: Vec<u8>,
+    ground_z: Vec<f32>,
+    base: Vec<u8>,
+    inflated: Vec<u8>,
+    scratch: Scratch,
+    pub sweeps: u64,
+}
+
+impl GlobalMap {
+    /// # Errors
+    /// [`MappingError::Invalid`] when the geometry's resolution differs from the config's.
+    pub fn new(geometry: GridGeometry, config: MappingConfig) -> Result<Self, MappingError> {
+        if (geometry.resolution_m - config.resolution_m).abs() > 1e-12 {
+            return Err(MappingError::Invalid {
+                what: "resolution_m",
+                problem: format!("grid has {} m cells, config {}", geometry.resolution_m, config.resolution_m),
+            });
+        }
+        let len = geometry.len();
+        let inflation = Inflation::new(
+            config.resolution_m,
+            config.inscribed_radius_m,
+            config.inflation_radius_m,
+            config.cost_scaling_factor,
+        );
+        Ok(Self {
+            geometry,
+            config,
+            inflation,
+            log_odds: vec![0.0; len],
+            terrain_cost: vec![cost::UNKNOWN; len],
+            ground_z: vec![f32::NAN; len],
+            base: vec![cost::UNKNOWN; len],
+            inflated: vec![cost::UNKNOWN; len],
+            scratch: Scratch::default(),
+            sweeps: 0,
+        })
+    }
+
+    /// The inflated costmap (what the planner uses).
+    pub fn costmap(&self) -> &[u8] {
+        &self.inflated
+    }
+
+    /// The costmap before inflation.
+    pub fn base(&self) -> &[u8] {
+        &self.base
+    }
+
+    pub fn ground_z(&self) -> &[f32] {
+        &self.ground_z
+    }
+
+    pub fn log_odds(&self) -> &[f32] {
+        &self.log_odds
+    }
+
+    /// The window of the grid a sweep covers: its points and sensor positions plus a cell.
+    fn window(&self, sweep: &Sweep) -> Option<(usize, usize, usize, usize)> {
+        let g = &self.geometry;
+        let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+        let xy = sweep.points.iter().map(|p| (f64::from(p[0]), f64::from(p[1])));
+        for (x, y) in xy.chain(sweep.origins.iter().map(|o| (o[0], o[1]))) {
+            (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+        }
+        if !x0.is_finite() {
+            return None;
+        }
+        let to_col = |x: f64| ((x - g.origin.0) / g.resolution_m).floor();
+        let to_row = |y: f64| ((y - g.origin.1) / g.resolution_m).floor();
+        let c0 = (to_col(x0) - 1.0).max(0.0) as usize;
+        let r0 = (to_row(y0) - 1.0).max(0.0) as usize;
+        let c1 = ((to_col(x1) + 2.0).max(0.0) as usize).min(g.cols);
+        let r1 = ((to_row(y1) + 2.0).max(0.0) as usize).min(g.rows);
+        (c1 > c0 && r1 > r0).then_some((r0, r1, c0, c1))
+    }
+
+    /// Fuses one sweep and re-inflates what it changed. `None` when the sweep lies
+    /// entirely outside the grid.
+    pub fn integrate(&mut self, sweep: &Sweep) -> Option<Update> {
+        let (r0, r1, c0, c1) = self.window(sweep)?;
+        let g = self.geometry;
+        let res = g.resolution_m;
+        let local = GridGeometry {
+            rows: r1 - r0,
+            cols: c1 - c0,
+            resolution_m: res,
+            origin: (g.origin.0 + c0 as f64 * res, g.origin.1 + r0 as f64 * res),
+        };
+        let t = terrain::build(sweep, local, &self.config);
+        // Vertical registration on shared ground.
+        let mut diffs: Vec<f32> = Vec::new();
+        for lr in 0..local.rows {
+            for lc in 0..local.cols {
+                let (li, gi) = (lr * local.cols + lc, (r0 + lr) * g.cols + c0 + lc);
+                if t.class[li] == CellClass::Ground && t.ground_z[li].is_finite() && self.ground_z[gi].is_finite() {
+                    diffs.push(self.ground_z[gi] - t.ground_z[li]);
+                }
+            }
+        }
+        let offset = if diffs.len() >= MIN_SHARED_GROUND {
+            let mid = diffs.len() / 2;
+            *diffs.select_nth_unstable_by(mid, f32::total_cmp).1
+        } else {
+            0.0
+        };
+        let c = &self.config;
+        let (hit, miss, limit, lethal) =
+            (c.hit_log_odds as f32, c.miss_log_odds as f32, c.log_odds_limit as f32, c.lethal_log_odds as f32);
+        for lr in 0..local.rows {
+            for lc in 0..local.cols {
+                let (li, gi) = (lr * local.cols + lc, (r0 + lr) * g.cols + c0 + lc);
+                let class = t.class[li];
+                let seen = class != CellClass::Unknown;
+                if seen {
+                    self.log_odds[gi] = (self.log_odds[gi] + if class.is_lethal() { hit } else { miss }).clamp(-limit, limit);
+                    if !class.is_lethal() {
+                        self.terrain_cost[gi] = t.cost[li];
+                        if t.ground_z[li].is_finite() {
+                            self.ground_z[gi] = t.ground_z[li] + offset;
+                        }
+                    }
+                } else if t.cleared[li] {
+                    self.log_odds[gi] = (self.log_odds[gi] + miss).clamp(-limit, limit);
+                }
+                self.base[gi] = if self.log_odds[gi] > lethal { cost::LETHAL } else { self.terrain_cost[gi] };
+            }
+        }
+        let r = self.inflation.radius_cells();
+        let rows = (r0.saturating_sub(r), (r1 + r).min(g.rows));
+        let cols = (c0.saturating_sub(r), (c1 + r).min(g.cols));
+        self.inflation.inflate_window(&self.base, g.cols, rows, cols, &mut self.inflated, &mut self.scratch);
+        self.sweeps += 1;
+        Some(Update { terrain: t, row0: r0, col0: c0, z_offset_m: f64::from(offset), shared_ground: diffs.len() })
+    }
+
+    /// A square window of the inflated map centred on (x, y), `size_m` across: the
+    /// planner's local costmap. Cells outside the global grid are unknown.
+    pub fn local_costmap(&self, x: f64, y: f64, size_m: f64) -> Costmap {
+        let g = &self.geometry;
+        let n = (size_m / g.resolution_m).round().max(1.0) as usize;
+        let col0 = ((x - g.origin.0) / g.resolution_m).floor() as i64 - n as i64 / 2;
+        let row0 = ((y - g.origin.1) / g.resolution_m).floor() as i64 - n as i64 / 2;
+        let geometry = GridGeometry {
+            rows: n,
+            cols: n,
+            resolution_m: g.resolution_m,
+            origin: (g.origin.0 + col0 as f64 * g.resolution_m, g.origin.1 + row0 as f64 * g.resolution_m),
+        };
+        let mut out = Costmap::filled(geometry, cost::UNKNOWN);
+        for r in 0..n {
+            for c in 0..n {
+                let (gr, gc) = (row0 + r as i64, col0 + c as i64);
+                if g.contains(gr, gc) {
+                    out.set(Cell::new(r, c), self.inflated[gr as usize * g.cols + gc as usize]);
+                }
+            }
+        }
+        out
+    }
+
+    /// Inflates a single sweep's terrain on its own (the paper's local map, figure 7).
+    pub fn inflate_terrain(&self, terrain: &Terrain) -> Vec<u8> {
+        self.inflation.inflate(&terrain.cost, terrain.geometry.cols)
+    }
+}

@@ -1,0 +1,269 @@
+//! One sweep's points -> a terrain costmap over a window of cells.
+//!
+//! 1. Per-cell elevation statistics (count, lowest, highest, mean).
+//! 2. Ground: a progressive morphological filter (Zhang et al. 2003) opens the surface of
+//!    lowest points with growing windows, up to `ground_window_m`; a cell whose lowest
+//!    point stands above the opened surface by more than the tolerance (plus what the
+//!    slope limit allows across the window) holds no ground.
+//! 3. Local planes: least squares over the ground cells of a `plane_window_m` window (from
+//!    summed-area tables, O(1) per cell) give each cell a ground height, a slope and a
+//!    roughness (RMS residual), in the manner of the traversability filters of ANYbotics'
+//!    elevation mapping; under a wide obstacle the window grows to `ground_window_m`.
+//! 4. Classes: a step above the ground higher than the clearance is lethal (a rock), a
+//!    slope over the limit is lethal (the paper's "ramp" detector, graded below it), a
+//!    lowest point deeper than `negative_depth_m` under the ground is a hole; drop-offs
+//!    are found along each ray's profile across the tilt: ground returns that stop, and
+//!    resume farther out and lower than a traversable slope allows (`dropoff.rs`).
+//!    Other observed cells cost `1 + 251 r^2`, r the largest of slope / limit,
+//!    roughness / critical roughness and step / clearance. Never-seen cells are 255.
+//! 5. Rays traced over their last stretch, where they pass within the clearance of the
+//!    ground they land on, clear the cells they cross (used by the global map to forget
+//!    obstacles that are no longer there).
+
+use crate::config::MappingConfig;
+use crate::morphology;
+use crate::sweep::Sweep;
+use rascal_core::GridGeometry;
+use rascal_core::costmap::cost;
+
+/// What a cell was found to be.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+pub enum CellClass {
+    Unknown = 0,
+    Ground = 1,
+    /// A step taller than the clearance (a rock).
+    Obstacle = 2,
+    /// Steeper than the slope limit.
+    Slope = 3,
+    /// A hole or the edge of a drop-off.
+    Negative = 4,
+}
+
+impl CellClass {
+    pub fn is_lethal(self) -> bool {
+        matches!(self, Self::Obstacle | Self::Slope | Self::Negative)
+    }
+}
+
+/// A sweep's terrain over a window.
+#[derive(Debug, Clone)]
+pub struct Terrain {
+    pub geometry: GridGeometry,
+    pub class: Vec<CellClass>,
+    /// Uninflated cost: 1..252 graded, 254 lethal, 255 unknown.
+    pub cost: Vec<u8>,
+    /// Returns per cell.
+    pub hits: Vec<u32>,
+    /// Ground height under the cell [m] (NaN where none could be fitted).
+    pub ground_z: Vec<f32>,
+    /// Slope of the local ground plane [rad] (NaN where none).
+    pub slope_rad: Vec<f32>,
+    /// RMS residual of the local ground plane [m] (NaN where none).
+    pub roughness_m: Vec<f32>,
+    /// Crossed by a ray within the clearance of the ground.
+    pub cleared: Vec<bool>,
+}
+
+/// Summed-area table of one quantity (one row and column of zeros in front).
+struct Sat {
+    cols: usize,
+    sums: Vec<f64>,
+}
+
+impl Sat {
+    fn new(values: impl Fn(usize, usize) -> f64, rows: usize, cols: usize) -> Self {
+        let mut sums = vec![0.0; (rows + 1) * (cols + 1)];
+        for r in 0..rows {
+            let mut row_sum = 0.0;
+            for c in 0..cols {
+                row_sum += values(r, c);
+                sums[(r + 1) * (cols + 1) + c + 1] = sums[r * (cols + 1) + c + 1] + row_sum;
+            }
+        }
+        Self { cols, sums }
+    }
+
+    /// Sum over rows r0..r1, columns c0..c1 (exclusive ends).
+    #[inline]
+    fn sum(&self, r0: usize, r1: usize, c0: usize, c1: usize) -> f64 {
+        let w = self.cols + 1;
+        self.sums[r1 * w + c1] - self.sums[r0 * w + c1] - self.sums[r1 * w + c0] + self.sums[r0 * w + c0]
+    }
+}
+
+/// Ground plane fits from summed-area tables of ground cells.
+struct Planes {
+    n: Sat,
+    x: Sat,
+    y: Sat,
+    z: Sat,
+    xx: Sat,
+    xy: Sat,
+    yy: Sat,
+    xz: Sat,
+    yz: Sat,
+    zz: Sat,
+}
+
+/// Plane at a cell: height at its centre, slope [rad], roughness [m].
+struct Fit {
+    z: f64,
+    slope: f64,
+    roughness: f64,
+}
+
+impl Planes {
+    fn new(ground: &[bool], mean_z: &[f32], rows: usize, cols: usize) -> Self {
+        let g = |r: usize, c: usize| ground[r * cols + c];
+        let z = |r: usize, c: usize| f64::from(mean_z[r * cols + c]);
+        let sat = |f: &dyn Fn(usize, usize) -> f64| Sat::new(|r, c| if g(r, c) { f(r, c) } else { 0.0 }, rows, cols);
+        Self {
+            n: sat(&|_, _| 1.0),
+            x: sat(&|_, c| c as f64),
+            y: sat(&|r, _| r as f64),
+            z: sat(&|r, c| z(r, c)),
+            xx: sat(&|_, c| (c * c) as f64),
+            xy: sat(&|r, c| (r * c) as f64),
+            yy: sat(&|r, _| (r * r) as f64),
+            xz: sat(&|r, c| c as f64 * z(r, c)),
+            yz: sat(&|r, c| r as f64 * z(r, c)),
+            zz: sat(&|r, c| z(r, c) * z(r, c)),
+        }
+    }
+
+    /// Least-squares plane over the ground cells within `half` cells of (r, c).
+    fn fit(&self, r: usize, c: usize, half: usize, rows: usize, cols: usize, resolution: f64) -> Option<Fit> {
+        let (r0, r1) = (r.saturating_sub(half), (r + half + 1).min(rows));
+        let (c0, c1) = (c.saturating_sub(half), (c + half + 1).min(cols));
+        let s = |t: &Sat| t.sum(r0, r1, c0, c1);
+        let n = s(&self.n);
+        if n < 3.0 {
+            return None;
+        }
+        let (mx, my, mz) = (s(&self.x) / n, s(&self.y) / n, s(&self.z) / n);
+        let sxx = s(&self.xx) - n * mx * mx;
+        let sxy = s(&self.xy) - n * mx * my;
+        let syy = s(&self.yy) - n * my * my;
+        let sxz = s(&self.xz) - n * mx * mz;
+        let syz = s(&self.yz) - n * my * mz;
+        let szz = s(&self.zz) - n * mz * mz;
+        let det = sxx * syy - sxy * sxy;
+        // Cells all on one line give no plane; fall back to a level one through their mean.
+        let (a, b) = if det > 1e-6 * (sxx + syy).powi(2).max(1e-12) {
+            ((sxz * syy - syz * sxy) / det, (syz * sxx - sxz * sxy) / det)
+        } else {
+            (0.0, 0.0)
+        };
+        let residual = (szz - a * sxz - b * syz).max(0.0);
+        Some(Fit {
+            z: mz + a * (c as f64 - mx) + b * (r as f64 - my),
+            slope: (a.hypot(b) / resolution).atan(),
+            roughness: (residual / n).sqrt(),
+        })
+    }
+}
+
+/// Builds the terrain of `sweep` over `geometry` (a window of the world grid).
+pub fn build(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> Terrain {
+    let (rows, cols, res) = (geometry.rows, geometry.cols, geometry.resolution_m);
+    let len = rows * cols;
+    // 1. Elevation statistics.
+    let mut hits = vec![0u32; len];
+    let mut z_min = vec![f32::NAN; len];
+    let mut z_max = vec![f32::NAN; len];
+    let mut z_sum = vec![0f64; len];
+    let mut cell_of = Vec::with_capacity(sweep.points.len());
+    for p in &sweep.points {
+        let cell = geometry.world_to_cell(f64::from(p[0]), f64::from(p[1])).map(|c| geometry.index(c));
+        cell_of.push(cell.map_or(u32::MAX, |i| i as u32));
+        if let Some(i) = cell {
+            hits[i] += 1;
+            z_min[i] = if hits[i] == 1 { p[2] } else { z_min[i].min(p[2]) };
+            z_max[i] = if hits[i] == 1 { p[2] } else { z_max[i].max(p[2]) };
+            z_sum[i] += f64::from(p[2]);
+        }
+    }
+    let mean_z: Vec<f32> =
+        (0..len).map(|i| if hits[i] > 0 { (z_sum[i] / f64::from(hits[i])) as f32 } else { f32::NAN }).collect();
+
+    // 2. Progressive morphological filter on the lowest points.
+    let slope_tan = config.max_slope_deg.to_radians().tan();
+    let mut ground: Vec<bool> = hits.iter().map(|&n| n > 0).collect();
+    let largest = ((config.ground_window_m / res / 2.0).round() as usize).max(1);
+    let mut surface = z_min.clone();
+    let mut half = 1usize;
+    loop {
+        let opened = morphology::open(&surface, rows, cols, half);
+        let tolerance = (config.ground_tolerance_m + slope_tan * half as f64 * res) as f32;
+        for i in 0..len {
+            if ground[i] && z_min[i] - opened[i] > tolerance {
+                ground[i] = false;
+            }
+        }
+        surface = opened;
+        if half >= largest {
+            break;
+        }
+        half = (half * 2).min(largest);
+    }
+
+    // 3. Local planes over ground cells; 4. classes and costs.
+    let planes = Planes::new(&ground, &mean_z, rows, cols);
+    let small = ((config.plane_window_m / res / 2.0).round() as usize).max(1);
+    let mut terrain = Terrain {
+        geometry,
+        class: vec![CellClass::Unknown; len],
+        cost: vec![cost::UNKNOWN; len],
+        hits,
+        ground_z: vec![f32::NAN; len],
+        slope_rad: vec![f32::NAN; len],
+        roughness_m: vec![f32::NAN; len],
+        cleared: vec![false; len],
+    };
+    let max_slope = config.max_slope_deg.to_radians();
+    for r in 0..rows {
+        for c in 0..cols {
+            let i = r * cols + c;
+            if terrain.hits[i] == 0 {
+                continue;
+            }
+            let Some(fit) =
+                planes.fit(r, c, small, rows, cols, res).or_else(|| planes.fit(r, c, largest, rows, cols, res))
+            else {
+                // No ground anywhere near: the cell is all obstacle if it stands tall.
+                let tall = f64::from(z_max[i] - surface[i]) > config.clearance_m;
+                terrain.class[i] = if tall { CellClass::Obstacle } else { CellClass::Ground };
+                terrain.cost[i] = if tall { cost::LETHAL } else { cost::MAX_NON_OBSTACLE };
+                continue;
+            };
+            terrain.ground_z[i] = fit.z as f32;
+            terrain.slope_rad[i] = fit.slope as f32;
+            terrain.roughness_m[i] = fit.roughness as f32;
+            let step = f64::from(z_max[i]) - fit.z;
+            let depth = fit.z - f64::from(z_min[i]);
+            let class = if step > config.clearance_m {
+                CellClass::Obstacle
+            } else if depth > config.negative_depth_m {
+                CellClass::Negative
+            } else if fit.slope > max_slope {
+                CellClass::Slope
+            } else {
+                CellClass::Ground
+            };
+            terrain.class[i] = class;
+            terrain.cost[i] = if class.is_lethal() {
+                cost::LETHAL
+            } else {
+                let ratio = (fit.slope / max_slope)
+                    .max(fit.roughness / config.roughness_crit_m)
+                    .max(step.max(0.0) / config.clearance_m)
+                    .min(1.0);
+                (1.0 + 251.0 * ratio * ratio).round() as u8
+            };
+        }
+    }
+    crate::dropoff::mark(sweep, &cell_of, &mut terrain, config);
+    crate::raytrace::clear(sweep, &mut terrain, config);
+    terrain
+}
