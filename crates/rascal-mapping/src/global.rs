@@ -2,8 +2,10 @@
 //! moves (the paper's "pose information may be integrated with the map to create a global
 //! map"). Each cell keeps the log-odds that it is lethal: a sweep that saw an obstacle
 //! there adds `hit_log_odds`, one that saw ground or cleared it adds `miss_log_odds`,
-//! within `+-log_odds_limit`. So one spurious return is overturned by the next sweep that
-//! sees ground, and an obstacle passed earlier stays until something shows it gone. The
+//! within `+-log_odds_limit`. A cell is lethal when the latest sweep that saw it found it
+//! lethal, or when its log-odds exceed `lethal_log_odds`. So one spurious return lasts
+//! until the next sweep that sees ground there, a rock seen many times survives one sweep
+//! that misreads it, and an obstacle passed earlier stays until something shows it gone. The
 //! terrain cost and ground height of the latest sweep that saw ground are kept; sweeps
 //! are registered vertically on the ground they share with the map (the pose has no z).
 //! After each sweep only the window it touched is re-inflated.
@@ -38,6 +40,8 @@ pub struct GlobalMap {
     pub config: MappingConfig,
     inflation: Inflation,
     log_odds: Vec<f32>,
+    /// The latest sweep that saw the cell found it lethal.
+    last_lethal: Vec<bool>,
     terrain_cost: Vec<u8>,
     ground_z: Vec<f32>,
     base: Vec<u8>,
@@ -68,6 +72,7 @@ impl GlobalMap {
             config,
             inflation,
             log_odds: vec![0.0; len],
+            last_lethal: vec![false; len],
             terrain_cost: vec![cost::UNKNOWN; len],
             ground_z: vec![f32::NAN; len],
             base: vec![cost::UNKNOWN; len],
@@ -153,6 +158,7 @@ impl GlobalMap {
                 let class = t.class[li];
                 let seen = class != CellClass::Unknown;
                 if seen {
+                    self.last_lethal[gi] = class.is_lethal();
                     self.log_odds[gi] = (self.log_odds[gi] + if class.is_lethal() { hit } else { miss }).clamp(-limit, limit);
                     if !class.is_lethal() {
                         self.terrain_cost[gi] = t.cost[li];
@@ -161,9 +167,13 @@ impl GlobalMap {
                         }
                     }
                 } else if t.cleared[li] {
+                    self.last_lethal[gi] = false;
                     self.log_odds[gi] = (self.log_odds[gi] + miss).clamp(-limit, limit);
                 }
-                self.base[gi] = if self.log_odds[gi] > lethal { cost::LETHAL } else { self.terrain_cost[gi] };
+                // Lethal when the latest sweep says so (safety first) or when the evidence
+                // says so (one sweep seeing ground does not erase a rock seen many times).
+                let is_lethal = self.last_lethal[gi] || self.log_odds[gi] > lethal;
+                self.base[gi] = if is_lethal { cost::LETHAL } else { self.terrain_cost[gi] };
             }
         }
         let r = self.inflation.radius_cells();

@@ -1,7 +1,8 @@
 //! Clearing: a ray that passes within the clearance of the ground it lands on shows that
 //! nothing taller stands in the cells it crossed there. Only that last stretch of each
 //! ray is traced (a ray higher up says nothing about low obstacles), and only every
-//! `clear_ray_stride`-th ray: neighbours cross the same cells.
+//! `clear_ray_stride`-th ray: neighbours cross the same cells. Each cleared cell keeps
+//! the lowest landing height of the rays that cleared it.
 
 use crate::config::MappingConfig;
 use crate::sweep::Sweep;
@@ -33,7 +34,9 @@ pub fn clear(sweep: &Sweep, terrain: &mut Terrain, config: &MappingConfig) {
             if let Some(cell) = g.world_to_cell(px - ux * back, py - uy * back)
                 && Some(cell) != end_cell
             {
-                terrain.cleared[g.index(cell)] = true;
+                let c = g.index(cell);
+                terrain.cleared[c] = true;
+                terrain.cleared_floor_z[c] = terrain.cleared_floor_z[c].min(p[2]);
             }
         }
     }

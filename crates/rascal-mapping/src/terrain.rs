@@ -11,7 +11,8 @@
 //!    elevation mapping; under a wide obstacle the window grows to `ground_window_m`.
 //! 4. Classes: a step above the ground higher than the clearance is lethal (a rock), a
 //!    slope over the limit is lethal (the paper's "ramp" detector, graded below it), a
-//!    lowest point deeper than `negative_depth_m` under the ground is a hole; drop-offs
+//!    lowest point deeper than `negative_depth_m` under the ground (or under the ground
+//!    next to it, less what the slope limit allows) is a hole or a ledge; drop-offs
 //!    are found along each ray's profile across the tilt: ground returns that stop, and
 //!    resume farther out and lower than a traversable slope allows (`dropoff.rs`).
 //!    Other observed cells cost `1 + 251 r^2`, r the largest of slope / limit,
@@ -63,6 +64,8 @@ pub struct Terrain {
     pub roughness_m: Vec<f32>,
     /// Crossed by a ray within the clearance of the ground.
     pub cleared: Vec<bool>,
+    /// Lowest landing height of the rays that cleared the cell [m] (+inf if none).
+    pub cleared_floor_z: Vec<f32>,
 }
 
 /// Summed-area table of one quantity (one row and column of zeros in front).
@@ -220,8 +223,14 @@ pub fn build(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> T
         slope_rad: vec![f32::NAN; len],
         roughness_m: vec![f32::NAN; len],
         cleared: vec![false; len],
+        cleared_floor_z: vec![f32::INFINITY; len],
     };
     let max_slope = config.max_slope_deg.to_radians();
+    // The highest ground next to each cell: a cell whose lowest point lies well below it
+    // is a step down (a pit's wall, a ledge), even when its own plane followed it down.
+    let ground_mean: Vec<f32> = (0..len).map(|i| if ground[i] { mean_z[i] } else { f32::NAN }).collect();
+    let beside = morphology::filter(&ground_mean, rows, cols, 1, true);
+    let slope_across_cell = slope_tan * res * std::f64::consts::SQRT_2;
     for r in 0..rows {
         for c in 0..cols {
             let i = r * cols + c;
@@ -241,7 +250,8 @@ pub fn build(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> T
             terrain.slope_rad[i] = fit.slope as f32;
             terrain.roughness_m[i] = fit.roughness as f32;
             let step = f64::from(z_max[i]) - fit.z;
-            let depth = fit.z - f64::from(z_min[i]);
+            let reference = if beside[i].is_nan() { fit.z } else { fit.z.max(f64::from(beside[i]) - slope_across_cell) };
+            let depth = reference - f64::from(z_min[i]);
             let class = if step > config.clearance_m {
                 CellClass::Obstacle
             } else if depth > config.negative_depth_m {
@@ -265,5 +275,59 @@ pub fn build(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> T
     }
     crate::dropoff::mark(sweep, &cell_of, &mut terrain, config);
     crate::raytrace::clear(sweep, &mut terrain, config);
+    fill_sampling_gaps(&mut terrain, &planes, &ground, small, config);
     terrain
+}
+
+/// Cells the tilt steps skipped: far out, successive scans land cells apart. A cell
+/// without returns is ground when a ray crossed it within the clearance of the ground
+/// and ground cells bracket it within `GAP` cells on both sides along a row, a column or
+/// a diagonal, the rays that crossed it landed at its ground's level, and nothing lethal
+/// lies within `GAP` cells (a sampling gap, not a pit: rays over a pit land lower, on
+/// its far wall, which is lethal).
+fn fill_sampling_gaps(t: &mut Terrain, planes: &Planes, ground: &[bool], half: usize, config: &MappingConfig) {
+    const GAP: i64 = 2;
+    let (rows, cols, res) = (t.geometry.rows, t.geometry.cols, t.geometry.resolution_m);
+    let max_slope = config.max_slope_deg.to_radians();
+    let is_ground = |r: i64, c: i64| r >= 0 && c >= 0 && (r as usize) < rows && (c as usize) < cols && ground[r as usize * cols + c as usize];
+    let side = |r: usize, c: usize, dr: i64, dc: i64| (1..=GAP).any(|k| is_ground(r as i64 + k * dr, c as i64 + k * dc));
+    let mut filled = Vec::new();
+    for r in 0..rows {
+        for c in 0..cols {
+            let i = r * cols + c;
+            if t.class[i] != CellClass::Unknown || !t.cleared[i] {
+                continue;
+            }
+            let near_lethal = (-GAP..=GAP).any(|dr| {
+                (-GAP..=GAP).any(|dc| {
+                    let (rr, cc) = (r as i64 + dr, c as i64 + dc);
+                    rr >= 0 && cc >= 0 && (rr as usize) < rows && (cc as usize) < cols && t.class[rr as usize * cols + cc as usize].is_lethal()
+                })
+            });
+            if near_lethal {
+                continue;
+            }
+            let bracketed = [(0, 1), (1, 0), (1, 1), (1, -1)]
+                .iter()
+                .any(|&(dr, dc)| side(r, c, dr, dc) && side(r, c, -dr, -dc));
+            if !bracketed {
+                continue;
+            }
+            // The rays that crossed it landed on ground at its level, not down in a hole.
+            if let Some(fit) = planes.fit(r, c, half, rows, cols, res)
+                && fit.slope <= max_slope
+                && f64::from(t.cleared_floor_z[i]) >= fit.z - config.negative_depth_m
+            {
+                let ratio = (fit.slope / max_slope).max(fit.roughness / config.roughness_crit_m).min(1.0);
+                filled.push((i, fit.z as f32, fit.slope as f32, fit.roughness as f32, (1.0 + 251.0 * ratio * ratio).round() as u8));
+            }
+        }
+    }
+    for (i, z, slope, roughness, cost) in filled {
+        t.class[i] = CellClass::Ground;
+        t.ground_z[i] = z;
+        t.slope_rad[i] = slope;
+        t.roughness_m[i] = roughness;
+        t.cost[i] = cost;
+    }
 }
