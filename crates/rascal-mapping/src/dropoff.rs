@@ -37,9 +37,8 @@ pub fn mark(sweep: &Sweep, cell_of: &[u32], terrain: &mut Terrain, config: &Mapp
     }
     let slope_tan = config.max_slope_deg.to_radians().tan();
     let g = terrain.geometry;
-    let is_ground = |i: usize, terrain: &Terrain| {
-        cell_of[i] != u32::MAX && terrain.class[cell_of[i] as usize] == CellClass::Ground
-    };
+    let is_ground =
+        |i: usize, terrain: &Terrain| cell_of[i] != u32::MAX && terrain.class[cell_of[i] as usize] == CellClass::Ground;
     let mut edges: Vec<(usize, usize)> = Vec::new();
     for k in 0..rays {
         let list = &order[start[k]..start[k + 1]];

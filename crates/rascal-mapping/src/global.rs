@@ -159,7 +159,8 @@ impl GlobalMap {
                 let seen = class != CellClass::Unknown;
                 if seen {
                     self.last_lethal[gi] = class.is_lethal();
-                    self.log_odds[gi] = (self.log_odds[gi] + if class.is_lethal() { hit } else { miss }).clamp(-limit, limit);
+                    self.log_odds[gi] =
+                        (self.log_odds[gi] + if class.is_lethal() { hit } else { miss }).clamp(-limit, limit);
                     if !class.is_lethal() {
                         self.terrain_cost[gi] = t.cost[li];
                         if t.ground_z[li].is_finite() {

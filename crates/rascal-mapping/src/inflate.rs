@@ -85,11 +85,7 @@ impl Inflation {
             let row = &mut row[..w];
             let prev = if i > 0 { Some(&above[(i - 1) * w..i * w]) } else { None };
             for j in 0..w {
-                row[j] = if src[j] == cost::LETHAL {
-                    0
-                } else {
-                    prev.map_or(cap, |p| p[j].saturating_add(1).min(cap))
-                };
+                row[j] = if src[j] == cost::LETHAL { 0 } else { prev.map_or(cap, |p| p[j].saturating_add(1).min(cap)) };
             }
         }
         for i in (0..h.saturating_sub(1)).rev() {

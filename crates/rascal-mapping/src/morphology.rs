@@ -39,7 +39,14 @@ pub fn filter(grid: &[f32], rows: usize, cols: usize, half: usize, max: bool) ->
     let mut tmp = vec![f32::NAN; grid.len()];
     let (mut prefix, mut suffix) = (Vec::new(), Vec::new());
     for r in 0..rows {
-        line_filter(&grid[r * cols..(r + 1) * cols], half, &mut tmp[r * cols..(r + 1) * cols], &mut prefix, &mut suffix, max);
+        line_filter(
+            &grid[r * cols..(r + 1) * cols],
+            half,
+            &mut tmp[r * cols..(r + 1) * cols],
+            &mut prefix,
+            &mut suffix,
+            max,
+        );
     }
     let mut out = vec![f32::NAN; grid.len()];
     let (mut column, mut result) = (vec![0f32; rows], vec![0f32; rows]);

@@ -201,7 +201,8 @@ mod tests {
         let height = origin[2];
         let range = (height / tilt.sin()) as f32;
         let ranges = [range];
-        let scan = Scan { t_s: 0.5, angle_min: 0.0, angle_increment: 0.01, range_min: 0.1, range_max: 30.0, ranges: &ranges };
+        let scan =
+            Scan { t_s: 0.5, angle_min: 0.0, angle_increment: 0.01, range_min: 0.1, range_max: 30.0, ranges: &ranges };
         let sweep = assemble(&[scan], &tilts, &still(0.0), &MOUNT, 30.0).unwrap();
         let p = sweep.points[0];
         assert!((p[2]).abs() < 1e-5, "{p:?}");
@@ -222,7 +223,8 @@ mod tests {
         assert!((wrap_angle(mid.yaw - std::f64::consts::PI)).abs() < 1e-12, "{}", mid.yaw);
         let tilts = [Tilt { t_s: 0.0, tilt_rad: 0.0 }, Tilt { t_s: 1.0, tilt_rad: 0.2 }];
         let ranges = [1.0f32, f32::INFINITY];
-        let scan = Scan { t_s: 2.0, angle_min: 0.0, angle_increment: 0.01, range_min: 0.1, range_max: 30.0, ranges: &ranges };
+        let scan =
+            Scan { t_s: 2.0, angle_min: 0.0, angle_increment: 0.01, range_min: 0.1, range_max: 30.0, ranges: &ranges };
         let err = assemble(&[scan], &tilts, &poses, &MOUNT, 30.0).unwrap_err();
         assert!(matches!(err, MappingError::OutsideStream { what: "pose", .. }), "{err}");
         let scan = Scan { t_s: 0.5, ..scan };

@@ -9,7 +9,8 @@
 //!    summed-area tables, O(1) per cell) give each cell a ground height, a slope and a
 //!    roughness (RMS residual), in the manner of the traversability filters of ANYbotics'
 //!    elevation mapping; under a wide obstacle the window grows to `ground_window_m`.
-//! 4. Classes: a step above the ground higher than the clearance is lethal (a rock), a
+//! 4. Classes: a step above the ground (the plane, or the widest opening where that is
+//!    lower, as under a flat rock top) higher than the clearance is lethal (a rock), a
 //!    slope over the limit is lethal (the paper's "ramp" detector, graded below it), a
 //!    lowest point deeper than `negative_depth_m` under the ground (or under the ground
 //!    next to it, less what the slope limit allows) is a hole or a ledge; drop-offs
@@ -26,6 +27,11 @@ use crate::morphology;
 use crate::sweep::Sweep;
 use rascal_core::GridGeometry;
 use rascal_core::costmap::cost;
+
+/// Ground cells a plane needs before its slope alone makes a cell lethal (fewer, far
+/// out, and a slope is as likely the foot of a rock); they must also spread in both
+/// directions (`Fit::conditioned`).
+const MIN_SLOPE_CELLS: f64 = 8.0;
 
 /// What a cell was found to be.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -114,6 +120,10 @@ struct Fit {
     z: f64,
     slope: f64,
     roughness: f64,
+    /// Ground cells the plane was fitted to.
+    cells: f64,
+    /// The cells spread in both directions (a line of cells tilts its plane at will).
+    conditioned: bool,
 }
 
 impl Planes {
@@ -163,6 +173,11 @@ impl Planes {
             z: mz + a * (c as f64 - mx) + b * (r as f64 - my),
             slope: (a.hypot(b) / resolution).atan(),
             roughness: (residual / n).sqrt(),
+            cells: n,
+            conditioned: {
+                let (trace, gap) = (sxx + syy, ((sxx - syy).powi(2) + 4.0 * sxy * sxy).sqrt());
+                (trace - gap) >= 0.1 * (trace + gap)
+            },
         })
     }
 }
@@ -211,9 +226,24 @@ pub fn build(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> T
         half = (half * 2).min(largest);
     }
 
-    // 3. Local planes over ground cells; 4. classes and costs.
-    let planes = Planes::new(&ground, &mean_z, rows, cols);
+    // 3. Local planes over ground cells, once more without the cells standing above
+    // their own plane (the feet of rocks, which the coarse filter let through); 4.
+    // classes and costs.
     let small = ((config.plane_window_m / res / 2.0).round() as usize).max(1);
+    let first = Planes::new(&ground, &mean_z, rows, cols);
+    let raised: Vec<usize> = (0..len)
+        .filter(|&i| ground[i])
+        .filter(|&i| {
+            let (r, c) = (i / cols, i % cols);
+            first
+                .fit(r, c, small, rows, cols, res)
+                .is_some_and(|f| f64::from(mean_z[i]) - f.z > config.ground_tolerance_m)
+        })
+        .collect();
+    for &i in &raised {
+        ground[i] = false;
+    }
+    let planes = if raised.is_empty() { first } else { Planes::new(&ground, &mean_z, rows, cols) };
     let mut terrain = Terrain {
         geometry,
         class: vec![CellClass::Unknown; len],
@@ -246,17 +276,26 @@ pub fn build(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> T
                 terrain.cost[i] = if tall { cost::LETHAL } else { cost::MAX_NON_OBSTACLE };
                 continue;
             };
-            terrain.ground_z[i] = fit.z as f32;
+            // The ground under the cell: its plane, unless the widest opening says the
+            // ground lies lower (a flat rock top, whose plane is the rock).
+            let under = fit.z.min(f64::from(surface[i]));
+            terrain.ground_z[i] = under as f32;
             terrain.slope_rad[i] = fit.slope as f32;
             terrain.roughness_m[i] = fit.roughness as f32;
-            let step = f64::from(z_max[i]) - fit.z;
-            let reference = if beside[i].is_nan() { fit.z } else { fit.z.max(f64::from(beside[i]) - slope_across_cell) };
+            let step = f64::from(z_max[i]) - under;
+            let reference =
+                if beside[i].is_nan() { fit.z } else { fit.z.max(f64::from(beside[i]) - slope_across_cell) };
             let depth = reference - f64::from(z_min[i]);
-            let class = if step > config.clearance_m {
+            // Below the ground around it and not above it: the wall of a hole, however
+            // low the widest opening sinks into it.
+            let below = depth > config.negative_depth_m && f64::from(z_max[i]) <= reference + config.clearance_m;
+            let class = if below {
+                CellClass::Negative
+            } else if step > config.clearance_m {
                 CellClass::Obstacle
             } else if depth > config.negative_depth_m {
                 CellClass::Negative
-            } else if fit.slope > max_slope {
+            } else if fit.slope > max_slope && fit.cells >= MIN_SLOPE_CELLS && fit.conditioned {
                 CellClass::Slope
             } else {
                 CellClass::Ground
@@ -266,6 +305,7 @@ pub fn build(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> T
                 cost::LETHAL
             } else {
                 let ratio = (fit.slope / max_slope)
+                    .min(1.0)
                     .max(fit.roughness / config.roughness_crit_m)
                     .max(step.max(0.0) / config.clearance_m)
                     .min(1.0);
@@ -289,8 +329,11 @@ fn fill_sampling_gaps(t: &mut Terrain, planes: &Planes, ground: &[bool], half: u
     const GAP: i64 = 2;
     let (rows, cols, res) = (t.geometry.rows, t.geometry.cols, t.geometry.resolution_m);
     let max_slope = config.max_slope_deg.to_radians();
-    let is_ground = |r: i64, c: i64| r >= 0 && c >= 0 && (r as usize) < rows && (c as usize) < cols && ground[r as usize * cols + c as usize];
-    let side = |r: usize, c: usize, dr: i64, dc: i64| (1..=GAP).any(|k| is_ground(r as i64 + k * dr, c as i64 + k * dc));
+    let is_ground = |r: i64, c: i64| {
+        r >= 0 && c >= 0 && (r as usize) < rows && (c as usize) < cols && ground[r as usize * cols + c as usize]
+    };
+    let side =
+        |r: usize, c: usize, dr: i64, dc: i64| (1..=GAP).any(|k| is_ground(r as i64 + k * dr, c as i64 + k * dc));
     let mut filled = Vec::new();
     for r in 0..rows {
         for c in 0..cols {
@@ -301,15 +344,18 @@ fn fill_sampling_gaps(t: &mut Terrain, planes: &Planes, ground: &[bool], half: u
             let near_lethal = (-GAP..=GAP).any(|dr| {
                 (-GAP..=GAP).any(|dc| {
                     let (rr, cc) = (r as i64 + dr, c as i64 + dc);
-                    rr >= 0 && cc >= 0 && (rr as usize) < rows && (cc as usize) < cols && t.class[rr as usize * cols + cc as usize].is_lethal()
+                    rr >= 0
+                        && cc >= 0
+                        && (rr as usize) < rows
+                        && (cc as usize) < cols
+                        && t.class[rr as usize * cols + cc as usize].is_lethal()
                 })
             });
             if near_lethal {
                 continue;
             }
-            let bracketed = [(0, 1), (1, 0), (1, 1), (1, -1)]
-                .iter()
-                .any(|&(dr, dc)| side(r, c, dr, dc) && side(r, c, -dr, -dc));
+            let bracketed =
+                [(0, 1), (1, 0), (1, 1), (1, -1)].iter().any(|&(dr, dc)| side(r, c, dr, dc) && side(r, c, -dr, -dc));
             if !bracketed {
                 continue;
             }
@@ -319,7 +365,13 @@ fn fill_sampling_gaps(t: &mut Terrain, planes: &Planes, ground: &[bool], half: u
                 && f64::from(t.cleared_floor_z[i]) >= fit.z - config.negative_depth_m
             {
                 let ratio = (fit.slope / max_slope).max(fit.roughness / config.roughness_crit_m).min(1.0);
-                filled.push((i, fit.z as f32, fit.slope as f32, fit.roughness as f32, (1.0 + 251.0 * ratio * ratio).round() as u8));
+                filled.push((
+                    i,
+                    fit.z as f32,
+                    fit.slope as f32,
+                    fit.roughness as f32,
+                    (1.0 + 251.0 * ratio * ratio).round() as u8,
+                ));
             }
         }
     }

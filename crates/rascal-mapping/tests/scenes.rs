@@ -16,7 +16,8 @@ struct Scene {
 
 impl Scene {
     fn solid(&self, x: f64, y: f64, z: f64) -> bool {
-        z <= (self.ground)(x, y) || self.boxes.iter().any(|b| x >= b[0] && x <= b[1] && y >= b[2] && y <= b[3] && z <= b[4])
+        z <= (self.ground)(x, y)
+            || self.boxes.iter().any(|b| x >= b[0] && x <= b[1] && y >= b[2] && y <= b[3] && z <= b[4])
     }
 
     /// First hit along o + t d, t <= max (marching, then bisection).
@@ -46,7 +47,8 @@ fn sweep(scene: &Scene, config: &MappingConfig) -> rascal_mapping::Sweep {
     let z = (scene.ground)(0.0, 0.0);
     let pose = Pose3 { t_s: 0.0, x: 0.0, y: 0.0, z, roll: 0.0, pitch: 0.0, yaw: 0.0 };
     let poses = [pose, Pose3 { t_s: 10.0, ..pose }];
-    let tilts_deg: Vec<f64> = (0..=60).map(|k| -10.0 + 0.75 * k as f64).chain((1..60).map(|k| 35.0 - 0.75 * k as f64)).collect();
+    let tilts_deg: Vec<f64> =
+        (0..=60).map(|k| -10.0 + 0.75 * k as f64).chain((1..60).map(|k| 35.0 - 0.75 * k as f64)).collect();
     let (angle_min, increment, count) = (-135f64.to_radians(), 0.25f64.to_radians(), 1081);
     let mut tilts = Vec::new();
     let mut all_ranges = Vec::new();
@@ -66,7 +68,14 @@ fn sweep(scene: &Scene, config: &MappingConfig) -> rascal_mapping::Sweep {
     }
     let scans: Vec<Scan<'_>> = all_ranges
         .iter()
-        .map(|(t, ranges)| Scan { t_s: *t, angle_min, angle_increment: increment, range_min: 0.1, range_max: 30.0, ranges })
+        .map(|(t, ranges)| Scan {
+            t_s: *t,
+            angle_min,
+            angle_increment: increment,
+            range_min: 0.1,
+            range_max: 30.0,
+            ranges,
+        })
         .collect();
     assemble(&scans, &tilts, &poses, &MOUNT, config.max_range_m).unwrap()
 }
@@ -135,7 +144,8 @@ fn a_ramp_costs_its_slope_and_too_steep_a_ramp_is_lethal() {
     let c = config();
     for (deg, lethal) in [(12.0f64, false), (28.0, true)] {
         let tan = deg.to_radians().tan();
-        let t = build(&Scene { ground: Box::new(move |x, _| if x > 2.0 { (x - 2.0) * tan } else { 0.0 }), boxes: vec![] });
+        let t =
+            build(&Scene { ground: Box::new(move |x, _| if x > 2.0 { (x - 2.0) * tan } else { 0.0 }), boxes: vec![] });
         let g = t.geometry;
         // Cells well inside the ramp (away from its foot) within 5 m.
         let on_ramp: Vec<usize> = (0..t.class.len())
@@ -155,7 +165,10 @@ fn a_ramp_costs_its_slope_and_too_steep_a_ramp_is_lethal() {
             let expected = 1.0 + 251.0 * (deg / c.max_slope_deg).powi(2);
             let costs: Vec<f64> = on_ramp.iter().map(|&i| f64::from(t.cost[i])).collect();
             let mean = costs.iter().sum::<f64>() / costs.len() as f64;
-            assert!(lethal_share == 0.0 && (mean - expected).abs() < 8.0, "{deg} deg: cost {mean}, expected {expected}");
+            assert!(
+                lethal_share == 0.0 && (mean - expected).abs() < 8.0,
+                "{deg} deg: cost {mean}, expected {expected}"
+            );
         }
     }
 }

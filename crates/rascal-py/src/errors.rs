@@ -8,6 +8,7 @@ use pyo3::prelude::*;
 use rascal_core::CoreError;
 use rascal_core::params::ParamError;
 use rascal_estimation::FilterError;
+use rascal_mapping::MappingError;
 use rascal_planning::PlanError;
 
 create_exception!(rascal_nav.errors, RascalError, PyException, "Base class of every rascal-nav error.");
@@ -37,6 +38,12 @@ create_exception!(
     RascalError,
     "A message or filter input is not usable (NaN, infinite, negative dt)."
 );
+create_exception!(
+    rascal_nav.errors,
+    MappingInputError,
+    RascalError,
+    "Scans, poses or tilts that cannot be assembled (empty, unsorted, out of range)."
+);
 create_exception!(rascal_nav.errors, EstimationError, RascalError, "Base class of filter failures.");
 create_exception!(rascal_nav.errors, Gated, EstimationError, "A measurement failed its chi-square gate.");
 create_exception!(
@@ -51,6 +58,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("RascalError", py.get_type::<RascalError>())?;
     m.add("InvalidConfig", py.get_type::<InvalidConfig>())?;
     m.add("InvalidCostmap", py.get_type::<InvalidCostmap>())?;
+    m.add("MappingInputError", py.get_type::<MappingInputError>())?;
     m.add("PlanningError", py.get_type::<PlanningError>())?;
     m.add("OutOfBounds", py.get_type::<OutOfBounds>())?;
     m.add("StartOutOfBounds", py.get_type::<StartOutOfBounds>())?;
@@ -130,4 +138,14 @@ impl From<FilterError> for Error {
 /// A config value outside its range, named by key.
 pub fn invalid_config(key: &str, value: impl std::fmt::Display, reason: &str) -> PyErr {
     InvalidConfig::new_err(format!("invalid config: {key} = {value}: {reason}"))
+}
+
+impl From<MappingError> for Error {
+    fn from(e: MappingError) -> Self {
+        let message = e.to_string();
+        Error(match e {
+            MappingError::OutsideStream { .. } | MappingError::BadStream { .. } => MappingInputError::new_err(message),
+            MappingError::Invalid { .. } => InvalidConfig::new_err(message),
+        })
+    }
 }

@@ -7,6 +7,7 @@ mod detach;
 mod errors;
 mod estimation;
 mod geodesy;
+mod mapping;
 mod params;
 mod planning;
 mod sim;
@@ -27,6 +28,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(geodesy::geodetic_to_enu, m)?)?;
     m.add_function(wrap_pyfunction!(geodesy::enu_to_geodetic, m)?)?;
     m.add_function(wrap_pyfunction!(sim::scenario_params, m)?)?;
+    m.add_class::<mapping::PyMapper>()?;
+    m.add_function(wrap_pyfunction!(mapping::inflate, m)?)?;
     errors::register(m)?;
     Ok(())
 }

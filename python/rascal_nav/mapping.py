@@ -1,0 +1,236 @@
+"""Mapping (Rust core, crates/rascal-mapping): tilting-LIDAR sweeps -> 3D points in the
+world frame -> ground, obstacles, slopes and negative obstacles per cell -> a Nav2
+costmap inflated by the footprint -> a global map that persists as the robot moves.
+
+>>> import numpy as np
+>>> from rascal_nav.mapping import inflate
+>>> cells = np.zeros((9, 9), np.uint8); cells[4, 4] = 254
+>>> inflate(cells, resolution=0.1, inscribed_radius=0.2, inflation_radius=0.3)[4, 2:7]
+array([253, 253, 254, 253, 253], dtype=uint8)
+
+Scoring against the simulator's true world (`truth_hazards`, `score_sweep`) is here
+too, so that tests, benchmarks and `rascal map` report the same figures.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rascal_nav import _core
+
+#: Cell classes of `SweepMap.cls` (rascal_mapping::CellClass).
+CLASSES = ("unknown", "ground", "obstacle", "slope", "negative")
+UNKNOWN, GROUND, OBSTACLE, SLOPE, NEGATIVE = range(5)
+
+
+def params() -> list[tuple]:
+    """Every mapping parameter: (key, unit, meaning, default, min, max)."""
+    return _core.Mapper.params()
+
+
+def inflate(
+    cells: np.ndarray,
+    resolution: float,
+    inscribed_radius: float = 0.3,
+    inflation_radius: float = 0.75,
+    cost_scaling_factor: float = 10.0,
+) -> np.ndarray:
+    """Nav2's inflation of a uint8 costmap (see rascal_mapping::inflate)."""
+    cells = np.ascontiguousarray(cells, dtype=np.uint8)
+    return _core.inflate(
+        cells, float(resolution), inscribed_radius, inflation_radius, cost_scaling_factor
+    )
+
+
+@dataclass
+class SweepMap:
+    """One sweep: its points and its terrain over `window` (row0, col0, rows, cols)."""
+
+    points: np.ndarray
+    window: tuple[int, int, int, int] | None
+    origin: tuple[float, float] | None = None
+    cls: np.ndarray | None = None
+    cost: np.ndarray | None = None
+    inflated: np.ndarray | None = None
+    hits: np.ndarray | None = None
+    ground_z: np.ndarray | None = None
+    slope: np.ndarray | None = None
+    roughness: np.ndarray | None = None
+    cleared: np.ndarray | None = None
+    z_offset: float = 0.0
+    sensor_xy: tuple[float, float] | None = None
+
+
+class Mapper:
+    """A global map over a fixed grid (rows along +y, columns along +x, `origin` the
+    corner of cell (0, 0)); `integrate` adds one sweep. Keyword arguments override the
+    mapping parameters (`params()`)."""
+
+    def __init__(self, rows, cols, resolution, origin, mount=(0.35, 0.45, 0.05), **config):
+        self.resolution = float(resolution)
+        self.origin = (float(origin[0]), float(origin[1]))
+        self._core = _core.Mapper(
+            int(rows), int(cols), self.resolution, self.origin, tuple(mount), config
+        )
+
+    def integrate(self, scan_t, scan_ranges, angles, tilts, poses) -> SweepMap:
+        """scan_t (N,), scan_ranges (N, R), angles (angle_min, increment, range_min,
+        range_max), tilts (M, 2: t, tilt), poses (K, 7: t, x, y, z, roll, pitch, yaw)."""
+        out = self._core.integrate(
+            np.ascontiguousarray(scan_t, np.float64),
+            np.ascontiguousarray(scan_ranges, np.float32),
+            tuple(float(a) for a in angles),
+            np.ascontiguousarray(tilts, np.float64),
+            np.ascontiguousarray(poses, np.float64),
+        )
+        mid = poses[np.searchsorted(poses[:, 0], scan_t[len(scan_t) // 2]).clip(0, len(poses) - 1)]
+        sweep = SweepMap(points=out["points"], window=out["window"], sensor_xy=(mid[1], mid[2]))
+        if out["window"] is not None:
+            sweep.origin = out["origin"]
+            sweep.cls = out["class"]
+            for key in ("cost", "inflated", "hits", "ground_z", "slope", "roughness", "cleared"):
+                setattr(sweep, key, out[key])
+            sweep.z_offset = out["z_offset"]
+        return sweep
+
+    @property
+    def costmap(self) -> np.ndarray:
+        """The inflated global costmap (what the planner uses)."""
+        return self._core.costmap
+
+    @property
+    def base(self) -> np.ndarray:
+        return self._core.base
+
+    @property
+    def ground_z(self) -> np.ndarray:
+        return self._core.ground_z
+
+    @property
+    def sweeps(self) -> int:
+        return self._core.sweeps
+
+    def local_costmap(self, x: float, y: float, size: float):
+        """(cells, origin) of the inflated map's square window centred on (x, y)."""
+        return self._core.local_costmap(float(x), float(y), float(size))
+
+
+def sweep_bounds(scan_tilt: np.ndarray) -> list[tuple[int, int]]:
+    """Index ranges [start, end) of full tilt cycles: from one lowest tilt (the servo's
+    turn at its top end, scan plane up) to the next."""
+    tilt = np.asarray(scan_tilt)
+    if len(tilt) < 3:
+        return []
+    turns = [i for i in range(1, len(tilt) - 1) if tilt[i] <= tilt[i - 1] and tilt[i] < tilt[i + 1]]
+    starts = [0, *turns] if turns and tilt[0] < tilt[1] else turns
+    return [(a, b + 1) for a, b in zip(starts, starts[1:], strict=False) if b - a > 2]
+
+
+def truth_hazards(
+    world: dict, clearance: float = 0.15, max_slope_deg: float = 20.0, window_m: float = 0.5
+) -> tuple[np.ndarray, np.ndarray]:
+    """Cells (on the world's heightmap grid) the rover cannot drive: rocks standing more
+    than `clearance` above the ground under them, and terrain steeper than the slope limit
+    over `window_m` (crater walls and rims, steep dunes). Returns (rocks, terrain)."""
+    h = np.asarray(world["heightmap"], float)
+    res = float(world["heightmap_resolution"])
+    x0, y0 = world["heightmap_origin"]
+    _rows, cols = h.shape
+    xs = x0 + (np.arange(cols) + 0.5) * res
+    ys = y0 + (np.arange(h.shape[0]) + 0.5) * res
+    rocks = np.zeros(h.shape, bool)
+    names = list(world["rock_columns"])
+    ix, iy, iz, ir = (names.index(k) for k in ("x", "y", "z", "radius"))
+    present = names.index("present")
+    for rock in world["rocks"]:
+        if rock[present] < 0.5:
+            continue
+        cx, cy, cz, r = rock[ix], rock[iy], rock[iz], rock[ir]
+        c0, c1 = np.searchsorted(xs, [cx - r, cx + r])
+        r0, r1 = np.searchsorted(ys, [cy - r, cy + r])
+        gx, gy = np.meshgrid(xs[c0:c1], ys[r0:r1])
+        d2 = (gx - cx) ** 2 + (gy - cy) ** 2
+        top = cz + np.sqrt(np.clip(r * r - d2, 0, None))
+        rocks[r0:r1, c0:c1] |= (d2 < r * r) & (top - h[r0:r1, c0:c1] > clearance)
+    return rocks, heightmap_slope_deg(world, window_m) > max_slope_deg
+
+
+def heightmap_slope_deg(world: dict, window_m: float = 0.5) -> np.ndarray:
+    """The true terrain's slope [deg] per heightmap cell: central differences of the
+    heightmap smoothed by a box of `window_m` (the size of the mapper's plane fits)."""
+    h = np.asarray(world["heightmap"], float)
+    res = float(world["heightmap_resolution"])
+    k = max(1, int(round(window_m / res / 2)))
+    padded = np.pad(h, k, mode="edge")
+    box = np.pad(np.cumsum(np.cumsum(padded, 0), 1), ((1, 0), (1, 0)))
+    n = 2 * k + 1
+    smooth = (box[n:, n:] - box[:-n, n:] - box[n:, :-n] + box[:-n, :-n]) / (n * n)
+    gy, gx = np.gradient(smooth, res)
+    return np.degrees(np.arctan(np.hypot(gx, gy)))
+
+
+def _dilate(mask: np.ndarray, cells: int = 1) -> np.ndarray:
+    out = mask.copy()
+    for dr in range(-cells, cells + 1):
+        for dc in range(-cells, cells + 1):
+            out |= np.roll(np.roll(mask, dr, 0), dc, 1)
+    return out
+
+
+def score_sweep(
+    sweep: SweepMap,
+    world: dict,
+    grid_origin: tuple[float, float],
+    radius_m: float = 10.0,
+    clearance: float = 0.15,
+    max_slope_deg: float = 20.0,
+    moderate_slope_deg: float = 15.0,
+    tolerance_cells: int = 1,
+) -> dict:
+    """A sweep's classes against the true world, over the cells it saw within
+    `radius_m` of the sensor, with `tolerance_cells` of slack at obstacle edges:
+    rock recall (true rock cells seen that are marked lethal), precision (lethal cells
+    that are a true rock or terrain hazard), ground false-obstacle rate on flat to
+    moderate slopes, and terrain-hazard recall (crater walls, rims, steep slopes).
+    The sweep's grid must be the heightmap's (same resolution and cell boundaries)."""
+    rocks, steep = truth_hazards(world, clearance, max_slope_deg)
+    slope = heightmap_slope_deg(world)
+    res = float(world["heightmap_resolution"])
+    hx0, hy0 = world["heightmap_origin"]
+    row0, col0, rows, cols = sweep.window
+    # Offset of the sweep's window in the heightmap grid.
+    r_off = int(round((grid_origin[1] - hy0) / res)) + row0
+    c_off = int(round((grid_origin[0] - hx0) / res)) + col0
+    hr, hc = rocks.shape
+    rr, cc = np.mgrid[0:rows, 0:cols]
+    inside = (rr + r_off >= 0) & (rr + r_off < hr) & (cc + c_off >= 0) & (cc + c_off < hc)
+    take = lambda a, fill: np.where(  # noqa: E731
+        inside, a[np.clip(rr + r_off, 0, hr - 1), np.clip(cc + c_off, 0, hc - 1)], fill
+    )
+    rock, hazard = take(rocks, False), take(rocks | steep, False)
+    true_slope = take(slope, 90.0)
+    x = sweep.origin[0] + (cc + 0.5) * res
+    y = sweep.origin[1] + (rr + 0.5) * res
+    near = np.hypot(x - sweep.sensor_xy[0], y - sweep.sensor_xy[1]) <= radius_m
+    seen = near & (sweep.cls != UNKNOWN)
+    lethal = seen & np.isin(sweep.cls, (OBSTACLE, SLOPE, NEGATIVE))
+    lethal_near = _dilate(lethal, tolerance_cells)
+    hazard_near = _dilate(hazard, tolerance_cells)
+    observed = near & (sweep.hits > 0)
+    rock_seen = rock & observed
+    steep_seen = take(steep, False) & observed
+    clear_ground = seen & ~hazard_near & (true_slope <= moderate_slope_deg)
+    out = {
+        "seen_cells": int(seen.sum()),
+        "rock_cells_seen": int(rock_seen.sum()),
+        "rock_recall": float((rock_seen & lethal_near).sum() / max(1, rock_seen.sum())),
+        "lethal_cells": int(lethal.sum()),
+        "precision": float((lethal & hazard_near).sum() / max(1, lethal.sum())),
+        "ground_cells": int(clear_ground.sum()),
+        "ground_false_obstacle": float((clear_ground & lethal).sum() / max(1, clear_ground.sum())),
+        "hazard_cells_seen": int(steep_seen.sum()),
+        "hazard_recall": float((steep_seen & lethal_near).sum() / max(1, steep_seen.sum())),
+    }
+    return out
