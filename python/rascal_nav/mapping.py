@@ -109,6 +109,11 @@ class Mapper:
         return self._core.ground_z
 
     @property
+    def observations(self) -> np.ndarray:
+        """Sweeps whose returns landed in each cell."""
+        return self._core.observations
+
+    @property
     def sweeps(self) -> int:
         return self._core.sweeps
 
@@ -179,58 +184,120 @@ def _dilate(mask: np.ndarray, cells: int = 1) -> np.ndarray:
     return out
 
 
-def score_sweep(
-    sweep: SweepMap,
-    world: dict,
+@dataclass
+class Truth:
+    """The world's hazards on its heightmap grid, computed once per world."""
+
+    rocks: np.ndarray
+    steep: np.ndarray
+    slope_deg: np.ndarray
+    origin: tuple[float, float]
+    resolution: float
+
+    @classmethod
+    def of(cls, world: dict, clearance: float = 0.15, max_slope_deg: float = 20.0) -> Truth:
+        rocks, steep = truth_hazards(world, clearance, max_slope_deg)
+        return cls(
+            rocks,
+            steep,
+            heightmap_slope_deg(world),
+            tuple(world["heightmap_origin"]),
+            float(world["heightmap_resolution"]),
+        )
+
+
+SCORE_COUNTS = (
+    "seen_cells",
+    "rock_cells_seen",
+    "rock_found",
+    "lethal_cells",
+    "lethal_true",
+    "ground_cells",
+    "ground_lethal",
+    "hazard_cells_seen",
+    "hazard_found",
+)
+
+
+def score_sweep(sweep: SweepMap, truth: Truth, grid_origin, radius_m=10.0, **kw) -> dict:
+    """Counts of a sweep's classes against the true world (see `score_cells`)."""
+    return score_cells(
+        sweep.cls, sweep.hits, sweep.window, sweep.origin, sweep.sensor_xy, truth, grid_origin,
+        radius_m, **kw,
+    )  # fmt: skip
+
+
+def score_map(mapper: Mapper, truth: Truth, sensor_xy, radius_m: float = 10.0, **kw) -> dict:
+    """Counts of the global map's lethal cells against the true world, over the cells
+    any sweep saw within `radius_m` of `sensor_xy` (see `score_cells`)."""
+    base = mapper.base
+    cls = np.where(base == 254, OBSTACLE, np.where(base == 255, UNKNOWN, GROUND))
+    rows, cols = base.shape
+    return score_cells(
+        cls, mapper.observations, (0, 0, rows, cols), mapper.origin, sensor_xy, truth,
+        mapper.origin, radius_m, **kw,
+    )  # fmt: skip
+
+
+def score_cells(
+    cls: np.ndarray,
+    hits: np.ndarray,
+    window: tuple[int, int, int, int],
+    window_origin: tuple[float, float],
+    sensor_xy: tuple[float, float],
+    truth: Truth,
     grid_origin: tuple[float, float],
     radius_m: float = 10.0,
-    clearance: float = 0.15,
-    max_slope_deg: float = 20.0,
     moderate_slope_deg: float = 15.0,
     tolerance_cells: int = 1,
 ) -> dict:
-    """A sweep's classes against the true world, over the cells it saw within
-    `radius_m` of the sensor, with `tolerance_cells` of slack at obstacle edges:
-    rock recall (true rock cells seen that are marked lethal), precision (lethal cells
-    that are a true rock or terrain hazard), ground false-obstacle rate on flat to
-    moderate slopes, and terrain-hazard recall (crater walls, rims, steep slopes).
-    The sweep's grid must be the heightmap's (same resolution and cell boundaries)."""
-    rocks, steep = truth_hazards(world, clearance, max_slope_deg)
-    slope = heightmap_slope_deg(world)
-    res = float(world["heightmap_resolution"])
-    hx0, hy0 = world["heightmap_origin"]
-    row0, col0, rows, cols = sweep.window
-    # Offset of the sweep's window in the heightmap grid.
-    r_off = int(round((grid_origin[1] - hy0) / res)) + row0
-    c_off = int(round((grid_origin[0] - hx0) / res)) + col0
-    hr, hc = rocks.shape
+    """Counts of cell classes against the true world, over the cells seen within
+    `radius_m` of the sensor, with `tolerance_cells` of slack at obstacle edges (see
+    `rates`). `window` (row0, col0, rows, cols) places the classes in the grid whose
+    cell (0, 0) has its corner at `grid_origin`, which must share the heightmap's cell
+    boundaries."""
+    res = truth.resolution
+    row0, col0, rows, cols = window
+    r_off = int(round((grid_origin[1] - truth.origin[1]) / res)) + row0
+    c_off = int(round((grid_origin[0] - truth.origin[0]) / res)) + col0
+    hr, hc = truth.rocks.shape
     rr, cc = np.mgrid[0:rows, 0:cols]
     inside = (rr + r_off >= 0) & (rr + r_off < hr) & (cc + c_off >= 0) & (cc + c_off < hc)
-    take = lambda a, fill: np.where(  # noqa: E731
-        inside, a[np.clip(rr + r_off, 0, hr - 1), np.clip(cc + c_off, 0, hc - 1)], fill
-    )
-    rock, hazard = take(rocks, False), take(rocks | steep, False)
-    true_slope = take(slope, 90.0)
-    x = sweep.origin[0] + (cc + 0.5) * res
-    y = sweep.origin[1] + (rr + 0.5) * res
-    near = np.hypot(x - sweep.sensor_xy[0], y - sweep.sensor_xy[1]) <= radius_m
-    seen = near & (sweep.cls != UNKNOWN)
-    lethal = seen & np.isin(sweep.cls, (OBSTACLE, SLOPE, NEGATIVE))
+    ri, ci = np.clip(rr + r_off, 0, hr - 1), np.clip(cc + c_off, 0, hc - 1)
+    rock = inside & truth.rocks[ri, ci]
+    steep = inside & truth.steep[ri, ci]
+    true_slope = np.where(inside, truth.slope_deg[ri, ci], 90.0)
+    x = window_origin[0] + (cc + 0.5) * res
+    y = window_origin[1] + (rr + 0.5) * res
+    near = np.hypot(x - sensor_xy[0], y - sensor_xy[1]) <= radius_m
+    seen = near & (cls != UNKNOWN)
+    lethal = seen & np.isin(cls, (OBSTACLE, SLOPE, NEGATIVE))
     lethal_near = _dilate(lethal, tolerance_cells)
-    hazard_near = _dilate(hazard, tolerance_cells)
-    observed = near & (sweep.hits > 0)
-    rock_seen = rock & observed
-    steep_seen = take(steep, False) & observed
+    hazard_near = _dilate(rock | steep, tolerance_cells)
+    observed = near & (hits > 0)
     clear_ground = seen & ~hazard_near & (true_slope <= moderate_slope_deg)
-    out = {
+    return {
         "seen_cells": int(seen.sum()),
-        "rock_cells_seen": int(rock_seen.sum()),
-        "rock_recall": float((rock_seen & lethal_near).sum() / max(1, rock_seen.sum())),
+        "rock_cells_seen": int((rock & observed).sum()),
+        "rock_found": int((rock & observed & lethal_near).sum()),
         "lethal_cells": int(lethal.sum()),
-        "precision": float((lethal & hazard_near).sum() / max(1, lethal.sum())),
+        "lethal_true": int((lethal & hazard_near).sum()),
         "ground_cells": int(clear_ground.sum()),
-        "ground_false_obstacle": float((clear_ground & lethal).sum() / max(1, clear_ground.sum())),
-        "hazard_cells_seen": int(steep_seen.sum()),
-        "hazard_recall": float((steep_seen & lethal_near).sum() / max(1, steep_seen.sum())),
+        "ground_lethal": int((clear_ground & lethal).sum()),
+        "hazard_cells_seen": int((steep & observed).sum()),
+        "hazard_found": int((steep & observed & lethal_near).sum()),
     }
-    return out
+
+
+def rates(counts: dict) -> dict:
+    """Recall of rocks taller than the clearance (true rock cells seen that are marked
+    lethal), precision (lethal cells that are a true rock or terrain hazard), ground
+    false-obstacle rate on flat to moderate slopes, and recall of terrain hazards (crater
+    walls and rims, slopes over the limit)."""
+    ratio = lambda a, b: float(counts[a] / counts[b]) if counts[b] else float("nan")  # noqa: E731
+    return {
+        "rock_recall": ratio("rock_found", "rock_cells_seen"),
+        "precision": ratio("lethal_true", "lethal_cells"),
+        "ground_false_obstacle": ratio("ground_lethal", "ground_cells"),
+        "hazard_recall": ratio("hazard_found", "hazard_cells_seen"),
+    }

@@ -44,6 +44,8 @@ pub struct GlobalMap {
     last_lethal: Vec<bool>,
     terrain_cost: Vec<u8>,
     ground_z: Vec<f32>,
+    /// Sweeps whose returns landed in the cell.
+    observations: Vec<u16>,
     base: Vec<u8>,
     inflated: Vec<u8>,
     scratch: Scratch,
@@ -75,6 +77,7 @@ impl GlobalMap {
             last_lethal: vec![false; len],
             terrain_cost: vec![cost::UNKNOWN; len],
             ground_z: vec![f32::NAN; len],
+            observations: vec![0; len],
             base: vec![cost::UNKNOWN; len],
             inflated: vec![cost::UNKNOWN; len],
             scratch: Scratch::default(),
@@ -98,6 +101,10 @@ impl GlobalMap {
 
     pub fn log_odds(&self) -> &[f32] {
         &self.log_odds
+    }
+
+    pub fn observations(&self) -> &[u16] {
+        &self.observations
     }
 
     /// The window of the grid a sweep covers: its points and sensor positions plus a cell.
@@ -157,6 +164,9 @@ impl GlobalMap {
                 let (li, gi) = (lr * local.cols + lc, (r0 + lr) * g.cols + c0 + lc);
                 let class = t.class[li];
                 let seen = class != CellClass::Unknown;
+                if t.hits[li] > 0 {
+                    self.observations[gi] = self.observations[gi].saturating_add(1);
+                }
                 if seen {
                     self.last_lethal[gi] = class.is_lethal();
                     self.log_odds[gi] =

@@ -9,13 +9,15 @@
 //!    summed-area tables, O(1) per cell) give each cell a ground height, a slope and a
 //!    roughness (RMS residual), in the manner of the traversability filters of ANYbotics'
 //!    elevation mapping; under a wide obstacle the window grows to `ground_window_m`.
-//! 4. Classes: a step above the ground (the plane, or the widest opening where that is
-//!    lower, as under a flat rock top) higher than the clearance is lethal (a rock), a
+//! 4. Classes: a step above the ground (the plane, or the widest window's plane where
+//!    that is lower, as under a flat rock top) higher than the clearance is lethal, a
 //!    slope over the limit is lethal (the paper's "ramp" detector, graded below it), a
 //!    lowest point deeper than `negative_depth_m` under the ground (or under the ground
 //!    next to it, less what the slope limit allows) is a hole or a ledge; drop-offs
 //!    are found along each ray's profile across the tilt: ground returns that stop, and
 //!    resume farther out and lower than a traversable slope allows (`dropoff.rs`).
+//!    Returns stacked higher than the clearance within a cell are a face (lethal), and
+//!    cells standing that high above an obstacle's foot next to it are its top.
 //!    Other observed cells cost `1 + 251 r^2`, r the largest of slope / limit,
 //!    roughness / critical roughness and step / clearance. Never-seen cells are 255.
 //! 5. Rays traced over their last stretch, where they pass within the clearance of the
@@ -276,9 +278,11 @@ pub fn build(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> T
                 terrain.cost[i] = if tall { cost::LETHAL } else { cost::MAX_NON_OBSTACLE };
                 continue;
             };
-            // The ground under the cell: its plane, unless the widest opening says the
-            // ground lies lower (a flat rock top, whose plane is the rock).
-            let under = fit.z.min(f64::from(surface[i]));
+            // The ground under the cell: its plane, unless the plane of the widest window
+            // lies lower (a flat rock top, whose own plane is the rock; a convex crest
+            // sinks that plane by only a fraction of its curvature).
+            let wide = planes.fit(r, c, largest, rows, cols, res).map_or(fit.z, |f| f.z);
+            let under = fit.z.min(wide);
             terrain.ground_z[i] = under as f32;
             terrain.slope_rad[i] = fit.slope as f32;
             terrain.roughness_m[i] = fit.roughness as f32;
@@ -289,9 +293,11 @@ pub fn build(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> T
             // Below the ground around it and not above it: the wall of a hole, however
             // low the widest opening sinks into it.
             let below = depth > config.negative_depth_m && f64::from(z_max[i]) <= reference + config.clearance_m;
+            // Returns stacked higher than the clearance within one cell: a face.
+            let face = f64::from(z_max[i] - z_min[i]) > config.clearance_m;
             let class = if below {
                 CellClass::Negative
-            } else if step > config.clearance_m {
+            } else if step > config.clearance_m || face {
                 CellClass::Obstacle
             } else if depth > config.negative_depth_m {
                 CellClass::Negative
@@ -313,10 +319,45 @@ pub fn build(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> T
             };
         }
     }
+    climb_faces(&mut terrain, &z_min, config);
     crate::dropoff::mark(sweep, &cell_of, &mut terrain, config);
     crate::raytrace::clear(sweep, &mut terrain, config);
     fill_sampling_gaps(&mut terrain, &planes, &ground, small, config);
     terrain
+}
+
+/// Far out, a rock's top can be all the ground its windows hold, and pass for ground.
+/// From every obstacle cell, cells whose lowest return stands higher than the clearance
+/// above the obstacle's lowest return, next to it or next to such cells (within
+/// `CLIMB_M`), are on top of it: obstacle too.
+fn climb_faces(t: &mut Terrain, z_min: &[f32], config: &MappingConfig) {
+    const CLIMB_M: f64 = 1.5;
+    let (rows, cols) = (t.geometry.rows, t.geometry.cols);
+    let reach = (CLIMB_M / t.geometry.resolution_m).ceil() as i64;
+    let clearance = config.clearance_m as f32;
+    let mut queue: std::collections::VecDeque<(usize, f32, usize)> =
+        (0..rows * cols).filter(|&i| t.class[i] == CellClass::Obstacle).map(|i| (i, z_min[i], i)).collect();
+    while let Some((i, foot, seed)) = queue.pop_front() {
+        let (r, c) = ((i / cols) as i64, (i % cols) as i64);
+        let (sr, sc) = ((seed / cols) as i64, (seed % cols) as i64);
+        for (dr, dc) in [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)] {
+            let (nr, nc) = (r + dr, c + dc);
+            if nr < 0
+                || nc < 0
+                || nr >= rows as i64
+                || nc >= cols as i64
+                || (nr - sr).abs().max((nc - sc).abs()) > reach
+            {
+                continue;
+            }
+            let n = nr as usize * cols + nc as usize;
+            if t.class[n] == CellClass::Ground && t.hits[n] > 0 && z_min[n] > foot + clearance {
+                t.class[n] = CellClass::Obstacle;
+                t.cost[n] = cost::LETHAL;
+                queue.push_back((n, foot, seed));
+            }
+        }
+    }
 }
 
 /// Cells the tilt steps skipped: far out, successive scans land cells apart. A cell

@@ -166,6 +166,13 @@ impl PyMapper {
         grid(py, self.map.log_odds(), g.rows, g.cols)
     }
 
+    /// Sweeps whose returns landed in each cell.
+    #[getter]
+    fn observations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<u16>>> {
+        let g = self.map.geometry;
+        grid(py, self.map.observations(), g.rows, g.cols)
+    }
+
     #[getter]
     fn sweeps(&self) -> u64 {
         self.map.sweeps
