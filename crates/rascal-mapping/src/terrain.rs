@@ -327,16 +327,21 @@ pub fn build(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> T
 }
 
 /// Far out, a rock's top can be all the ground its windows hold, and pass for ground.
-/// From every obstacle cell, cells whose lowest return stands higher than the clearance
-/// above the obstacle's lowest return, next to it or next to such cells (within
+/// From every obstacle cell standing on the ground, cells whose lowest return stands
+/// higher than the clearance above that ground, next to it or next to such cells (within
 /// `CLIMB_M`), are on top of it: obstacle too.
 fn climb_faces(t: &mut Terrain, z_min: &[f32], config: &MappingConfig) {
     const CLIMB_M: f64 = 1.5;
     let (rows, cols) = (t.geometry.rows, t.geometry.cols);
     let reach = (CLIMB_M / t.geometry.resolution_m).ceil() as i64;
     let clearance = config.clearance_m as f32;
-    let mut queue: std::collections::VecDeque<(usize, f32, usize)> =
-        (0..rows * cols).filter(|&i| t.class[i] == CellClass::Obstacle).map(|i| (i, z_min[i], i)).collect();
+    // Seeds stand on the ground (a rock's face), not in a hole (a wall going down).
+    let tolerance = config.ground_tolerance_m as f32;
+    let on_ground = |i: usize| t.ground_z[i].is_finite() && z_min[i] >= t.ground_z[i] - tolerance;
+    let mut queue: std::collections::VecDeque<(usize, f32, usize)> = (0..rows * cols)
+        .filter(|&i| t.class[i] == CellClass::Obstacle && on_ground(i))
+        .map(|i| (i, t.ground_z[i], i))
+        .collect();
     while let Some((i, foot, seed)) = queue.pop_front() {
         let (r, c) = ((i / cols) as i64, (i % cols) as i64);
         let (sr, sc) = ((seed / cols) as i64, (seed % cols) as i64);
