@@ -39,6 +39,13 @@ pub fn mark(sweep: &Sweep, cell_of: &[u32], terrain: &mut Terrain, config: &Mapp
     let g = terrain.geometry;
     let is_ground =
         |i: usize, terrain: &Terrain| cell_of[i] != u32::MAX && terrain.class[cell_of[i] as usize] == CellClass::Ground;
+    // Horizontal distance of each return from its scan's optical centre.
+    let dist: Vec<f64> = (0..n)
+        .map(|i| {
+            let (p, o) = (sweep.points[i], sweep.origins[sweep.scan_of[i] as usize]);
+            (f64::from(p[0]) - o[0]).hypot(f64::from(p[1]) - o[1])
+        })
+        .collect();
     let mut edges: Vec<(usize, usize)> = Vec::new();
     for k in 0..rays {
         let list = &order[start[k]..start[k + 1]];
@@ -47,13 +54,8 @@ pub fn mark(sweep: &Sweep, cell_of: &[u32], terrain: &mut Terrain, config: &Mapp
             if sweep.scan_of[b] - sweep.scan_of[a] > MAX_SCANS_APART {
                 continue;
             }
-            let o = sweep.origins[sweep.scan_of[a] as usize];
-            let dist = |i: usize| {
-                let p = sweep.points[i];
-                (f64::from(p[0]) - o[0]).hypot(f64::from(p[1]) - o[1])
-            };
-            let (near, far) = if dist(a) <= dist(b) { (a, b) } else { (b, a) };
-            let gap = dist(far) - dist(near);
+            let (near, far) = if dist[a] <= dist[b] { (a, b) } else { (b, a) };
+            let gap = dist[far] - dist[near];
             if gap < config.dropoff_gap_m || !is_ground(near, terrain) {
                 continue;
             }

@@ -22,7 +22,7 @@ use rascal_core::{Cell, Costmap, GridGeometry};
 const MIN_SHARED_GROUND: usize = 30;
 
 /// What one sweep changed.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct Update {
     /// The sweep's terrain over its window.
     pub terrain: Terrain,

@@ -6,12 +6,23 @@
 
 use crate::config::MappingConfig;
 use crate::sweep::Sweep;
-use crate::terrain::Terrain;
+use crate::terrain::CellIndex;
+use rascal_core::GridGeometry;
 
-pub fn clear(sweep: &Sweep, terrain: &mut Terrain, config: &MappingConfig) {
-    let g = terrain.geometry;
+/// Longest stretch of a ray traced back from where it landed [m].
+const MAX_REACH_M: f64 = 1.2;
+
+/// Cells cleared over `geometry`, and the lowest landing height of the rays that cleared
+/// each (+inf where none).
+pub fn clear(sweep: &Sweep, geometry: &GridGeometry, config: &MappingConfig) -> (Vec<bool>, Vec<f32>) {
+    let g = *geometry;
+    let mut cleared = vec![false; g.len()];
+    let mut floor = vec![f32::INFINITY; g.len()];
+    let index = CellIndex::new(&g);
     let stride = config.clear_ray_stride.max(1);
     let res = g.resolution_m;
+    // Steps shorter than a cell, so that a ray crossing a cell's corner mostly marks it.
+    let step = 0.7 * res;
     for (i, p) in sweep.points.iter().enumerate() {
         if sweep.ray_of[i] % stride != 0 {
             continue;
@@ -23,21 +34,23 @@ pub fn clear(sweep: &Sweep, terrain: &mut Terrain, config: &MappingConfig) {
         if horizontal < res || dz >= 0.0 {
             continue;
         }
-        // The ray is within the clearance of the landing height over the last `reach`.
-        let reach = (config.clearance_m * horizontal / -dz).min(horizontal);
-        // Walk back from the landing point in half-cell steps, not counting its own cell.
-        let steps = (reach / (res / 2.0)).floor() as usize;
-        let (ux, uy) = (dx / horizontal, dy / horizontal);
-        let end_cell = g.world_to_cell(px, py);
+        // The ray is within the clearance of the landing height over the last `reach`
+        // (capped: a grazing ray far out says little about cells metres before it lands).
+        let reach = (config.clearance_m * horizontal / -dz).min(horizontal).min(MAX_REACH_M);
+        let steps = (reach / step).floor() as usize;
+        let (ux, uy) = (dx / horizontal * step, dy / horizontal * step);
+        // Walk back from the landing point, not counting its own cell.
+        let mut last = index.of(px, py);
         for s in 1..=steps {
-            let back = s as f64 * res / 2.0;
-            if let Some(cell) = g.world_to_cell(px - ux * back, py - uy * back)
-                && Some(cell) != end_cell
+            let cell = index.of(px - ux * s as f64, py - uy * s as f64);
+            if cell != last
+                && let Some(c) = cell
             {
-                let c = g.index(cell);
-                terrain.cleared[c] = true;
-                terrain.cleared_floor_z[c] = terrain.cleared_floor_z[c].min(p[2]);
+                cleared[c] = true;
+                floor[c] = floor[c].min(p[2]);
             }
+            last = cell;
         }
     }
+    (cleared, floor)
 }

@@ -30,6 +30,34 @@ use crate::sweep::Sweep;
 use rascal_core::GridGeometry;
 use rascal_core::costmap::cost;
 
+/// World (x, y) -> cell index of a window, without the general `GridGeometry` checks in
+/// the inner loops over every point.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct CellIndex {
+    x0: f64,
+    y0: f64,
+    inv: f64,
+    rows: usize,
+    cols: usize,
+}
+
+impl CellIndex {
+    pub(crate) fn new(g: &GridGeometry) -> Self {
+        Self { x0: g.origin.0, y0: g.origin.1, inv: 1.0 / g.resolution_m, rows: g.rows, cols: g.cols }
+    }
+
+    #[inline]
+    pub(crate) fn of(&self, x: f64, y: f64) -> Option<usize> {
+        let (c, r) = ((x - self.x0) * self.inv, (y - self.y0) * self.inv);
+        // Also false for NaN.
+        if c >= 0.0 && r >= 0.0 && c < self.cols as f64 && r < self.rows as f64 {
+            Some(r as usize * self.cols + c as usize)
+        } else {
+            None
+        }
+    }
+}
+
 /// Ground cells a plane needs before its slope alone makes a cell lethal (fewer, far
 /// out, and a slope is as likely the foot of a rock); they must also spread in both
 /// directions (`Fit::conditioned`).
@@ -56,7 +84,7 @@ impl CellClass {
 }
 
 /// A sweep's terrain over a window.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct Terrain {
     pub geometry: GridGeometry,
     pub class: Vec<CellClass>,
@@ -74,47 +102,17 @@ pub struct Terrain {
     pub cleared: Vec<bool>,
     /// Lowest landing height of the rays that cleared the cell [m] (+inf if none).
     pub cleared_floor_z: Vec<f32>,
+    /// The planes and ground mask between classification and gap filling.
+    scratch: Option<(Planes, Vec<bool>, usize)>,
 }
 
-/// Summed-area table of one quantity (one row and column of zeros in front).
-struct Sat {
-    cols: usize,
-    sums: Vec<f64>,
-}
-
-impl Sat {
-    fn new(values: impl Fn(usize, usize) -> f64, rows: usize, cols: usize) -> Self {
-        let mut sums = vec![0.0; (rows + 1) * (cols + 1)];
-        for r in 0..rows {
-            let mut row_sum = 0.0;
-            for c in 0..cols {
-                row_sum += values(r, c);
-                sums[(r + 1) * (cols + 1) + c + 1] = sums[r * (cols + 1) + c + 1] + row_sum;
-            }
-        }
-        Self { cols, sums }
-    }
-
-    /// Sum over rows r0..r1, columns c0..c1 (exclusive ends).
-    #[inline]
-    fn sum(&self, r0: usize, r1: usize, c0: usize, c1: usize) -> f64 {
-        let w = self.cols + 1;
-        self.sums[r1 * w + c1] - self.sums[r0 * w + c1] - self.sums[r1 * w + c0] + self.sums[r0 * w + c0]
-    }
-}
-
-/// Ground plane fits from summed-area tables of ground cells.
+/// Ground plane fits from one summed-area table of the ten sums a least-squares plane
+/// needs (count, x, y, z, xx, xy, yy, xz, yz, zz over ground cells; x, y in cells), with a
+/// row and column of zeros in front.
+#[derive(Clone)]
 struct Planes {
-    n: Sat,
-    x: Sat,
-    y: Sat,
-    z: Sat,
-    xx: Sat,
-    xy: Sat,
-    yy: Sat,
-    xz: Sat,
-    yz: Sat,
-    zz: Sat,
+    cols: usize,
+    sums: Vec<[f64; 10]>,
 }
 
 /// Plane at a cell: height at its centre, slope [rad], roughness [m].
@@ -130,39 +128,53 @@ struct Fit {
 
 impl Planes {
     fn new(ground: &[bool], mean_z: &[f32], rows: usize, cols: usize) -> Self {
-        let g = |r: usize, c: usize| ground[r * cols + c];
-        let z = |r: usize, c: usize| f64::from(mean_z[r * cols + c]);
-        let sat = |f: &dyn Fn(usize, usize) -> f64| Sat::new(|r, c| if g(r, c) { f(r, c) } else { 0.0 }, rows, cols);
-        Self {
-            n: sat(&|_, _| 1.0),
-            x: sat(&|_, c| c as f64),
-            y: sat(&|r, _| r as f64),
-            z: sat(&|r, c| z(r, c)),
-            xx: sat(&|_, c| (c * c) as f64),
-            xy: sat(&|r, c| (r * c) as f64),
-            yy: sat(&|r, _| (r * r) as f64),
-            xz: sat(&|r, c| c as f64 * z(r, c)),
-            yz: sat(&|r, c| r as f64 * z(r, c)),
-            zz: sat(&|r, c| z(r, c) * z(r, c)),
+        let w = cols + 1;
+        let mut sums = vec![[0.0f64; 10]; (rows + 1) * w];
+        for r in 0..rows {
+            let mut row_sum = [0.0f64; 10];
+            for c in 0..cols {
+                let i = r * cols + c;
+                if ground[i] {
+                    let (x, y, z) = (c as f64, r as f64, f64::from(mean_z[i]));
+                    let v = [1.0, x, y, z, x * x, x * y, y * y, x * z, y * z, z * z];
+                    for k in 0..10 {
+                        row_sum[k] += v[k];
+                    }
+                }
+                let above = sums[r * w + c + 1];
+                let cell = &mut sums[(r + 1) * w + c + 1];
+                for k in 0..10 {
+                    cell[k] = above[k] + row_sum[k];
+                }
+            }
         }
+        Self { cols, sums }
+    }
+
+    /// The ten sums over rows r0..r1, columns c0..c1 (exclusive ends).
+    #[inline]
+    fn sum(&self, r0: usize, r1: usize, c0: usize, c1: usize) -> [f64; 10] {
+        let w = self.cols + 1;
+        let (a, b, c, d) =
+            (&self.sums[r1 * w + c1], &self.sums[r0 * w + c1], &self.sums[r1 * w + c0], &self.sums[r0 * w + c0]);
+        std::array::from_fn(|k| a[k] - b[k] - c[k] + d[k])
     }
 
     /// Least-squares plane over the ground cells within `half` cells of (r, c).
     fn fit(&self, r: usize, c: usize, half: usize, rows: usize, cols: usize, resolution: f64) -> Option<Fit> {
         let (r0, r1) = (r.saturating_sub(half), (r + half + 1).min(rows));
         let (c0, c1) = (c.saturating_sub(half), (c + half + 1).min(cols));
-        let s = |t: &Sat| t.sum(r0, r1, c0, c1);
-        let n = s(&self.n);
+        let [n, x, y, z, xx, xy, yy, xz, yz, zz] = self.sum(r0, r1, c0, c1);
         if n < 3.0 {
             return None;
         }
-        let (mx, my, mz) = (s(&self.x) / n, s(&self.y) / n, s(&self.z) / n);
-        let sxx = s(&self.xx) - n * mx * mx;
-        let sxy = s(&self.xy) - n * mx * my;
-        let syy = s(&self.yy) - n * my * my;
-        let sxz = s(&self.xz) - n * mx * mz;
-        let syz = s(&self.yz) - n * my * mz;
-        let szz = s(&self.zz) - n * mz * mz;
+        let (mx, my, mz) = (x / n, y / n, z / n);
+        let sxx = xx - n * mx * mx;
+        let sxy = xy - n * mx * my;
+        let syy = yy - n * my * my;
+        let sxz = xz - n * mx * mz;
+        let syz = yz - n * my * mz;
+        let szz = zz - n * mz * mz;
         let det = sxx * syy - sxy * sxy;
         // Cells all on one line give no plane; fall back to a level one through their mean.
         let (a, b) = if det > 1e-6 * (sxx + syy).powi(2).max(1e-12) {
@@ -184,8 +196,22 @@ impl Planes {
     }
 }
 
-/// Builds the terrain of `sweep` over `geometry` (a window of the world grid).
+/// Builds the terrain of `sweep` over `geometry` (a window of the world grid). The ray
+/// clearing, which needs nothing else, runs on a second thread meanwhile.
 pub fn build(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> Terrain {
+    std::thread::scope(|scope| {
+        let clearing = scope.spawn(|| crate::raytrace::clear(sweep, &geometry, config));
+        let mut terrain = classify(sweep, geometry, config);
+        let (cleared, floor) = clearing.join().unwrap_or_else(|e| std::panic::resume_unwind(e));
+        terrain.cleared = cleared;
+        terrain.cleared_floor_z = floor;
+        let (planes, ground, small) = terrain.scratch.take().expect("classify leaves its planes");
+        fill_sampling_gaps(&mut terrain, &planes, &ground, small, config);
+        terrain
+    })
+}
+
+fn classify(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> Terrain {
     let (rows, cols, res) = (geometry.rows, geometry.cols, geometry.resolution_m);
     let len = rows * cols;
     // 1. Elevation statistics.
@@ -194,8 +220,9 @@ pub fn build(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> T
     let mut z_max = vec![f32::NAN; len];
     let mut z_sum = vec![0f64; len];
     let mut cell_of = Vec::with_capacity(sweep.points.len());
+    let index = CellIndex::new(&geometry);
     for p in &sweep.points {
-        let cell = geometry.world_to_cell(f64::from(p[0]), f64::from(p[1])).map(|c| geometry.index(c));
+        let cell = index.of(f64::from(p[0]), f64::from(p[1]));
         cell_of.push(cell.map_or(u32::MAX, |i| i as u32));
         if let Some(i) = cell {
             hits[i] += 1;
@@ -254,8 +281,9 @@ pub fn build(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> T
         ground_z: vec![f32::NAN; len],
         slope_rad: vec![f32::NAN; len],
         roughness_m: vec![f32::NAN; len],
-        cleared: vec![false; len],
-        cleared_floor_z: vec![f32::INFINITY; len],
+        cleared: Vec::new(),
+        cleared_floor_z: Vec::new(),
+        scratch: None,
     };
     let max_slope = config.max_slope_deg.to_radians();
     // The highest ground next to each cell: a cell whose lowest point lies well below it
@@ -321,8 +349,7 @@ pub fn build(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> T
     }
     climb_faces(&mut terrain, &z_min, config);
     crate::dropoff::mark(sweep, &cell_of, &mut terrain, config);
-    crate::raytrace::clear(sweep, &mut terrain, config);
-    fill_sampling_gaps(&mut terrain, &planes, &ground, small, config);
+    terrain.scratch = Some((planes, ground, small));
     terrain
 }
 
