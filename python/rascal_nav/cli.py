@@ -217,6 +217,102 @@ def cmd_sim(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_map(args: argparse.Namespace) -> int:
+    """Replays a simulator log's LIDAR into a global map: the paper's figures 5-7, the
+    costmap as .npy + .json, and the log again with /map/costmap and /map/points."""
+    from rascal_nav import mapping
+    from rascal_nav.costmap_io import save_costmap
+    from rascal_nav.logs import read_sim_mcap, read_world
+    from rascal_nav.planning import Costmap, plan
+    from rascal_nav.plots import plot_costmap_path, plot_sweep_points
+    from rascal_nav.progress import Progress
+    from rascal_nav.recording import copy_with_maps
+
+    log = read_sim_mcap(args.log, lidar=True)
+    folder = Path(args.out)
+    folder.mkdir(parents=True, exist_ok=True)
+    progress = Progress("mapping", 1, enabled=not args.quiet)
+    try:
+        run = mapping.map_log(log, pose=args.pose, progress=progress)
+    except ValueError as e:
+        raise CliError(f"{args.log}: {e}") from None
+    if not run.sweeps:
+        raise CliError(f"{args.log}: no full tilt sweep while the pose was known")
+    m = run.mapper
+    res, origin = m.resolution, m.origin
+    to_cell = lambda x, y: (int((y - origin[1]) // res), int((x - origin[0]) // res))  # noqa: E731
+    last = run.sweeps[-1]
+    cell_of_point = [to_cell(x, y) for x, y in last.points[:, :2]]
+    r0, c0, rows, cols = last.window
+    point_class = np.array(
+        [
+            last.cls[r - r0, c - c0] if 0 <= r - r0 < rows and 0 <= c - c0 < cols else 0
+            for r, c in cell_of_point
+        ]
+    )
+    plot_sweep_points(folder / "points.png", last.points, point_class, last.sensor_xy)
+    path = None
+    start_xy = run.poses[-1, 1:3]
+    summary = {
+        "log": str(args.log),
+        "pose": args.pose,
+        "sweeps": len(run.sweeps),
+        "points_last_sweep": int(len(last.points)),
+        "ms_per_sweep": {
+            "median": 1e3 * float(np.median(run.seconds)),
+            "max": 1e3 * float(np.max(run.seconds)),
+        },
+        "grid": {"rows": m.costmap.shape[0], "cols": m.costmap.shape[1], "origin": origin},
+        "skipped_messages": log.skipped,
+    }
+    if args.goal is not None:
+        try:
+            p = plan(
+                m.costmap, to_cell(*start_xy), to_cell(*args.goal), resolution=res, shorten=True
+            )
+            path = p.cells
+            summary["plan"] = {"length_m": p.length_m, "cost": p.cost, "cells": len(p.cells)}
+        except RascalError as e:
+            summary["plan"] = {"error": str(e)}
+    for name, cells, what in (
+        ("costmap.png", m.base, "costmap"),
+        ("inflated.png", m.costmap, "inflated by the footprint"),
+    ):
+        plot_costmap_path(
+            folder / name,
+            cells,
+            path_cells=path,
+            start=to_cell(*start_xy),
+            goal=None if args.goal is None else to_cell(*args.goal),
+            resolution=res,
+            origin=origin,
+            title=f"{Path(args.log).name}: {what} ({len(run.sweeps)} sweeps)",
+        )
+    save_costmap(Costmap(m.costmap, resolution=res, origin=origin), folder / "costmap.npy")
+    world = read_world(args.log)
+    if world is not None:
+        truth = mapping.Truth.of(world)
+        totals = dict.fromkeys(mapping.SCORE_COUNTS, 0)
+        for sweep in run.sweeps:
+            for k, v in mapping.score_sweep(sweep, truth, origin).items():
+                totals[k] += v
+        summary["per_sweep_vs_truth"] = mapping.rates(totals)
+        summary["global_vs_truth"] = mapping.rates(
+            mapping.score_map(m, truth, tuple(start_xy), radius_m=1e9)
+        )
+    # Every sweep's points at its time; the final global costmap once, at the last sweep
+    # (a Grid per sweep would repeat the whole map).
+    rows_out = [(s.t, None, res, origin, s.points) for s in run.sweeps]
+    rows_out.append((run.sweeps[-1].t, m.costmap, res, origin, None))
+    copy_with_maps(args.log, folder / "log.mcap", rows_out)
+    (folder / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    print(
+        f"{len(run.sweeps)} sweeps, {summary['ms_per_sweep']['median']:.1f} ms each -> "
+        + ", ".join(str(folder / n) for n in ("points.png", "costmap.png", "inflated.png"))
+    )
+    return 0
+
+
 def cmd_config(args: argparse.Namespace) -> int:
     from rascal_nav import sim
 
@@ -586,6 +682,19 @@ def parser() -> argparse.ArgumentParser:
         "--out", required=True, help="output folder (trajectory.tum/.png, metrics.json)"
     )
     lz.set_defaults(run=cmd_localize)
+
+    mp = sub.add_parser("map", help="replay a log's LIDAR into costmaps (figures 5-7)")
+    mp.add_argument("log", help="log.mcap from rascal sim")
+    mp.add_argument("--out", required=True, help="output folder")
+    mp.add_argument("--goal", type=_two(float, "X,Y"), default=None, help="plan A* to X,Y [m]")
+    mp.add_argument(
+        "--pose",
+        choices=("estimate", "truth"),
+        default="estimate",
+        help="place sweeps with the localization (default) or the recorded truth",
+    )
+    mp.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    mp.set_defaults(run=cmd_map)
 
     cf = sub.add_parser("config", help="print every parameter with its value, unit and meaning")
     cf.add_argument(

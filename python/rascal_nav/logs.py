@@ -32,6 +32,15 @@ class Log:
     wheel_radius_m: float
     track_m: float
     skipped: dict = field(default_factory=dict)
+    #: LIDAR scans (read with `lidar=True`): stamps (N,), platform tilts (N,) [rad] from
+    #: /lidar/tilt, ranges (N, R) [m] (+inf: no return).
+    scan_t: np.ndarray | None = None
+    scan_tilt: np.ndarray | None = None
+    scan_ranges: np.ndarray | None = None
+    #: (angle_min, angle_increment, range_min, range_max) and the mount (tilt axis x,
+    #: tilt axis z, optical centre above the axis) [m], from the scenario.
+    lidar_angles: tuple | None = None
+    lidar_mount: tuple | None = None
     #: The site's magnetic field (strength [uT], dip [deg], declination [deg]) the
     #: simulator used; a real robot takes it from a world magnetic model.
     magnetic_field: tuple[float, float, float] | None = None
@@ -45,7 +54,8 @@ class Log:
         }
 
 
-def read_sim_mcap(path: str | Path) -> Log:
+def read_sim_mcap(path: str | Path, *, lidar: bool = False) -> Log:
+    """Reads a `rascal sim` (or `rascal run`) log; with `lidar`, its scans and tilts too."""
     from mcap.exceptions import McapError
     from mcap.reader import make_reader
     from mcap_protobuf.decoder import DecoderFactory
@@ -54,6 +64,7 @@ def read_sim_mcap(path: str | Path) -> Log:
     if not path.exists():
         raise BadFile(f"{path}: no such file")
     imu, wheels, gps, truth = [], [], [], []
+    scans, tilts, scan_angles = [], {}, None
     skipped: dict[str, int] = {}
     ticks_per_rev = None
     try:
@@ -62,11 +73,28 @@ def read_sim_mcap(path: str | Path) -> Log:
             metadata = {m.name: m.metadata for m in reader.iter_metadata()}
             epoch_ns = int(metadata.get("clock", {}).get("epoch_ns", 0))
             factory, decoders = DecoderFactory(), {}
-            for schema, channel, message in reader.iter_messages(
-                topics=["/imu", "/wheels", "/gps/pvt", "/ground_truth/pose"]
-            ):
+            topics = ["/imu", "/wheels", "/gps/pvt", "/ground_truth/pose"]
+            if lidar:
+                topics += ["/lidar/scan", "/lidar/tilt"]
+            for schema, channel, message in reader.iter_messages(topics=topics):
                 topic = channel.topic
                 try:
+                    if topic == "/lidar/scan":
+                        if channel.id not in decoders:
+                            decoders[channel.id] = factory.decoder_for(
+                                channel.message_encoding, schema
+                            )
+                        scan = decoders[channel.id](message.data)
+                        ranges = np.asarray(scan.ranges, np.float32)
+                        stamp = scan.timestamp.seconds * 10**9 + scan.timestamp.nanos
+                        step = (scan.end_angle - scan.start_angle) / max(1, len(ranges) - 1)
+                        scan_angles = (scan.start_angle, step)
+                        scans.append(((stamp - epoch_ns) * 1e-9, ranges))
+                        continue
+                    if topic == "/lidar/tilt":
+                        d = json.loads(message.data)
+                        tilts[round(d["t"], 9)] = float(d["tilt_rad"])
+                        continue
                     if topic == "/ground_truth/pose":
                         if channel.id not in decoders:
                             decoders[channel.id] = factory.decoder_for(
@@ -97,7 +125,11 @@ def read_sim_mcap(path: str | Path) -> Log:
         raise BadFile(f"{path}: no 'datum' metadata record (not a rascal sim log?)")
     datum = tuple(float(metadata["datum"][k]) for k in ("lat", "lon", "alt"))
     scenario = metadata.get("scenario", {})
+    lidar_fields = {}
+    if lidar:
+        lidar_fields = _lidar_fields(path, scans, tilts, scan_angles, scenario, skipped)
     return Log(
+        **lidar_fields,
         path=path,
         imu=np.array(imu, float).reshape(-1, 10),
         wheels=np.array(wheels, float).reshape(-1, 3),
@@ -116,6 +148,65 @@ def read_sim_mcap(path: str | Path) -> Log:
         and "imu.mag_declination_deg" in scenario
         else None,
     )
+
+
+def read_world(path: str | Path) -> dict | None:
+    """The simulator's true world from a log's world.json and world.npz attachments, in
+    the layout of `Simulator.world()` (None when the log has none, as a robot's)."""
+    import io
+
+    from mcap.reader import make_reader
+
+    found = {}
+    with Path(path).open("rb") as f:
+        for attachment in make_reader(f).iter_attachments():
+            if attachment.name in ("world.json", "world.npz"):
+                found[attachment.name] = attachment.data
+    if len(found) < 2:
+        return None
+    meta = json.loads(found["world.json"])
+    arrays = np.load(io.BytesIO(found["world.npz"]))
+    rock_columns = [k for k in (meta["rocks"][0] if meta["rocks"] else {}) if k != "colour"]
+    return {
+        "kind": meta["kind"],
+        "datum": tuple(meta["datum"][k] for k in ("lat", "lon", "alt")),
+        "heightmap": arrays["heightmap"],
+        "heightmap_origin": tuple(float(v) for v in arrays["heightmap_origin"]),
+        "heightmap_resolution": float(arrays["heightmap_resolution"]),
+        "rocks": arrays["rocks"],
+        "rock_columns": rock_columns
+        or ["id", "x", "y", "z", "radius", "height", "points", "present"],
+        "rock_colours": [r.get("colour", "grey") for r in meta["rocks"]],
+        "craters": arrays["craters"],
+        "crater_columns": list(meta["craters"][0]) if meta["craters"] else [],
+    }
+
+
+def _lidar_fields(path, scans, tilts, scan_angles, scenario, skipped) -> dict:
+    """Scans with a tilt of the same stamp; a scan without one is skipped and counted."""
+    if not scans:
+        raise BadFile(f"{path}: no /lidar/scan messages (was the LIDAR enabled?)")
+    width = max(len(r) for _, r in scans)
+    kept = [(t, r) for t, r in scans if len(r) == width and round(t, 9) in tilts]
+    if len(kept) < len(scans):
+        skipped["/lidar/scan"] = skipped.get("/lidar/scan", 0) + len(scans) - len(kept)
+    f = lambda key, default: float(scenario.get(key, default))  # noqa: E731
+    return {
+        "scan_t": np.array([t for t, _ in kept]),
+        "scan_tilt": np.array([tilts[round(t, 9)] for t, _ in kept]),
+        "scan_ranges": np.stack([r for _, r in kept]),
+        "lidar_angles": (
+            scan_angles[0],
+            scan_angles[1],
+            f("lidar.range_min_m", 0.1),
+            f("lidar.range_max_m", 30.0),
+        ),
+        "lidar_mount": (
+            f("lidar.mount_x_m", 0.35),
+            f("lidar.mount_z_m", 0.45),
+            f("lidar.offset_z_m", 0.05),
+        ),
+    }
 
 
 @dataclass

@@ -61,6 +61,8 @@ class SweepMap:
     cleared: np.ndarray | None = None
     z_offset: float = 0.0
     sensor_xy: tuple[float, float] | None = None
+    #: Time of the sweep's middle scan [s].
+    t: float = 0.0
 
 
 class Mapper:
@@ -85,8 +87,11 @@ class Mapper:
             np.ascontiguousarray(tilts, np.float64),
             np.ascontiguousarray(poses, np.float64),
         )
-        mid = poses[np.searchsorted(poses[:, 0], scan_t[len(scan_t) // 2]).clip(0, len(poses) - 1)]
-        sweep = SweepMap(points=out["points"], window=out["window"], sensor_xy=(mid[1], mid[2]))
+        t_mid = float(scan_t[len(scan_t) // 2])
+        mid = poses[np.searchsorted(poses[:, 0], t_mid).clip(0, len(poses) - 1)]
+        sweep = SweepMap(
+            points=out["points"], window=out["window"], sensor_xy=(mid[1], mid[2]), t=t_mid
+        )
         if out["window"] is not None:
             sweep.origin = out["origin"]
             sweep.cls = out["class"]
@@ -301,3 +306,75 @@ def rates(counts: dict) -> dict:
         "ground_false_obstacle": ratio("ground_lethal", "ground_cells"),
         "hazard_recall": ratio("hazard_found", "hazard_cells_seen"),
     }
+
+
+@dataclass
+class MapRun:
+    """A log replayed through the mapper."""
+
+    mapper: Mapper
+    sweeps: list[SweepMap]
+    #: Seconds each sweep took to become an updated, inflated global costmap.
+    seconds: list[float]
+    #: The poses the sweeps were placed with (K, 7: t, x, y, z, roll, pitch, yaw).
+    poses: np.ndarray
+    pose_source: str
+
+
+def grid_around(xy: np.ndarray, margin: float, resolution: float):
+    """(rows, cols, origin) of a grid covering points `xy` (N, 2) plus `margin`, its
+    origin on a multiple of the resolution (so that grids of one resolution align)."""
+    lo = np.floor((xy.min(axis=0) - margin) / resolution) * resolution
+    hi = np.ceil((xy.max(axis=0) + margin) / resolution) * resolution
+    cols, rows = np.round((hi - lo) / resolution).astype(int)
+    return int(rows), int(cols), (float(lo[0]), float(lo[1]))
+
+
+def estimated_poses(log) -> np.ndarray:
+    """(K, 7) poses from the localization pipeline: x, y, heading from the pose UKF, roll
+    and pitch from the attitude UKF, z = 0 (the global map registers sweeps vertically)."""
+    from rascal_nav.localization import localize_batch
+
+    out = localize_batch(
+        log.batch(), {"datum": log.datum}, log.wheel_radius_m, pose={"track_m": log.track_m}
+    )
+    est = out["estimates"]
+    if len(est) == 0:
+        raise ValueError("the localization never started (no good GPS fix while driving straight)")
+    t, x, y, heading, roll, pitch = est.T
+    return np.column_stack([t, x, y, np.zeros_like(t), roll, pitch, heading])
+
+
+def map_log(log, *, pose: str = "estimate", progress=None, **config) -> MapRun:
+    """Replays a simulator log's LIDAR through a global map, one full tilt cycle per
+    sweep, placed with the localization's poses (`pose="estimate"`) or the recorded
+    truth (`pose="truth"`). `progress(done, total)` is called after each sweep."""
+    import time
+
+    if pose == "truth":
+        if log.truth is None:
+            raise ValueError("--pose truth: the log has no ground truth")
+        poses = log.truth[:, :7]
+    elif pose == "estimate":
+        poses = estimated_poses(log)
+    else:
+        raise ValueError(f"pose = {pose!r}: use 'estimate' or 'truth'")
+    resolution = float(config.get("resolution_m", 0.1))
+    reach = float(config.get("max_range_m", 12.0)) + 1.0
+    rows, cols, origin = grid_around(poses[:, 1:3], reach, resolution)
+    config = {k: v for k, v in config.items() if k != "resolution_m"}
+    mapper = Mapper(rows, cols, resolution, origin, mount=log.lidar_mount, **config)
+    tilts = np.column_stack([log.scan_t, log.scan_tilt])
+    inside = (log.scan_t >= poses[0, 0]) & (log.scan_t <= poses[-1, 0])
+    bounds = [(a, b) for a, b in sweep_bounds(log.scan_tilt) if inside[a] and inside[b - 1]]
+    run = MapRun(mapper, [], [], poses, pose)
+    for k, (a, b) in enumerate(bounds):
+        t0 = time.perf_counter()
+        sweep = mapper.integrate(
+            log.scan_t[a:b], log.scan_ranges[a:b], log.lidar_angles, tilts, poses
+        )
+        run.seconds.append(time.perf_counter() - t0)
+        run.sweeps.append(sweep)
+        if progress:
+            progress(k + 1, len(bounds))
+    return run

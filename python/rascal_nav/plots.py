@@ -194,3 +194,28 @@ def plot_trajectories(
     fig.savefig(out)
     plt.close(fig)
     return Path(out)
+
+
+def plot_sweep_points(out, points: np.ndarray, point_class: np.ndarray, sensor_xy, title=""):
+    """The paper's figure 5: a sweep's 3D points from the side (distance ahead against
+    height) and from above, ground blue, lethal red, the rest grey."""
+    out = Path(out)
+    colours = np.where(
+        point_class == 1, "tab:blue", np.where(np.isin(point_class, (2, 3, 4)), "red", "0.6")
+    )
+    fig, (side, top) = plt.subplots(2, 1, figsize=(9, 9), dpi=110, height_ratios=(1, 2))
+    dx, dy = points[:, 0] - sensor_xy[0], points[:, 1] - sensor_xy[1]
+    side.scatter(np.hypot(dx, dy), points[:, 2], s=0.3, c=colours, linewidths=0)
+    side.set_xlabel("distance from the robot [m]")
+    side.set_ylabel("z [m]")
+    side.set_title(title or "3D points of one tilt sweep (side)")
+    top.scatter(points[:, 0], points[:, 1], s=0.3, c=colours, linewidths=0)
+    top.plot(*sensor_xy, marker="^", color="lime", markeredgecolor="black", markersize=10)
+    top.set_aspect("equal")
+    top.set_xlabel("x east [m]")
+    top.set_ylabel("y north [m]")
+    top.set_title("from above: ground blue, lethal red")
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return out

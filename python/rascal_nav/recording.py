@@ -30,6 +30,8 @@ import foxglove
 import numpy as np
 from foxglove.channels import (
     FrameTransformsChannel,
+    GridChannel,
+    PointCloudChannel,
     LaserScanChannel,
     LocationFixChannel,
     PoseInFrameChannel,
@@ -38,6 +40,10 @@ from foxglove.channels import (
 from foxglove.messages import (
     FrameTransform,
     FrameTransforms,
+    Grid,
+    PackedElementField,
+    PackedElementFieldNumericType,
+    PointCloud,
     LaserScan,
     LocationFix,
     LocationFixPositionCovarianceType,
@@ -46,6 +52,7 @@ from foxglove.messages import (
     Quaternion,
     RawImage,
     Timestamp,
+    Vector2,
     Vector3,
 )
 
@@ -149,6 +156,84 @@ def world_json(world: dict) -> dict:
             "layout": "row-major z[row, col], rows along +y; heights at cell centres; in world.npz",
         },
     }
+
+
+def grid_message(t: float, cells: np.ndarray, resolution: float, origin) -> Grid:
+    """A costmap as a Foxglove Grid in the map frame (one uint8 field, `cost`)."""
+    rows, cols = cells.shape
+    return Grid(
+        timestamp=_stamp(t),
+        frame_id="map",
+        pose=Pose(
+            position=Vector3(x=origin[0], y=origin[1], z=0.0),
+            orientation=Quaternion(x=0.0, y=0.0, z=0.0, w=1.0),
+        ),
+        column_count=cols,
+        cell_size=Vector2(x=resolution, y=resolution),
+        row_stride=cols,
+        cell_stride=1,
+        fields=[
+            PackedElementField(name="cost", offset=0, type=PackedElementFieldNumericType.Uint8)
+        ],
+        data=np.ascontiguousarray(cells, np.uint8).tobytes(),
+    )
+
+
+def cloud_message(t: float, points: np.ndarray) -> PointCloud:
+    """Points (N, 3) as a Foxglove PointCloud in the map frame."""
+    f32 = PackedElementFieldNumericType.Float32
+    return PointCloud(
+        timestamp=_stamp(t),
+        frame_id="map",
+        pose=Pose(
+            position=Vector3(x=0.0, y=0.0, z=0.0),
+            orientation=Quaternion(x=0.0, y=0.0, z=0.0, w=1.0),
+        ),
+        point_stride=12,
+        fields=[PackedElementField(name=n, offset=4 * k, type=f32) for k, n in enumerate("xyz")],
+        data=np.ascontiguousarray(points, np.float32).tobytes(),
+    )
+
+
+def copy_with_maps(src: str | Path, dst: str | Path, maps: list[tuple]) -> None:
+    """Writes `dst`: every message, metadata record and attachment of `src` (schemas and
+    channels as they are), plus /map/costmap (Grid) and /map/points (PointCloud) from
+    `maps` rows (t, cells or None, resolution, origin, points or None)."""
+    from mcap.reader import make_reader
+
+    writer = foxglove.open_mcap(str(dst), allow_overwrite=True)
+    with Path(src).open("rb") as f:
+        reader = make_reader(f)
+        for record in reader.iter_metadata():
+            writer.write_metadata(record.name, dict(record.metadata))
+        for a in reader.iter_attachments():
+            writer.attach(
+                log_time=a.log_time,
+                create_time=a.create_time,
+                name=a.name,
+                media_type=a.media_type,
+                data=a.data,
+            )
+        channels: dict[int, foxglove.Channel] = {}
+        for schema, channel, message in reader.iter_messages(log_time_order=False):
+            if channel.id not in channels:
+                channels[channel.id] = foxglove.Channel(
+                    channel.topic,
+                    message_encoding=channel.message_encoding,
+                    schema=foxglove.Schema(
+                        name=schema.name, encoding=schema.encoding, data=schema.data
+                    )
+                    if schema
+                    else None,
+                )
+            channels[channel.id].log(message.data, log_time=message.log_time)
+    costmap, cloud = GridChannel("/map/costmap"), PointCloudChannel("/map/points")
+    for t, cells, resolution, origin, points in maps:
+        if cells is not None:
+            costmap.log(grid_message(t, cells, resolution, origin), log_time=_ns(t))
+        if points is not None:
+            cloud.log(cloud_message(t, points), log_time=_ns(t))
+    writer.close()
 
 
 class Recorder:
