@@ -8,6 +8,7 @@ re-exported here; catch ``RascalError`` for all of them.
     +-- InvalidCostmap         unusable costmap shape, resolution or origin
     +-- BadFile                an input file that cannot be read (names file and line)
     +-- BadMessage             a message or filter input that is NaN, infinite or out of order
+    +-- MappingInputError      scans, poses or tilts that cannot be assembled
     +-- EstimationError        Gated (failed a chi-square gate), SingularInnovation
     +-- PlanningError
         +-- OutOfBounds        StartOutOfBounds, GoalOutOfBounds
@@ -23,6 +24,7 @@ from rascal_nav._core import (
     GoalOutOfBounds,
     InvalidConfig,
     InvalidCostmap,
+    MappingInputError,
     NoPath,
     Occupied,
     OutOfBounds,
@@ -48,6 +50,7 @@ __all__ = [
     "GoalOutOfBounds",
     "InvalidConfig",
     "InvalidCostmap",
+    "MappingInputError",
     "NoPath",
     "Occupied",
     "OutOfBounds",

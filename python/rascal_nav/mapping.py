@@ -378,3 +378,58 @@ def map_log(log, *, pose: str = "estimate", progress=None, **config) -> MapRun:
         if progress:
             progress(k + 1, len(bounds))
     return run
+
+
+def scan_in_place(scenario: str, seed: int, start_xy, seconds: float = 13.0, omega=0.5):
+    """The rover spinning in place for `seconds` at `start_xy` of a seeded world, every
+    sweep placed with the true pose: returns (mapper, sweeps, world, truth). The
+    protocol of the mapping accuracy figures (tests, docs/benchmarks.md)."""
+    from rascal_nav import sim
+
+    overrides = {
+        "camera.enabled": False,
+        "world.start_x_m": float(start_xy[0]),
+        "world.start_y_m": float(start_xy[1]),
+        "world.start_clear_m": 1.0,
+    }
+    s = sim.Simulator(scenario, seed=seed, overrides=overrides)
+    world = s.world()
+    parts = []
+    for k in range(int(np.ceil(seconds))):
+        s.command(0.0, omega)
+        parts.append(s.run(float(k + 1)))
+    b = {k: np.concatenate([p[k] for p in parts]) for k in ("truth", "scan_t", "scan_tilt")}
+    ranges = np.concatenate([p["scan_ranges"] for p in parts])
+    h = world["heightmap"]
+    mapper = Mapper(
+        h.shape[0], h.shape[1], world["heightmap_resolution"], world["heightmap_origin"],
+        mount=world["lidar_mount"],
+    )  # fmt: skip
+    poses, tilts = b["truth"][:, :7], np.column_stack([b["scan_t"], b["scan_tilt"]])
+    sweeps = [
+        mapper.integrate(b["scan_t"][a:e], ranges[a:e], world["lidar_angles"], tilts, poses)
+        for a, e in sweep_bounds(b["scan_tilt"])
+    ]
+    return mapper, sweeps, world, Truth.of(world)
+
+
+def evaluate(scenario: str, locations: int, seed0: int = 1) -> dict:
+    """Mapping accuracy over `locations` seeded worlds and random starts: per-sweep and
+    global-map counts and rates (see `rates`)."""
+    rng = np.random.default_rng(seed0)
+    per_sweep = dict.fromkeys(SCORE_COUNTS, 0)
+    global_map = dict.fromkeys(SCORE_COUNTS, 0)
+    for seed in range(seed0, seed0 + locations):
+        start = rng.uniform(-15, 15, 2)
+        mapper, sweeps, world, truth = scan_in_place(scenario, seed, start)
+        for sweep in sweeps:
+            for k, v in score_sweep(sweep, truth, mapper.origin).items():
+                per_sweep[k] += v
+        for k, v in score_map(mapper, truth, tuple(start)).items():
+            global_map[k] += v
+    return {
+        "scenario": scenario,
+        "locations": locations,
+        "per_sweep": rates(per_sweep) | {"counts": per_sweep},
+        "global": rates(global_map) | {"counts": global_map},
+    }
