@@ -40,11 +40,13 @@ test-rust:
 test-python: build
 	$(PY) -m pytest -q
 
-bench: build ## benchmarks: planner beside its peers, one simulated hour of the rock yard
+bench: build ## benchmarks: planner, simulator, localization and mapping beside their peers
 	cargo bench -p rascal-planning --bench astar -- --quiet
 	$(PY) benches/planners.py
 	cargo bench -p rascal-sim --bench sim_speed -- 3600
 	$(PY) benches/localization.py
+	cargo bench -p rascal-mapping --bench mapping -- --quiet
+	$(PY) benches/mapping.py
 
 lint: build ## rustfmt, clippy, ruff
 	cargo fmt --all --check

@@ -37,7 +37,8 @@ def test_inflation_equals_scipy_cell_for_cell(seed):
     inscribed, radius = sorted(rng.uniform(0.0, 1.2, 2))
     scaling = float(rng.uniform(1, 20))
     ours = inflate(cells, resolution, inscribed, radius, scaling)
-    np.testing.assert_array_equal(ours, scipy_inflation(cells, resolution, inscribed, radius, scaling))
+    expected = scipy_inflation(cells, resolution, inscribed, radius, scaling)
+    np.testing.assert_array_equal(ours, expected)
 
 
 @pytest.mark.parametrize("scenario", ["rockyard", "mars", "moon"])

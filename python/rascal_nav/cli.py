@@ -313,10 +313,23 @@ def cmd_map(args: argparse.Namespace) -> int:
     return 0
 
 
+def _number(text: str):
+    """A parameter's default as printed by Rust, back to a number where it is one."""
+    try:
+        value = float(text)
+    except ValueError:
+        return text
+    return int(value) if value.is_integer() and "." not in text else value
+
+
 def cmd_config(args: argparse.Namespace) -> int:
-    from rascal_nav import sim
+    from rascal_nav import mapping, sim
 
     rows = sim.params(args.scenario)
+    rows += [
+        {"key": f"mapping.{k}", "value": _number(d), "default": _number(d), "unit": u, "doc": doc}
+        for k, u, doc, d, _lo, _hi in mapping.params()
+    ]
     if args.json:
         print(json.dumps(rows, indent=1))
         return 0

@@ -1,5 +1,5 @@
-//! One full tilt sweep of the simulated rock yard (the servo at 15 deg/s, so a 6 s
-//! cycle of 240 scans and over 100,000 returns within the mapped 12 m) -> assembled
+//! One full tilt sweep of the simulated rock yard (the servo at 14 deg/s, so a 6.4 s
+//! cycle of 258 scans and over 100,000 returns within the mapped 12 m) -> assembled
 //! points -> terrain -> fused into a 60 x 60 m global map and re-inflated: the time the
 //! Scan state waits for its costmap. Also the inflation of a 1000 x 1000 map on its own
 //! (compared with scipy in benches/mapping.py).
@@ -21,7 +21,7 @@ struct Recorded {
 /// The rover turning slowly in place for one tilt cycle.
 fn record() -> Recorded {
     let mut config = ScenarioConfig::default();
-    config.lidar.tilt_rate_dps = 15.0;
+    config.lidar.tilt_rate_dps = 14.0;
     let cycle = 2.0 * (config.lidar.tilt_max_deg - config.lidar.tilt_min_deg) / config.lidar.tilt_rate_dps;
     let mount = Mount {
         mount_x_m: config.lidar.mount_x_m,

@@ -24,7 +24,7 @@ pub fn clear(sweep: &Sweep, geometry: &GridGeometry, config: &MappingConfig) -> 
     // Steps shorter than a cell, so that a ray crossing a cell's corner mostly marks it.
     let step = 0.7 * res;
     for (i, p) in sweep.points.iter().enumerate() {
-        if sweep.ray_of[i] % stride != 0 {
+        if !sweep.ray_of[i].is_multiple_of(stride) {
             continue;
         }
         let o = sweep.origins[sweep.scan_of[i] as usize];

@@ -20,6 +20,9 @@ fn grid<'py, T: numpy::Element + Copy>(
     PyArray1::from_slice(py, data).reshape([rows, cols])
 }
 
+/// A costmap window and the world position of its cell (0, 0)'s corner.
+type CellsAndOrigin<'py> = (Bound<'py, PyArray2<u8>>, (f64, f64));
+
 /// Mapper(rows, cols, resolution, origin, mount=(0.35, 0.45, 0.05), config=None)
 ///
 /// A global map (rascal_mapping::GlobalMap) over a fixed grid; `integrate` adds one
@@ -180,13 +183,7 @@ impl PyMapper {
 
     /// local_costmap(x, y, size) -> (cells, origin): the inflated map's window centred on
     /// (x, y), `size` metres across (unknown outside the grid).
-    fn local_costmap<'py>(
-        &self,
-        py: Python<'py>,
-        x: f64,
-        y: f64,
-        size: f64,
-    ) -> PyResult<(Bound<'py, PyArray2<u8>>, (f64, f64))> {
+    fn local_costmap<'py>(&self, py: Python<'py>, x: f64, y: f64, size: f64) -> PyResult<CellsAndOrigin<'py>> {
         let local = self.map.local_costmap(x, y, size);
         let g = local.geometry;
         Ok((grid(py, &local.cells, g.rows, g.cols)?, g.origin))
