@@ -1,3 +1,5 @@
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +15,16 @@ def data_dir(sub: str) -> Path:
     if not path.is_dir():
         pytest.skip(f"reference data {path} is not present (see ../shared/data/README.md)")
     return path
+
+
+def rascal(*args, check=False) -> subprocess.CompletedProcess:
+    """Runs the `rascal` CLI in this interpreter; output captured as text."""
+    return subprocess.run(
+        [sys.executable, "-m", "rascal_nav.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        check=check,
+    )
 
 
 @pytest.fixture

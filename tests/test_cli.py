@@ -1,22 +1,12 @@
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from conftest import rascal
 from PIL import Image
 
 import rascal_nav
 from rascal_nav.costmap_io import load_costmap, save_costmap
-
-
-def rascal(*args, check=False):
-    return subprocess.run(
-        [sys.executable, "-m", "rascal_nav.cli", *map(str, args)],
-        capture_output=True,
-        text=True,
-        check=check,
-    )
 
 
 def assert_one_line_error(result, fragment):

@@ -1,19 +1,12 @@
 import json
-import subprocess
-import sys
 
 import foxglove
 import numpy as np
 import pytest
+from conftest import rascal
 
 from rascal_nav.errors import BadFile
 from rascal_nav.logs import read_sim_mcap
-
-
-def rascal(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "rascal_nav.cli", *map(str, args)], capture_output=True, text=True
-    )
 
 
 @pytest.fixture(scope="module")

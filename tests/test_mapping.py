@@ -2,11 +2,10 @@
 `rascal map` command, and clear errors."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from conftest import rascal
 from scipy import ndimage
 
 from rascal_nav import errors
@@ -56,12 +55,6 @@ def test_maps_match_the_true_world(scenario):
     assert g["ground_false_obstacle"] <= 0.02 and s["ground_false_obstacle"] <= 0.02
     if g["counts"]["hazard_cells_seen"] >= 20:
         assert g["hazard_recall"] >= 0.85
-
-
-def rascal(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "rascal_nav.cli", *map(str, args)], capture_output=True, text=True
-    )
 
 
 @pytest.fixture(scope="module")

@@ -1,10 +1,9 @@
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pymap3d
 import pytest
+from conftest import rascal
 from mcap.reader import make_reader
 
 from rascal_nav import sim
@@ -110,12 +109,6 @@ def test_scenario_files_errors(tmp_path):
     typo.write_text("[imu]\nrate_hz = 50.0\n[gps]\nrat_hz = 2\n")
     with pytest.raises(InvalidConfig, match=r"typo.toml.*gps.rat_hz"):
         sim.Simulator(typo)
-
-
-def rascal(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "rascal_nav.cli", *map(str, args)], capture_output=True, text=True
-    )
 
 
 def test_cli_sim_records_an_mcap_that_carries_every_topic_and_the_truth(tmp_path):

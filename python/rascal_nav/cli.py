@@ -356,6 +356,19 @@ BAG_FUSE_SETS = {
 }
 
 
+def _trajectory_folder(args: argparse.Namespace, est: np.ndarray, why: str) -> Path:
+    """The output folder with trajectory.tum written, or the error of a filter that
+    never started."""
+    from rascal_nav import evaluation as ev
+
+    if len(est) == 0:
+        raise CliError(f"{args.log}: the filter never started ({why})")
+    folder = Path(args.out)
+    folder.mkdir(parents=True, exist_ok=True)
+    ev.write_tum(folder / "trajectory.tum", est)
+    return folder
+
+
 def localize_bag(args: argparse.Namespace, fuse: tuple) -> int:
     """A ROS bag: odometry twist (wheels), the IMU's yaw rate (imu) or absolute yaw
     (imu-yaw), NavSatFix (gps)."""
@@ -389,11 +402,7 @@ def localize_bag(args: argparse.Namespace, fuse: tuple) -> int:
         heading_interval=args.heading_interval or (1.0 if "gps" in fuse else 0.0),
     )
     est = out["estimates"]
-    if len(est) == 0:
-        raise CliError(f"{args.log}: the filter never started (no straight stretch with GPS)")
-    folder = Path(args.out)
-    folder.mkdir(parents=True, exist_ok=True)
-    ev.write_tum(folder / "trajectory.tum", est)
+    folder = _trajectory_folder(args, est, "no straight stretch with GPS")
     steps = np.linalg.norm(np.diff(est[:, 1:3], axis=0), axis=1)
     metrics = {
         "log": str(args.log),
@@ -458,13 +467,9 @@ def localize_gnss(args: argparse.Namespace, fuse: tuple) -> int:
     none = np.zeros((0, 2))
     out = _core.localize_odometry(twist, none, none, gps, 0.1, {"gps_noise_scale": 1.0})
     est = out["estimates"]
-    if len(est) == 0:
-        raise CliError(f"{args.log}: the filter never started (no straight stretch)")
-    folder = Path(args.out)
-    folder.mkdir(parents=True, exist_ok=True)
+    folder = _trajectory_folder(args, est, "no straight stretch")
     from rascal_nav import evaluation as ev
 
-    ev.write_tum(folder / "trajectory.tum", est)
     metrics = {
         "log": str(args.log),
         "fuse": list(fuse),
@@ -523,13 +528,7 @@ def cmd_localize(args: argparse.Namespace) -> int:
         initial_heading=args.initial_heading,
     )
     est = out["estimates"]
-    if len(est) == 0:
-        raise CliError(
-            f"{args.log}: the filter never started (no good GPS fix while driving straight)"
-        )
-    folder = Path(args.out)
-    folder.mkdir(parents=True, exist_ok=True)
-    ev.write_tum(folder / "trajectory.tum", est)
+    folder = _trajectory_folder(args, est, "no good GPS fix while driving straight")
     good = log.gps[(log.gps[:, 1] > 0) & np.isfinite(log.gps[:, 2])]
     gps_enu = enu_from_geodetic(good[:, 2], good[:, 3], good[:, 4], *log.datum)
     metres_per_tick = 2 * np.pi * log.wheel_radius_m / log.ticks_per_rev

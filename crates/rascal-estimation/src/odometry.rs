@@ -254,11 +254,7 @@ pub fn localize_odometry(streams: OdometryStreams<'_>, config: &OdometryConfig) 
         }
     }
     if let Some(p) = &pose {
-        let c = p.counters;
-        report.gps_fused = c.gps_fused;
-        report.gps_gated = c.gps_gated;
-        report.gps_resets = c.gps_resets;
-        report.gps_poor = c.gps_poor;
+        report.take_counters(p);
     }
     report.heading_offset_rad = (with_gps && !s.headings.is_empty() && pose.is_some()).then_some(reference_offset);
     report

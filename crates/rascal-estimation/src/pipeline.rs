@@ -70,6 +70,18 @@ pub struct RunReport {
     pub heading_offset_rad: Option<f64>,
 }
 
+impl RunReport {
+    /// Copies the pose filter's GPS verdicts.
+    pub(crate) fn take_counters(&mut self, pose: &PoseUkf) {
+        let c = pose.counters;
+        self.gps_fused = c.gps_fused;
+        self.gps_heading_fused = c.gps_heading_fused;
+        self.gps_gated = c.gps_gated;
+        self.gps_resets = c.gps_resets;
+        self.gps_poor = c.gps_poor;
+    }
+}
+
 enum Event<'a> {
     Imu(&'a Imu),
     Wheels(&'a WheelEncoders),
@@ -260,12 +272,7 @@ pub fn localize(
         }
     }
     if let Some(p) = &pose {
-        let c = p.counters;
-        report.gps_fused = c.gps_fused;
-        report.gps_heading_fused = c.gps_heading_fused;
-        report.gps_gated = c.gps_gated;
-        report.gps_resets = c.gps_resets;
-        report.gps_poor = c.gps_poor;
+        report.take_counters(p);
     }
     report
 }
