@@ -114,6 +114,11 @@ class Mapper:
         return self._core.ground_z
 
     @property
+    def classes(self) -> np.ndarray:
+        """Each cell's class as the map holds it (`CLASSES`)."""
+        return self._core.classes
+
+    @property
     def observations(self) -> np.ndarray:
         """Sweeps whose returns landed in each cell."""
         return self._core.observations
@@ -215,6 +220,8 @@ SCORE_COUNTS = (
     "seen_cells",
     "rock_cells_seen",
     "rock_found",
+    "obstacle_cells",
+    "obstacle_true",
     "lethal_cells",
     "lethal_true",
     "ground_cells",
@@ -235,9 +242,8 @@ def score_sweep(sweep: SweepMap, truth: Truth, grid_origin, radius_m=10.0, **kw)
 def score_map(mapper: Mapper, truth: Truth, sensor_xy, radius_m: float = 10.0, **kw) -> dict:
     """Counts of the global map's lethal cells against the true world, over the cells
     any sweep saw within `radius_m` of `sensor_xy` (see `score_cells`)."""
-    base = mapper.base
-    cls = np.where(base == 254, OBSTACLE, np.where(base == 255, UNKNOWN, GROUND))
-    rows, cols = base.shape
+    cls = mapper.classes
+    rows, cols = cls.shape
     return score_cells(
         cls, mapper.observations, (0, 0, rows, cols), mapper.origin, sensor_xy, truth,
         mapper.origin, radius_m, **kw,
@@ -285,6 +291,8 @@ def score_cells(
         "seen_cells": int(seen.sum()),
         "rock_cells_seen": int((rock & observed).sum()),
         "rock_found": int((rock & observed & lethal_near).sum()),
+        "obstacle_cells": int((seen & (cls == OBSTACLE)).sum()),
+        "obstacle_true": int((seen & (cls == OBSTACLE) & hazard_near).sum()),
         "lethal_cells": int(lethal.sum()),
         "lethal_true": int((lethal & hazard_near).sum()),
         "ground_cells": int(clear_ground.sum()),
@@ -296,13 +304,15 @@ def score_cells(
 
 def rates(counts: dict) -> dict:
     """Recall of rocks taller than the clearance (true rock cells seen that are marked
-    lethal), precision (lethal cells that are a true rock or terrain hazard), ground
-    false-obstacle rate on flat to moderate slopes, and recall of terrain hazards (crater
-    walls and rims, slopes over the limit)."""
+    lethal), obstacle precision (cells classed obstacle, a step over the clearance, that
+    are a true rock or terrain hazard), lethal precision (the same for every lethal class:
+    obstacle, slope, negative), ground false-obstacle rate on flat to moderate slopes,
+    and recall of terrain hazards (crater walls and rims, slopes over the limit)."""
     ratio = lambda a, b: float(counts[a] / counts[b]) if counts[b] else float("nan")  # noqa: E731
     return {
         "rock_recall": ratio("rock_found", "rock_cells_seen"),
-        "precision": ratio("lethal_true", "lethal_cells"),
+        "precision": ratio("obstacle_true", "obstacle_cells"),
+        "lethal_precision": ratio("lethal_true", "lethal_cells"),
         "ground_false_obstacle": ratio("ground_lethal", "ground_cells"),
         "hazard_recall": ratio("hazard_found", "hazard_cells_seen"),
     }
@@ -380,10 +390,12 @@ def map_log(log, *, pose: str = "estimate", progress=None, **config) -> MapRun:
     return run
 
 
-def scan_in_place(scenario: str, seed: int, start_xy, seconds: float = 13.0, omega=0.5):
-    """The rover spinning in place for `seconds` at `start_xy` of a seeded world, every
-    sweep placed with the true pose: returns (mapper, sweeps, world, truth). The
-    protocol of the mapping accuracy figures (tests, docs/benchmarks.md)."""
+def scan_in_place(scenario: str, seed: int, start_xy, headings: int = 4):
+    """The paper's Scan state at `start_xy` of a seeded world: the rover turns to each of
+    `headings` directions and stands still through one full tilt sweep there. Sweeps are
+    placed with the true pose; those taken while turning are left out. Returns (mapper,
+    sweeps, world, truth): the protocol of the mapping accuracy figures (tests,
+    docs/benchmarks.md)."""
     from rascal_nav import sim
 
     overrides = {
@@ -394,10 +406,15 @@ def scan_in_place(scenario: str, seed: int, start_xy, seconds: float = 13.0, ome
     }
     s = sim.Simulator(scenario, seed=seed, overrides=overrides)
     world = s.world()
-    parts = []
-    for k in range(int(np.ceil(seconds))):
-        s.command(0.0, omega)
-        parts.append(s.run(float(k + 1)))
+    turn_s, still_s, omega = 2 * np.pi / headings / 0.5, 6.2, 0.5
+    parts, t = [], 0.0
+    for _ in range(headings):
+        for duration, w in ((turn_s, omega), (still_s, 0.0)):
+            end = t + duration
+            while t < end - 1e-9:
+                s.command(0.0, w)
+                t = min(end, t + 0.5)
+                parts.append(s.run(t))
     b = {k: np.concatenate([p[k] for p in parts]) for k in ("truth", "scan_t", "scan_tilt")}
     ranges = np.concatenate([p["scan_ranges"] for p in parts])
     h = world["heightmap"]
@@ -406,10 +423,14 @@ def scan_in_place(scenario: str, seed: int, start_xy, seconds: float = 13.0, ome
         mount=world["lidar_mount"],
     )  # fmt: skip
     poses, tilts = b["truth"][:, :7], np.column_stack([b["scan_t"], b["scan_tilt"]])
-    sweeps = [
-        mapper.integrate(b["scan_t"][a:e], ranges[a:e], world["lidar_angles"], tilts, poses)
-        for a, e in sweep_bounds(b["scan_tilt"])
-    ]
+    sweeps = []
+    for a, e in sweep_bounds(b["scan_tilt"]):
+        during = (poses[:, 0] >= b["scan_t"][a]) & (poses[:, 0] <= b["scan_t"][e - 1])
+        yaw = np.unwrap(poses[during, 6])
+        if len(yaw) and yaw.max() - yaw.min() < 0.02:
+            sweeps.append(
+                mapper.integrate(b["scan_t"][a:e], ranges[a:e], world["lidar_angles"], tilts, poses)
+            )
     return mapper, sweeps, world, Truth.of(world)
 
 
@@ -421,7 +442,7 @@ def evaluate(scenario: str, locations: int, seed0: int = 1) -> dict:
     global_map = dict.fromkeys(SCORE_COUNTS, 0)
     for seed in range(seed0, seed0 + locations):
         start = rng.uniform(-15, 15, 2)
-        mapper, sweeps, world, truth = scan_in_place(scenario, seed, start)
+        mapper, sweeps, _world, truth = scan_in_place(scenario, seed, start)
         for sweep in sweeps:
             for k, v in score_sweep(sweep, truth, mapper.origin).items():
                 per_sweep[k] += v

@@ -42,6 +42,8 @@ pub struct GlobalMap {
     log_odds: Vec<f32>,
     /// The latest sweep that saw the cell found it lethal.
     last_lethal: Vec<bool>,
+    /// The class of the latest lethal observation (what kind of hazard it is).
+    lethal_class: Vec<CellClass>,
     terrain_cost: Vec<u8>,
     ground_z: Vec<f32>,
     /// Sweeps whose returns landed in the cell.
@@ -75,6 +77,7 @@ impl GlobalMap {
             inflation,
             log_odds: vec![0.0; len],
             last_lethal: vec![false; len],
+            lethal_class: vec![CellClass::Obstacle; len],
             terrain_cost: vec![cost::UNKNOWN; len],
             ground_z: vec![f32::NAN; len],
             observations: vec![0; len],
@@ -101,6 +104,18 @@ impl GlobalMap {
 
     pub fn log_odds(&self) -> &[f32] {
         &self.log_odds
+    }
+
+    /// Each cell's class as the map holds it: its hazard's class where lethal, ground
+    /// where it has a terrain cost, unknown otherwise.
+    pub fn classes(&self) -> Vec<CellClass> {
+        (0..self.base.len())
+            .map(|i| match self.base[i] {
+                cost::LETHAL => self.lethal_class[i],
+                cost::UNKNOWN => CellClass::Unknown,
+                _ => CellClass::Ground,
+            })
+            .collect()
     }
 
     pub fn observations(&self) -> &[u16] {
@@ -169,6 +184,9 @@ impl GlobalMap {
                 }
                 if seen {
                     self.last_lethal[gi] = class.is_lethal();
+                    if class.is_lethal() {
+                        self.lethal_class[gi] = class;
+                    }
                     self.log_odds[gi] =
                         (self.log_odds[gi] + if class.is_lethal() { hit } else { miss }).clamp(-limit, limit);
                     if !class.is_lethal() {

@@ -61,7 +61,7 @@ impl CellIndex {
 /// Ground cells a plane needs before its slope alone makes a cell lethal (fewer, far
 /// out, and a slope is as likely the foot of a rock); they must also spread in both
 /// directions (`Fit::conditioned`).
-const MIN_SLOPE_CELLS: f64 = 8.0;
+const MIN_SLOPE_CELLS: f64 = 12.0;
 
 /// What a cell was found to be.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -169,6 +169,15 @@ impl PyMapper {
         grid(py, self.map.log_odds(), g.rows, g.cols)
     }
 
+    /// Each cell's class as the map holds it (0 unknown, 1 ground, 2 obstacle, 3 slope,
+    /// 4 negative).
+    #[getter]
+    fn classes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<u8>>> {
+        let g = self.map.geometry;
+        let classes: Vec<u8> = self.map.classes().into_iter().map(|c| c as u8).collect();
+        grid(py, &classes, g.rows, g.cols)
+    }
+
     /// Sweeps whose returns landed in each cell.
     #[getter]
     fn observations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<u16>>> {
