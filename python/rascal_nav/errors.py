@@ -9,6 +9,7 @@ re-exported here; catch ``RascalError`` for all of them.
     +-- BadFile                an input file that cannot be read (names file and line)
     +-- BadMessage             a message or filter input that is NaN, infinite or out of order
     +-- MappingInputError      scans, poses or tilts that cannot be assembled
+    +-- MissionTransitionError an event the mission's current state cannot take
     +-- EstimationError        Gated (failed a chi-square gate), SingularInnovation
     +-- PlanningError
         +-- OutOfBounds        StartOutOfBounds, GoalOutOfBounds
@@ -25,6 +26,7 @@ from rascal_nav._core import (
     InvalidConfig,
     InvalidCostmap,
     MappingInputError,
+    MissionTransitionError,
     NoPath,
     Occupied,
     OutOfBounds,
@@ -51,6 +53,7 @@ __all__ = [
     "InvalidConfig",
     "InvalidCostmap",
     "MappingInputError",
+    "MissionTransitionError",
     "NoPath",
     "Occupied",
     "OutOfBounds",

@@ -82,12 +82,6 @@ impl RunReport {
     }
 }
 
-enum Event<'a> {
-    Imu(&'a Imu),
-    Wheels(&'a WheelEncoders),
-    Gps(&'a GpsFix),
-}
-
 /// A magnetometer's absolute heading (`--fuse imu-yaw` on encoder logs): the attitude UKF
 /// fuses the field, and its yaw is a heading measurement of the pose UKF.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -123,6 +117,191 @@ pub enum InitialHeading {
     Zero,
 }
 
+/// The pipeline one message at a time, for a running robot; `localize` feeds it whole
+/// logs. Messages must come in stamp order (`merge` puts a log in order).
+pub struct Localizer {
+    config: PipelineConfig,
+    frame: EnuFrame,
+    /// GPS will come: the pose waits for its calibration (or first fix, with a
+    /// magnetometer); without it the odom frame starts at once.
+    with_gps: bool,
+    attitude: Option<AttitudeUkf>,
+    pose: Option<PoseUkf>,
+    last_imu_t: Option<f64>,
+    first_imu_t: Option<f64>,
+    last_ticks: Option<(i64, i64)>,
+    courses: Vec<f64>,
+    roll: f64,
+    pitch: f64,
+    yaw_rate: f64,
+    yaw: Option<f64>,
+    last_heading_update: Option<f64>,
+    metres_per_tick: f64,
+    /// Counters and NIS so far (estimates are not kept here).
+    pub report: RunReport,
+}
+
+impl Localizer {
+    pub fn new(frame: EnuFrame, config: PipelineConfig, with_gps: bool) -> Self {
+        let metres_per_tick = std::f64::consts::TAU * config.geometry.radius_m / config.geometry.ticks_per_rev as f64;
+        Self {
+            config,
+            frame,
+            with_gps,
+            attitude: None,
+            pose: None,
+            last_imu_t: None,
+            first_imu_t: None,
+            last_ticks: None,
+            courses: Vec::new(),
+            roll: 0.0,
+            pitch: 0.0,
+            yaw_rate: 0.0,
+            yaw: None,
+            last_heading_update: None,
+            metres_per_tick,
+            report: RunReport::default(),
+        }
+    }
+
+    /// The current estimate, once the filter has started.
+    pub fn estimate(&self, t_s: f64) -> Option<PoseEstimate> {
+        self.pose.as_ref().map(|p| PoseEstimate::of(p, t_s, self.roll, self.pitch))
+    }
+
+    /// The pose filter has started (calibration done).
+    pub fn started(&self) -> bool {
+        self.pose.is_some()
+    }
+
+    fn start_if_unaided(&mut self, t_s: f64) {
+        if self.pose.is_none() && !self.with_gps && self.config.magnetometer.is_none() {
+            // No GPS fused: dead reckoning in an odom frame that starts at (0, 0), heading 0.
+            self.pose = Some(PoseUkf::new(self.config.pose.clone(), 0.0, 0.0, 0.0));
+            self.report.started_at_s = Some(t_s);
+        }
+    }
+
+    pub fn imu(&mut self, m: &Imu) {
+        self.start_if_unaided(m.t_s);
+        let report = &mut self.report;
+        let a = self
+            .attitude
+            .get_or_insert_with(|| AttitudeUkf::new(self.config.attitude.clone(), AttitudeUkf::level_from(m.accel)));
+        self.first_imu_t.get_or_insert(m.t_s);
+        if let Some(t0) = self.last_imu_t {
+            let dt = m.t_s - t0;
+            if a.predict(m.gyro, dt).is_err() {
+                report.rejected += 1;
+                return;
+            }
+            if a.update_accel(m.accel).is_err() {
+                report.rejected += 1;
+            }
+            if let (Some(aid), Some(mag)) = (self.config.magnetometer, m.mag) {
+                if a.update_mag(mag, aid.field_enu_ut).is_err() {
+                    report.rejected += 1;
+                }
+                self.yaw = Some(a.rpy()[2]);
+            }
+            [self.roll, self.pitch, _] = a.rpy();
+            self.yaw_rate = a.yaw_rate();
+            if let Some(p) = self.pose.as_mut()
+                && p.predict_yaw_rate(self.yaw_rate, dt).is_err()
+            {
+                report.rejected += 1;
+            }
+            if let (Some(aid), Some(h), Some(p)) = (self.config.magnetometer, self.yaw, self.pose.as_mut())
+                && self.last_heading_update.is_none_or(|t0| m.t_s - t0 >= aid.interval_s)
+            {
+                self.last_heading_update = Some(m.t_s);
+                if p.update_heading(h, aid.heading_sigma_rad).is_err() {
+                    report.rejected += 1;
+                }
+            }
+        }
+        self.last_imu_t = Some(m.t_s);
+    }
+
+    /// Encoder ticks; returns the estimate at their time once started.
+    pub fn wheels(&mut self, m: &WheelEncoders) -> Option<PoseEstimate> {
+        self.start_if_unaided(m.t_s);
+        // The magnetometer's heading starts a GPS-less run once the attitude has seen a
+        // second of the field.
+        if self.pose.is_none()
+            && !self.with_gps
+            && let (Some(h), Some(t0)) = (self.yaw, self.first_imu_t)
+            && m.t_s - t0 >= 1.0
+        {
+            self.pose = Some(PoseUkf::new(self.config.pose.clone(), 0.0, 0.0, h));
+            self.report.started_at_s = Some(m.t_s);
+        }
+        if let (Some((l0, r0)), Some(p)) = (self.last_ticks, self.pose.as_mut()) {
+            let k = self.metres_per_tick;
+            let (dl, dr) = ((m.left_ticks - l0) as f64 * k, (m.right_ticks - r0) as f64 * k);
+            if p.predict_encoders(dl, dr, self.roll, self.pitch).is_err() {
+                self.report.rejected += 1;
+            }
+        }
+        self.last_ticks = Some((m.left_ticks, m.right_ticks));
+        self.estimate(m.t_s)
+    }
+
+    pub fn gps(&mut self, m: &GpsFix) {
+        if m.status == FixStatus::NoFix || !m.lat_deg.is_finite() {
+            self.report.gps_no_fix += 1;
+            return;
+        }
+        let pose_config = &self.config.pose;
+        let enu = self.frame.to_enu(rascal_core::Geodetic { lat_deg: m.lat_deg, lon_deg: m.lon_deg, alt_m: m.alt_m });
+        // Course over ground, clockwise from north -> ENU heading, counter-clockwise from east.
+        let heading = wrap_angle(std::f64::consts::FRAC_PI_2 - m.course_deg.to_radians());
+        match self.pose.as_mut() {
+            None if self.yaw.is_some()
+                && self.last_imu_t.zip(self.first_imu_t).is_some_and(|(t, t0)| t - t0 >= 1.0) =>
+            {
+                self.pose = Some(PoseUkf::new(pose_config.clone(), enu[0], enu[1], self.yaw.unwrap_or(0.0)));
+                self.report.started_at_s = Some(m.t_s);
+            }
+            None if self.config.initial_heading == InitialHeading::Zero => {
+                let unknown = PoseUkfConfig { initial_heading_sigma_rad: std::f64::consts::PI, ..pose_config.clone() };
+                self.pose = Some(PoseUkf::new(unknown, enu[0], enu[1], 0.0));
+                self.report.started_at_s = Some(m.t_s);
+            }
+            None => {
+                let straight = m.ground_speed_mps >= pose_config.gps_heading_min_speed_mps
+                    && self.yaw_rate.abs() <= pose_config.gps_heading_max_yaw_rate_radps;
+                if straight && heading.is_finite() {
+                    self.courses.push(heading);
+                } else {
+                    self.courses.clear();
+                }
+                if self.courses.len() >= CALIBRATION_FIXES {
+                    // The circular mean of the courses seen driving straight.
+                    let (s, c) = self.courses.iter().fold((0.0, 0.0), |(s, c), h| (s + h.sin(), c + h.cos()));
+                    self.pose = Some(PoseUkf::new(pose_config.clone(), enu[0], enu[1], s.atan2(c)));
+                    self.report.started_at_s = Some(m.t_s);
+                }
+            }
+            Some(p) => {
+                match p.update_gps(enu[0], enu[1], m.h_acc_m, Some(heading), m.ground_speed_mps, self.yaw_rate) {
+                    Ok(GpsOutcome::Fused { nis, .. }) => self.report.gps_nis.push(nis),
+                    Ok(_) => {}
+                    Err(_) => self.report.rejected += 1,
+                }
+            }
+        }
+    }
+
+    /// The report so far, counters included.
+    pub fn finish(mut self) -> RunReport {
+        if let Some(p) = self.pose.as_ref() {
+            self.report.take_counters(p);
+        }
+        self.report
+    }
+}
+
 /// Runs the pipeline over streams in arrival order (`merge` puts them in stamp order within
 /// `reorder_window_s`); GPS positions become ENU in `frame`. Without GPS the frame starts at
 /// (0, 0) with heading 0, or with the magnetometer's heading when one is fused; with a
@@ -135,144 +314,24 @@ pub fn localize(
     frame: &EnuFrame,
     config: &PipelineConfig,
 ) -> RunReport {
-    let (geometry, attitude_config, pose_config) = (config.geometry, &config.attitude, &config.pose);
-    let reorder_window_s = config.reorder_window_s;
-    let aiding = config.magnetometer;
     let stamps: [Vec<f64>; 3] = [
         imu.iter().map(|m| m.t_s).collect(),
         wheels.iter().map(|m| m.t_s).collect(),
         gps.iter().map(|m| m.t_s).collect(),
     ];
-    let merged = merge(&[&stamps[0], &stamps[1], &stamps[2]], reorder_window_s);
-    let events = merged.order.iter().map(|slot| match slot.stream {
-        0 => Event::Imu(&imu[slot.index]),
-        1 => Event::Wheels(&wheels[slot.index]),
-        _ => Event::Gps(&gps[slot.index]),
-    });
-    let mut report =
-        RunReport { late: merged.late.len() as u64, rejected: merged.bad_stamp.len() as u64, ..RunReport::default() };
-    let mut attitude: Option<AttitudeUkf> = None;
-    let mut pose: Option<PoseUkf> = None;
-    let mut last_imu_t: Option<f64> = None;
-    let mut last_ticks: Option<(i64, i64)> = None;
-    let mut courses: Vec<f64> = Vec::new();
-    let metres_per_tick = std::f64::consts::TAU * geometry.radius_m / geometry.ticks_per_rev as f64;
-    let (mut roll, mut pitch, mut yaw_rate, mut yaw) = (0.0, 0.0, 0.0, None);
-    let mut last_heading_update: Option<f64> = None;
-    if gps.is_empty() && aiding.is_none() {
-        // No GPS fused: dead reckoning in an odom frame that starts at (0, 0), heading 0.
-        pose = Some(PoseUkf::new(pose_config.clone(), 0.0, 0.0, 0.0));
-        report.started_at_s = merged.order.first().map(|s| stamps[s.stream][s.index]);
-    }
-    for event in events {
-        match event {
-            Event::Imu(m) => {
-                let a = attitude
-                    .get_or_insert_with(|| AttitudeUkf::new(attitude_config.clone(), AttitudeUkf::level_from(m.accel)));
-                if let Some(t0) = last_imu_t {
-                    let dt = m.t_s - t0;
-                    if a.predict(m.gyro, dt).is_err() {
-                        report.rejected += 1;
-                        continue;
-                    }
-                    if a.update_accel(m.accel).is_err() {
-                        report.rejected += 1;
-                    }
-                    if let (Some(aid), Some(mag)) = (aiding, m.mag) {
-                        if a.update_mag(mag, aid.field_enu_ut).is_err() {
-                            report.rejected += 1;
-                        }
-                        yaw = Some(a.rpy()[2]);
-                    }
-                    [roll, pitch, _] = a.rpy();
-                    yaw_rate = a.yaw_rate();
-                    if let Some(p) = pose.as_mut()
-                        && p.predict_yaw_rate(yaw_rate, dt).is_err()
-                    {
-                        report.rejected += 1;
-                    }
-                    if let (Some(aid), Some(h), Some(p)) = (aiding, yaw, pose.as_mut())
-                        && last_heading_update.is_none_or(|t0| m.t_s - t0 >= aid.interval_s)
-                    {
-                        last_heading_update = Some(m.t_s);
-                        if p.update_heading(h, aid.heading_sigma_rad).is_err() {
-                            report.rejected += 1;
-                        }
-                    }
-                }
-                last_imu_t = Some(m.t_s);
-            }
-            Event::Wheels(m) => {
-                // The magnetometer's heading starts a GPS-less run once the attitude has
-                // seen a second of the field.
-                if pose.is_none()
-                    && gps.is_empty()
-                    && let (Some(h), Some(t0)) = (yaw, stamps[0].first())
-                    && m.t_s - t0 >= 1.0
-                {
-                    pose = Some(PoseUkf::new(pose_config.clone(), 0.0, 0.0, h));
-                    report.started_at_s = Some(m.t_s);
-                }
-                if let (Some((l0, r0)), Some(p)) = (last_ticks, pose.as_mut()) {
-                    let (dl, dr) =
-                        ((m.left_ticks - l0) as f64 * metres_per_tick, (m.right_ticks - r0) as f64 * metres_per_tick);
-                    if p.predict_encoders(dl, dr, roll, pitch).is_err() {
-                        report.rejected += 1;
-                    }
-                }
-                last_ticks = Some((m.left_ticks, m.right_ticks));
-                if let Some(p) = &pose {
-                    report.estimates.push(PoseEstimate::of(p, m.t_s, roll, pitch));
-                }
-            }
-            Event::Gps(m) => {
-                if m.status == FixStatus::NoFix || !m.lat_deg.is_finite() {
-                    report.gps_no_fix += 1;
-                    continue;
-                }
-                let enu =
-                    frame.to_enu(rascal_core::Geodetic { lat_deg: m.lat_deg, lon_deg: m.lon_deg, alt_m: m.alt_m });
-                // Course over ground, clockwise from north -> ENU heading, counter-clockwise from east.
-                let heading = wrap_angle(std::f64::consts::FRAC_PI_2 - m.course_deg.to_radians());
-                match pose.as_mut() {
-                    None if yaw.is_some() && last_imu_t.is_some_and(|t| t - stamps[0][0] >= 1.0) => {
-                        pose = Some(PoseUkf::new(pose_config.clone(), enu[0], enu[1], yaw.unwrap_or(0.0)));
-                        report.started_at_s = Some(m.t_s);
-                    }
-                    None if config.initial_heading == InitialHeading::Zero => {
-                        let unknown =
-                            PoseUkfConfig { initial_heading_sigma_rad: std::f64::consts::PI, ..pose_config.clone() };
-                        pose = Some(PoseUkf::new(unknown, enu[0], enu[1], 0.0));
-                        report.started_at_s = Some(m.t_s);
-                    }
-                    None => {
-                        let straight = m.ground_speed_mps >= pose_config.gps_heading_min_speed_mps
-                            && yaw_rate.abs() <= pose_config.gps_heading_max_yaw_rate_radps;
-                        if straight && heading.is_finite() {
-                            courses.push(heading);
-                        } else {
-                            courses.clear();
-                        }
-                        if courses.len() >= CALIBRATION_FIXES {
-                            // The circular mean of the courses seen driving straight.
-                            let (s, c) = courses.iter().fold((0.0, 0.0), |(s, c), h| (s + h.sin(), c + h.cos()));
-                            pose = Some(PoseUkf::new(pose_config.clone(), enu[0], enu[1], s.atan2(c)));
-                            report.started_at_s = Some(m.t_s);
-                        }
-                    }
-                    Some(p) => {
-                        match p.update_gps(enu[0], enu[1], m.h_acc_m, Some(heading), m.ground_speed_mps, yaw_rate) {
-                            Ok(GpsOutcome::Fused { nis, .. }) => report.gps_nis.push(nis),
-                            Ok(_) => {}
-                            Err(_) => report.rejected += 1,
-                        }
-                    }
-                }
-            }
+    let merged = merge(&[&stamps[0], &stamps[1], &stamps[2]], config.reorder_window_s);
+    let mut l = Localizer::new(*frame, config.clone(), !gps.is_empty());
+    let mut estimates = Vec::with_capacity(wheels.len());
+    for slot in &merged.order {
+        match slot.stream {
+            0 => l.imu(&imu[slot.index]),
+            1 => estimates.extend(l.wheels(&wheels[slot.index])),
+            _ => l.gps(&gps[slot.index]),
         }
     }
-    if let Some(p) = &pose {
-        report.take_counters(p);
-    }
+    let mut report = l.finish();
+    report.estimates = estimates;
+    report.late = merged.late.len() as u64;
+    report.rejected += merged.bad_stamp.len() as u64;
     report
 }

@@ -9,6 +9,7 @@ use rascal_core::CoreError;
 use rascal_core::params::ParamError;
 use rascal_estimation::FilterError;
 use rascal_mapping::MappingError;
+use rascal_mission::MissionError;
 use rascal_planning::PlanError;
 
 create_exception!(rascal_nav.errors, RascalError, PyException, "Base class of every rascal-nav error.");
@@ -44,6 +45,12 @@ create_exception!(
     RascalError,
     "Scans, poses or tilts that cannot be assembled (empty, unsorted, out of range)."
 );
+create_exception!(
+    rascal_nav.errors,
+    MissionTransitionError,
+    RascalError,
+    "An event the mission's current state cannot take (nothing changed)."
+);
 create_exception!(rascal_nav.errors, EstimationError, RascalError, "Base class of filter failures.");
 create_exception!(rascal_nav.errors, Gated, EstimationError, "A measurement failed its chi-square gate.");
 create_exception!(
@@ -59,6 +66,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("InvalidConfig", py.get_type::<InvalidConfig>())?;
     m.add("InvalidCostmap", py.get_type::<InvalidCostmap>())?;
     m.add("MappingInputError", py.get_type::<MappingInputError>())?;
+    m.add("MissionTransitionError", py.get_type::<MissionTransitionError>())?;
     m.add("PlanningError", py.get_type::<PlanningError>())?;
     m.add("OutOfBounds", py.get_type::<OutOfBounds>())?;
     m.add("StartOutOfBounds", py.get_type::<StartOutOfBounds>())?;
@@ -147,5 +155,11 @@ impl From<MappingError> for Error {
             MappingError::OutsideStream { .. } | MappingError::BadStream { .. } => MappingInputError::new_err(message),
             MappingError::Invalid { .. } => InvalidConfig::new_err(message),
         })
+    }
+}
+
+impl From<MissionError> for Error {
+    fn from(e: MissionError) -> Self {
+        Error(MissionTransitionError::new_err(e.to_string()))
     }
 }

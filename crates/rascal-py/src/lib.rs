@@ -8,6 +8,7 @@ mod errors;
 mod estimation;
 mod geodesy;
 mod mapping;
+mod mission;
 mod params;
 mod planning;
 mod sim;
@@ -30,6 +31,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::scenario_params, m)?)?;
     m.add_class::<mapping::PyMapper>()?;
     m.add_function(wrap_pyfunction!(mapping::inflate, m)?)?;
+    m.add_class::<mission::PyController>()?;
+    m.add_class::<mission::PyMission>()?;
     errors::register(m)?;
     Ok(())
 }
