@@ -170,72 +170,10 @@ pub fn localize<'py>(
     magnetometer: Option<(f64, f64, f64, f64, f64)>,
     initial_heading: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
-    use rascal_estimation::pipeline::InitialHeading;
-    let initial_heading = match initial_heading {
-        "calibrate" => InitialHeading::Calibrate,
-        "zero" => InitialHeading::Zero,
-        other => {
-            return Err(crate::errors::InvalidConfig::new_err(format!(
-                "initial_heading = {other:?}: use \"calibrate\" or \"zero\""
-            )));
-        }
-    };
-    use rascal_core::{EnuFrame, FixStatus, Geodetic, GpsFix, Imu, WheelEncoders};
-    let (imu, wheels, gps) = (imu.as_array(), wheels.as_array(), gps.as_array());
-    if imu.ncols() < 7 || wheels.ncols() < 3 || gps.ncols() < 10 {
-        return Err(pyo3::exceptions::PyValueError::new_err(
-            "imu needs 7+ columns, wheels 3, gps 10 (rascal_nav.sim layout)",
-        ));
-    }
-    let imu: Vec<Imu> = imu
-        .rows()
-        .into_iter()
-        .map(|r| {
-            let mag = (r.len() >= 10 && r[7].is_finite()).then(|| [r[7], r[8], r[9]]);
-            Imu { t_s: r[0], gyro: [r[1], r[2], r[3]], accel: [r[4], r[5], r[6]], mag }
-        })
-        .collect();
-    let wheels: Vec<WheelEncoders> = wheels
-        .rows()
-        .into_iter()
-        .map(|r| WheelEncoders { t_s: r[0], left_ticks: r[1] as i64, right_ticks: r[2] as i64, ticks_per_rev })
-        .collect();
-    let gps: Vec<GpsFix> = gps
-        .rows()
-        .into_iter()
-        .map(|r| GpsFix {
-            t_s: r[0],
-            status: if r[1] >= 3.0 {
-                FixStatus::Fix3d
-            } else if r[1] >= 2.0 {
-                FixStatus::Fix2d
-            } else {
-                FixStatus::NoFix
-            },
-            lat_deg: r[2],
-            lon_deg: r[3],
-            alt_m: r[4],
-            h_acc_m: r[5],
-            v_acc_m: r[6],
-            ground_speed_mps: r[7],
-            course_deg: r[8],
-            num_sats: r[9] as u8,
-        })
-        .collect();
-    let frame = EnuFrame::new(Geodetic { lat_deg: datum.0, lon_deg: datum.1, alt_m: datum.2 });
-    let geometry = rascal_estimation::pipeline::Wheels { radius_m: wheel_radius, ticks_per_rev };
-    let config = rascal_estimation::pipeline::PipelineConfig {
-        geometry,
-        attitude: configure(attitude)?,
-        pose: configure(pose)?,
-        reorder_window_s: reorder_window,
-        magnetometer: magnetometer.map(|(e, n, u, sigma, interval)| rascal_estimation::pipeline::MagnetometerAiding {
-            field_enu_ut: [e, n, u],
-            heading_sigma_rad: sigma,
-            interval_s: interval,
-        }),
-        initial_heading,
-    };
+    let (imu, wheels, gps) = streams(&imu, &wheels, &gps, ticks_per_rev)?;
+    let frame = frame_at(datum);
+    let config =
+        pipeline_config(wheel_radius, ticks_per_rev, attitude, pose, reorder_window, magnetometer, initial_heading)?;
     let report = crate::detach::detached(py, || -> Result<_, Error> {
         Ok(rascal_estimation::pipeline::localize(&imu, &wheels, &gps, &frame, &config))
     })?;
@@ -314,4 +252,165 @@ pub fn localize_odometry<'py>(
         Ok(rascal_estimation::odometry::localize_odometry(streams, &config))
     })?;
     report_dict(py, &report)
+}
+
+/// (t, x, y, heading, roll, pitch).
+type Estimate = (f64, f64, f64, f64, f64, f64);
+
+type Streams = (Vec<rascal_core::Imu>, Vec<rascal_core::WheelEncoders>, Vec<rascal_core::GpsFix>);
+
+/// Arrays in the `rascal_nav.sim` batch layout -> messages.
+fn streams<'py>(
+    imu: &numpy::PyReadonlyArray2<'py, f64>,
+    wheels: &numpy::PyReadonlyArray2<'py, f64>,
+    gps: &numpy::PyReadonlyArray2<'py, f64>,
+    ticks_per_rev: u32,
+) -> PyResult<Streams> {
+    use rascal_core::{FixStatus, GpsFix, Imu, WheelEncoders};
+    let (imu, wheels, gps) = (imu.as_array(), wheels.as_array(), gps.as_array());
+    if imu.ncols() < 7 || wheels.ncols() < 3 || gps.ncols() < 10 {
+        return Err(pyo3::exceptions::PyValueError::new_err(
+            "imu needs 7+ columns, wheels 3, gps 10 (rascal_nav.sim layout)",
+        ));
+    }
+    let imu: Vec<Imu> = imu
+        .rows()
+        .into_iter()
+        .map(|r| {
+            let mag = (r.len() >= 10 && r[7].is_finite()).then(|| [r[7], r[8], r[9]]);
+            Imu { t_s: r[0], gyro: [r[1], r[2], r[3]], accel: [r[4], r[5], r[6]], mag }
+        })
+        .collect();
+    let wheels: Vec<WheelEncoders> = wheels
+        .rows()
+        .into_iter()
+        .map(|r| WheelEncoders { t_s: r[0], left_ticks: r[1] as i64, right_ticks: r[2] as i64, ticks_per_rev })
+        .collect();
+    let gps: Vec<GpsFix> = gps
+        .rows()
+        .into_iter()
+        .map(|r| GpsFix {
+            t_s: r[0],
+            status: if r[1] >= 3.0 {
+                FixStatus::Fix3d
+            } else if r[1] >= 2.0 {
+                FixStatus::Fix2d
+            } else {
+                FixStatus::NoFix
+            },
+            lat_deg: r[2],
+            lon_deg: r[3],
+            alt_m: r[4],
+            h_acc_m: r[5],
+            v_acc_m: r[6],
+            ground_speed_mps: r[7],
+            course_deg: r[8],
+            num_sats: r[9] as u8,
+        })
+        .collect();
+    Ok((imu, wheels, gps))
+}
+
+fn frame_at(datum: (f64, f64, f64)) -> rascal_core::EnuFrame {
+    rascal_core::EnuFrame::new(rascal_core::Geodetic { lat_deg: datum.0, lon_deg: datum.1, alt_m: datum.2 })
+}
+
+fn pipeline_config(
+    wheel_radius: f64,
+    ticks_per_rev: u32,
+    attitude: Option<&Bound<'_, PyDict>>,
+    pose: Option<&Bound<'_, PyDict>>,
+    reorder_window: f64,
+    magnetometer: Option<(f64, f64, f64, f64, f64)>,
+    initial_heading: &str,
+) -> PyResult<rascal_estimation::pipeline::PipelineConfig> {
+    use rascal_estimation::pipeline::InitialHeading;
+    let initial_heading = match initial_heading {
+        "calibrate" => InitialHeading::Calibrate,
+        "zero" => InitialHeading::Zero,
+        other => {
+            return Err(crate::errors::InvalidConfig::new_err(format!(
+                "initial_heading = {other:?}: use \"calibrate\" or \"zero\""
+            )));
+        }
+    };
+    Ok(rascal_estimation::pipeline::PipelineConfig {
+        geometry: rascal_estimation::pipeline::Wheels { radius_m: wheel_radius, ticks_per_rev },
+        attitude: configure(attitude)?,
+        pose: configure(pose)?,
+        reorder_window_s: reorder_window,
+        magnetometer: magnetometer.map(|(e, n, u, sigma, interval)| rascal_estimation::pipeline::MagnetometerAiding {
+            field_enu_ut: [e, n, u],
+            heading_sigma_rad: sigma,
+            interval_s: interval,
+        }),
+        initial_heading,
+    })
+}
+
+/// Localizer(datum, wheel_radius, ticks_per_rev, with_gps=True, attitude=None, pose=None,
+/// magnetometer=None, initial_heading="calibrate"): the pipeline for a running robot.
+/// `feed(imu, wheels, gps)` takes the messages since the last call (batch layout) in
+/// stamp order and returns the latest estimate (t, x, y, heading, roll, pitch) or None
+/// before the calibration is done.
+#[pyclass(name = "Localizer", module = "rascal_nav")]
+pub struct PyLocalizer {
+    inner: rascal_estimation::pipeline::Localizer,
+    ticks_per_rev: u32,
+    last: Option<rascal_estimation::pipeline::PoseEstimate>,
+}
+
+#[pymethods]
+impl PyLocalizer {
+    #[new]
+    #[pyo3(signature = (datum, wheel_radius, ticks_per_rev, with_gps = true, attitude = None, pose = None, magnetometer = None, initial_heading = "calibrate"))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        datum: (f64, f64, f64),
+        wheel_radius: f64,
+        ticks_per_rev: u32,
+        with_gps: bool,
+        attitude: Option<&Bound<'_, PyDict>>,
+        pose: Option<&Bound<'_, PyDict>>,
+        magnetometer: Option<(f64, f64, f64, f64, f64)>,
+        initial_heading: &str,
+    ) -> PyResult<Self> {
+        let window = rascal_estimation::pipeline::REORDER_WINDOW_S;
+        let config =
+            pipeline_config(wheel_radius, ticks_per_rev, attitude, pose, window, magnetometer, initial_heading)?;
+        let inner = rascal_estimation::pipeline::Localizer::new(frame_at(datum), config, with_gps);
+        Ok(Self { inner, ticks_per_rev, last: None })
+    }
+
+    fn feed<'py>(
+        &mut self,
+        imu: numpy::PyReadonlyArray2<'py, f64>,
+        wheels: numpy::PyReadonlyArray2<'py, f64>,
+        gps: numpy::PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Option<Estimate>> {
+        let (imu, wheels, gps) = streams(&imu, &wheels, &gps, self.ticks_per_rev)?;
+        let mut events: Vec<(f64, usize, usize)> = Vec::with_capacity(imu.len() + wheels.len() + gps.len());
+        events.extend(imu.iter().enumerate().map(|(i, m)| (m.t_s, 0, i)));
+        events.extend(wheels.iter().enumerate().map(|(i, m)| (m.t_s, 1, i)));
+        events.extend(gps.iter().enumerate().map(|(i, m)| (m.t_s, 2, i)));
+        events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        for (_, stream, i) in events {
+            match stream {
+                0 => self.inner.imu(&imu[i]),
+                1 => {
+                    if let Some(e) = self.inner.wheels(&wheels[i]) {
+                        self.last = Some(e);
+                    }
+                }
+                _ => self.inner.gps(&gps[i]),
+            }
+        }
+        Ok(self.last.map(|e| (e.t_s, e.x, e.y, e.heading, e.roll, e.pitch)))
+    }
+
+    /// Started: the calibration is done.
+    #[getter]
+    fn started(&self) -> bool {
+        self.inner.started()
+    }
 }
