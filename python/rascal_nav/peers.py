@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from rascal_nav.rotations import rotation_matrix
+
 
 def wrap(a: float) -> float:
     return math.atan2(math.sin(a), math.cos(a))
@@ -33,16 +35,7 @@ def mean(sigmas, weights):
     return x
 
 
-def rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    sr, cr, sp, cp = math.sin(roll), math.cos(roll), math.sin(pitch), math.cos(pitch)
-    sy, cy = math.sin(yaw), math.cos(yaw)
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
+rotation = rotation_matrix
 
 
 class FilterpyPoseUkf:

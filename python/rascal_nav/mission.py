@@ -1,0 +1,389 @@
+"""The main job: a full autonomous mission on the simulated rover.
+
+Every 0.1 s of mission clock the simulator advances; its IMU, encoder and GPS messages
+feed the streaming localizer; camera frames (twice a second) feed the colour classifier
+and its tracker; the paper's state machine (rascal-mission) takes the events and says
+what to do, and this loop does it: the calibration drive (Initial), turning to face a
+goal and standing still through a tilt sweep into the global map (Scan), A* on the
+inflated map, the rollout controller along the plan (Follow), backing up (recovery).
+Goals come from the tracker (the most valuable rock per metre away) or, with none in
+sight, from exploration waypoints; operator goals come from the scenario's timed list.
+A rock within reach of the rover's centre when its goal is reached is collected (the
+simulator removes it and scores it).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rascal_nav import _core
+from rascal_nav.classifier import Camera, Tracker, detect
+from rascal_nav.mapping import Mapper, grid_around, sweep_bounds
+from rascal_nav.planning import Costmap, plan
+
+TICK_S = 0.1
+#: Reach of the collecting arm from the rover's centre [m].
+REACH_M = 0.8
+#: Exploration: waypoints on rings around the start [m].
+EXPLORE_RINGS_M = (7.0, 13.0, 19.0)
+EXPLORE_ID0 = 100_000
+#: Clearance the plan keeps from obstacles: the footprint's inscribed radius (0.3 m)
+#: plus a margin for the localization error.
+SAFE_RADIUS_M = 0.5
+
+
+@dataclass
+class MissionResult:
+    scenario: str
+    seed: int
+    duration_s: float
+    summary: dict
+    trajectory: np.ndarray  # (N, 7): t, true x, y, yaw, estimated x, y, heading
+    transitions: list
+    tracks: list
+    mapper: Mapper
+    world: dict
+    collected: list = field(default_factory=list)
+
+
+def _explore_waypoints(start_xy, half_size: float):
+    out = []
+    for ring in EXPLORE_RINGS_M:
+        for k in range(8):
+            a = k * math.pi / 4 + ring * 0.1
+            x, y = start_xy[0] + ring * math.cos(a), start_xy[1] + ring * math.sin(a)
+            if abs(x) < half_size - 2 and abs(y) < half_size - 2:
+                out.append((x, y))
+    return out
+
+
+def run(
+    scenario: str = "rockyard",
+    seed: int = 1,
+    duration_s: float = 600.0,
+    *,
+    realtime: bool = False,
+    recorder=None,
+    progress=None,
+    operator_goals=(),
+) -> MissionResult:
+    """Runs one mission for `duration_s` of mission clock. `operator_goals`: (t, x, y)."""
+    from rascal_nav import sim
+
+    s = sim.Simulator(scenario, seed=seed)
+    world = s.world()
+    params = {p["key"]: p["value"] for p in sim.params(scenario)}
+    camera = Camera.from_params(params)
+    wheel_radius = float(params["rover.wheel_radius_m"])
+    half = float(params["world.size_m"]) / 2
+    start = (float(params["world.start_x_m"]), float(params["world.start_y_m"]))
+    points = {c: int(params[f"world.points_{c}"]) for c in camera_colours()}
+    tracker = Tracker(points=points)
+    rows, cols, origin = grid_around(np.array([[-half, -half], [half, half]]), 2.0, 0.1)
+    # Obstacles inflated beyond the footprint's inscribed radius by the localization's
+    # error (about 0.3 m RMS): the plan keeps that much more clearance.
+    mapper = Mapper(
+        rows, cols, 0.1, origin, mount=world["lidar_mount"],
+        inscribed_radius_m=SAFE_RADIUS_M, inflation_radius_m=SAFE_RADIUS_M + 0.5,
+    )  # fmt: skip
+    localizer = _core.Localizer(world["datum"], wheel_radius, int(params["encoders.ticks_per_rev"]))
+    machine = _core.MissionMachine()
+    controller = _core.Controller()
+    waypoints = _explore_waypoints(start, half)
+    pending_operator = sorted(operator_goals)
+    t, v, omega = 0.0, 0.0, 0.0
+    est = None
+    poses = []  # estimated (t, x, y, 0, roll, pitch, heading) for sweeps
+    scans = {"t": [], "tilt": [], "ranges": []}
+    sweep_from = None
+    motion = None  # (kind, target) for face / back_up / forward / turn
+    path = None
+    goal_xy = None
+    goal_ids = {}  # mission goal id -> track id or waypoint index
+    next_id = 1
+    trajectory, events = [], []
+    collected, abandoned = [], []
+    timings = {"plan_ms": [], "control_ms": [], "map_ms": []}
+    last_detect = -1.0
+    wall0 = time.perf_counter()
+    travelled = 0.0
+    last_true = None
+
+    def handle(event: dict):
+        nonlocal motion, path, goal_xy, sweep_from, v, omega
+        for a in machine.handle(event):
+            kind = a["kind"]
+            if kind == "stop":
+                v, omega, motion = 0.0, 0.0, None
+            elif kind == "face_goal":
+                goal_xy = (a["x"], a["y"])
+                motion = ("face", goal_xy)
+            elif kind == "sweep":
+                v, omega, motion = 0.0, 0.0, None
+                sweep_from = len(scans["t"])
+            elif kind == "plan":
+                do_plan(current_goal((a["x"], a["y"])))
+            elif kind == "follow":
+                motion = ("follow", None)
+            elif kind in ("back_up", "forward"):
+                sign = -1.0 if kind == "back_up" else 1.0
+                motion = ("straight", (sign, a["distance_m"], travelled))
+            elif kind == "turn":
+                motion = ("turn", a["angle_rad"])
+            elif kind == "goal_done":
+                finish_goal(a["id"], reached=True)
+            elif kind == "goal_abandoned":
+                finish_goal(a["id"], reached=False, reason=a["reason"])
+
+    def current_goal(fallback):
+        """A rock's goal moves with its track: nearer sightings place it better."""
+        goal = machine.goal
+        if goal is not None and goal_ids.get(goal[0], ("", None))[0] == "track":
+            track = tracker.tracks[goal_ids[goal[0]][1]]
+            return (track.x, track.y)
+        return fallback
+
+    def finish_goal(goal_id: int, reached: bool, reason: str = ""):
+        what = goal_ids.get(goal_id)
+        if what is None:
+            return
+        kind, ref = what
+        if kind == "track":
+            track = tracker.tracks[ref]
+            rover = s.rover()
+            rock = _nearest_target(s.world(), track, (rover["x"], rover["y"]))
+            if reached and rock is not None and rock[1] <= REACH_M:
+                got = s.collect(rock[0])
+                if got is not None:
+                    track.state = "collected"
+                    collected.append({"t": t, "rock": int(rock[0]), "colour": track.colour, "points": got})
+                    return
+            track.state = "abandoned" if not reached else "missed"
+            near = "none" if rock is None else f"{rock[1]:.2f} m"
+            why = reason or f"no {track.colour} rock within reach (nearest {near})"
+            abandoned.append({"t": t, "track": ref, "reason": why})
+
+    def do_plan(goal):
+        nonlocal path
+        t0 = time.perf_counter()
+        cells = mapper.costmap
+        to_cell = lambda x, y: (int((y - origin[1]) // 0.1), int((x - origin[0]) // 0.1))  # noqa: E731
+        try:
+            p = plan(cells, to_cell(est[1], est[2]), to_cell(*goal), resolution=0.1, lethal=253)
+            timings["plan_ms"].append(1e3 * (time.perf_counter() - t0))
+            xy = np.column_stack(
+                [origin[0] + (p.cells[:, 1] + 0.5) * 0.1, origin[1] + (p.cells[:, 0] + 0.5) * 0.1]
+            )
+            path = xy
+            handle({"kind": "planned", "length_m": float(p.length_m)})
+        except Exception as e:  # noqa: BLE001 - every planning error is the same event
+            timings["plan_ms"].append(1e3 * (time.perf_counter() - t0))
+            handle({"kind": "plan_failed", "reason": str(e)})
+
+    steps = int(round(duration_s / TICK_S))
+    for step in range(steps):
+        t = round((step + 1) * TICK_S, 9)
+        s.command(v, omega)
+        batch = s.run(t)
+        if recorder is not None:
+            recorder.write(batch)
+        rover = s.rover()
+        if last_true is not None:
+            travelled += math.dist(last_true, (rover["x"], rover["y"]))
+        last_true = (rover["x"], rover["y"])
+        for e in batch["events"]:
+            events.append({**e, "state": machine.state})
+        scans["t"].extend(batch["scan_t"].tolist())
+        scans["tilt"].extend(batch["scan_tilt"].tolist())
+        scans["ranges"].extend(list(batch["scan_ranges"]))
+        estimate = localizer.feed(batch["imu"], batch["wheels"], batch["gps"])
+        if estimate is not None:
+            est = estimate
+            poses.append((est[0], est[1], est[2], 0.0, est[4], est[5], est[3]))
+            trajectory.append((t, rover["x"], rover["y"], rover["yaw"], est[1], est[2], est[3]))
+        state = machine.state
+        if est is not None:
+            handle({"kind": "tick", "t": t, "x": est[1], "y": est[2], "heading": est[3]})
+        # Initial: the calibration drive, straight ahead until the pose is good.
+        if state == "Initial":
+            if localizer.started and est is not None:
+                handle({"kind": "pose_ready"})
+            else:
+                v, omega = 0.4, 0.0
+            continue
+        # Operator goals at their times.
+        while pending_operator and pending_operator[0][0] <= t:
+            _, gx, gy = pending_operator.pop(0)
+            goal_ids[next_id] = ("operator", None)
+            handle({"kind": "goal", "id": next_id, "x": gx, "y": gy, "source": "operator"})
+            next_id += 1
+        # The classifier, twice a second.
+        if batch["images"] and t - last_detect >= 0.5 and est is not None:
+            last_detect = t
+            _, image = batch["images"][-1]
+            pose5 = (est[1], est[2], est[3], est[4], est[5])
+            for d in detect(image):
+                xy = camera.ground_point(d.u, d.v, pose5)
+                if xy is not None:
+                    tracker.add(d.colour, xy, d.confidence, (est[1], est[2]))
+        state = machine.state
+        if state == "Wait":
+            best = tracker.best((est[1], est[2]))
+            if best is not None:
+                best.state = "goal"
+                goal_ids[next_id] = ("track", best.id)
+                handle({"kind": "goal", "id": next_id, "x": best.x, "y": best.y, "source": "classifier"})
+                next_id += 1
+            elif waypoints:
+                wx, wy = waypoints.pop(0)
+                goal_ids[next_id] = ("waypoint", None)
+                handle({"kind": "goal", "id": next_id, "x": wx, "y": wy, "source": "classifier"})
+                next_id += 1
+        # Do what the state asks.
+        state = machine.state
+        if motion and motion[0] == "face":
+            err = _wrap(math.atan2(motion[1][1] - est[2], motion[1][0] - est[1]) - est[3])
+            # Turning in place sweeps the footprint's corners round a circle: with an
+            # obstacle inside it, scan where it stands (the LIDAR sees 270 degrees).
+            if abs(err) < 0.08 or _obstacle_within(mapper, origin, est, SWEPT_RADIUS_M):
+                v, omega, motion = 0.0, 0.0, None
+                handle({"kind": "faced"})
+            else:
+                v, omega = 0.0, max(-0.6, min(0.6, 1.5 * err))
+        elif state == "Scan/sweeping" and sweep_from is not None:
+            tilts = np.array(scans["tilt"][sweep_from:])
+            bounds = sweep_bounds(tilts)
+            if bounds:
+                a, b = bounds[0]
+                a, b = a + sweep_from, b + sweep_from
+                t0 = time.perf_counter()
+                mapper.integrate(
+                    np.array(scans["t"][a:b]),
+                    np.array(scans["ranges"][a:b]),
+                    world["lidar_angles"],
+                    np.column_stack([scans["t"], scans["tilt"]]),
+                    np.array(poses),
+                )
+                timings["map_ms"].append(1e3 * (time.perf_counter() - t0))
+                sweep_from = None
+                handle({"kind": "sweep_done"})
+        elif motion and motion[0] == "follow" and path is not None:
+            t0 = time.perf_counter()
+            cm = Costmap(mapper.costmap, resolution=0.1, origin=origin)
+            goal_xy = current_goal(goal_xy)
+            out = controller.compute((est[1], est[2], est[3]), (v, omega), path, (*goal_xy, None), cm)
+            timings["control_ms"].append(1e3 * (time.perf_counter() - t0))
+            if out["kind"] == "drive":
+                v, omega = out["v"], out["omega"]
+            elif out["kind"] == "reached":
+                v, omega, motion = 0.0, 0.0, None
+                handle({"kind": "goal_reached"})
+            else:
+                v, omega, motion = 0.0, 0.0, None
+                handle({"kind": "blocked", "reason": out["reason"]})
+        elif motion and motion[0] == "straight":
+            sign, distance, from_travelled = motion[1]
+            if travelled - from_travelled >= distance:
+                v, omega, motion = 0.0, 0.0, None
+                handle({"kind": "motion_done"})
+            else:
+                v, omega = 0.2 * sign, 0.0
+        elif motion and motion[0] == "turn":
+            v, omega, motion = 0.0, 0.0, None
+            handle({"kind": "motion_done"})
+        # Drop scans no sweep will need (keep a full cycle).
+        if sweep_from is None and len(scans["t"]) > 400:
+            for k in scans:
+                del scans[k][:-200]
+        if progress:
+            progress(step + 1, steps)
+        if realtime:
+            ahead = t - (time.perf_counter() - wall0)
+            if ahead > 0:
+                time.sleep(ahead)
+    wall = time.perf_counter() - wall0
+    traj = np.array(trajectory).reshape(-1, 7)
+    err = np.hypot(traj[:, 1] - traj[:, 4], traj[:, 2] - traj[:, 5]) if len(traj) else np.zeros(0)
+    collisions = sum(1 for e in events if e.get("kind") == "collision")
+    tipovers = sum(1 for e in events if e.get("kind") == "tip_over")
+    summary = {
+        "scenario": scenario,
+        "seed": seed,
+        "mission_clock_s": duration_s,
+        "wall_clock_s": wall,
+        "rocks_seen": sum(1 for tr in tracker.tracks if tr.sightings >= 2),
+        "rocks_collected": len(collected),
+        "points": int(sum(c["points"] for c in collected)),
+        "collected_per_10_min": len(collected) * 600.0 / duration_s,
+        "distance_driven_m": travelled,
+        "collisions": collisions,
+        "tip_overs": tipovers,
+        "time_in_states_s": dict(machine.time_in_states),
+        "localization_error_m": {
+            "rmse": float(np.sqrt((err**2).mean())) if len(err) else None,
+            "max": float(err.max()) if len(err) else None,
+        },
+        "timings_ms": {
+            k: {"median": float(np.median(v_)), "max": float(np.max(v_)), "count": len(v_)}
+            for k, v_ in timings.items()
+            if v_
+        },
+        "goals_abandoned": abandoned,
+        "events": events,
+    }
+    return MissionResult(
+        scenario,
+        seed,
+        duration_s,
+        summary,
+        traj,
+        list(machine.log),
+        tracker.tracks,
+        mapper,
+        world,
+        collected,
+    )
+
+
+#: The circle the footprint's corners sweep turning in place, plus the margin [m].
+SWEPT_RADIUS_M = 0.54 + 0.25
+
+
+def _obstacle_within(mapper: Mapper, origin, est, radius: float) -> bool:
+    r0 = int((est[2] - radius - origin[1]) // 0.1)
+    c0 = int((est[1] - radius - origin[0]) // 0.1)
+    n = int(math.ceil(2 * radius / 0.1)) + 1
+    window = mapper.base[max(r0, 0) : r0 + n, max(c0, 0) : c0 + n]
+    rr, cc = np.mgrid[0 : window.shape[0], 0 : window.shape[1]]
+    x = origin[0] + (max(c0, 0) + cc + 0.5) * 0.1
+    y = origin[1] + (max(r0, 0) + rr + 0.5) * 0.1
+    near = np.hypot(x - est[1], y - est[2]) <= radius
+    return bool((window[near] == 254).any())
+
+
+def camera_colours():
+    from rascal_nav.classifier import CLASS_RGB
+
+    return list(CLASS_RGB)
+
+
+def _wrap(a: float) -> float:
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+def _nearest_target(world: dict, track, rover_xy):
+    """The present target rock of the track's colour nearest the rover: (id, distance)."""
+    names = list(world["rock_columns"])
+    ix, iy, ip = names.index("x"), names.index("y"), names.index("present")
+    best = None
+    for k, (row, colour) in enumerate(zip(world["rocks"], world["rock_colours"], strict=True)):
+        if colour != track.colour or row[ip] < 0.5:
+            continue
+        d = math.dist((row[ix], row[iy]), rover_xy)
+        if best is None or d < best[1]:
+            best = (k, d)
+    return best
