@@ -7,7 +7,6 @@ PY := $(VENV)/bin/python
 DEPS_STAMP := $(VENV)/.deps-installed
 EXT_STAMP := $(VENV)/.extension-built
 RUST_SOURCES := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml Cargo.lock pyproject.toml
-RUN_OUT ?= runs/demo
 
 .PHONY: help build run test test-rust test-python bench lint clean
 
@@ -28,9 +27,8 @@ $(EXT_STAMP): $(DEPS_STAMP) $(RUST_SOURCES)
 
 build: $(EXT_STAMP) ## create .venv, install pinned dependencies, build the extension (release)
 
-run: build ## the main job (for now: plan across the shipped rock-yard costmap -> runs/demo/plan.png)
-	$(VENV)/bin/rascal plan python/rascal_nav/data/rockyard_costmap.png \
-		--start 30,30 --goal 370,370 --shorten --out $(RUN_OUT)
+run: build ## the main job: a 10-minute autonomous mission on the rock yard -> runs/<name>/
+	$(VENV)/bin/rascal run --scenario rockyard --seed 1 --duration 600
 
 test: build test-rust test-python ## every test, Rust and Python
 

@@ -191,7 +191,8 @@ class Tracker:
         for t in self.tracks:
             if t.colour == colour and math.dist((t.x, t.y), xy) <= MERGE_M + MERGE_PER_M * rng:
                 total = t.weight + w
-                t.x, t.y = (t.x * t.weight + xy[0] * w) / total, (t.y * t.weight + xy[1] * w) / total
+                t.x = (t.x * t.weight + xy[0] * w) / total
+                t.y = (t.y * t.weight + xy[1] * w) / total
                 t.weight = total
                 t.sightings += 1
                 t.confidence = max(t.confidence, confidence)

@@ -313,6 +313,51 @@ def cmd_map(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_run(args: argparse.Namespace) -> int:
+    """The main job: a full autonomous mission, recorded."""
+    from rascal_nav import mission, sim
+    from rascal_nav.plots import plot_mission, plot_state_timeline
+    from rascal_nav.progress import Progress
+    from rascal_nav.recording import Recorder
+
+    name = args.name or f"{Path(str(args.scenario)).stem}-seed{args.seed}"
+    folder = Path(args.out) if args.out else Path("runs") / name
+    folder.mkdir(parents=True, exist_ok=True)
+    params = sim.params(args.scenario)
+    world = sim.Simulator(args.scenario, seed=args.seed).world()
+    recorder = Recorder(folder / "log.mcap", world, params)
+    steps = int(round(args.duration / mission.TICK_S))
+    progress = Progress(f"mission {name}", steps, enabled=not args.quiet)
+    try:
+        result = mission.run(
+            args.scenario,
+            args.seed,
+            args.duration,
+            realtime=args.realtime,
+            recorder=recorder,
+            progress=progress,
+        )
+    finally:
+        recorder.close()
+    m = result.mapper
+    plot_mission(
+        folder / "map.png", m.costmap, m.resolution, m.origin, result.trajectory, result.world,
+        result.collected,
+        title=f"{name}: {result.summary['rocks_collected']} rocks, "
+        f"{result.summary['points']} points in {args.duration:.0f} s",
+    )  # fmt: skip
+    plot_state_timeline(folder / "states.png", result.transitions, args.duration)
+    summary = result.summary | {"collected": result.collected, "transitions": result.transitions}
+    (folder / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    s = result.summary
+    print(
+        f"{s['rocks_collected']} rocks ({s['points']} points), {s['distance_driven_m']:.0f} m, "
+        f"{s['collisions']} collisions, {s['tip_overs']} tip-overs in {s['wall_clock_s']:.1f} s "
+        f"-> {folder}/log.mcap, summary.json, map.png, states.png"
+    )
+    return 0
+
+
 def _number(text: str):
     """A parameter's default as printed by Rust, back to a number where it is one."""
     try:
@@ -694,6 +739,16 @@ def parser() -> argparse.ArgumentParser:
         "--out", required=True, help="output folder (trajectory.tum/.png, metrics.json)"
     )
     lz.set_defaults(run=cmd_localize)
+
+    rn = sub.add_parser("run", help="the main job: a full autonomous mission, recorded")
+    rn.add_argument("--scenario", default="rockyard", help="rockyard, mars, moon or a .toml")
+    rn.add_argument("--seed", type=int, default=1)
+    rn.add_argument("--duration", type=float, default=600.0, help="mission clock [s]")
+    rn.add_argument("--realtime", action="store_true", help="pace to the wall clock")
+    rn.add_argument("--out", default=None, help="output folder (default runs/<name>)")
+    rn.add_argument("--name", default=None, help="run name (default <scenario>-seed<N>)")
+    rn.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    rn.set_defaults(run=cmd_run)
 
     mp = sub.add_parser("map", help="replay a log's LIDAR into costmaps (figures 5-7)")
     mp.add_argument("log", help="log.mcap from rascal sim")

@@ -115,7 +115,14 @@ def run(
 
     def handle(event: dict):
         nonlocal motion, path, goal_xy, sweep_from, v, omega
-        for a in machine.handle(event):
+        before = len(machine.log)
+        actions = machine.handle(event)
+        if recorder is not None:
+            for tr in machine.log[before:]:
+                recorder.log_state(t, tr)
+            if event["kind"] == "goal":
+                recorder.log_goal(t, {k: event[k] for k in ("id", "x", "y", "source")} | {"t": t})
+        for a in actions:
             kind = a["kind"]
             if kind == "stop":
                 v, omega, motion = 0.0, 0.0, None
@@ -160,7 +167,8 @@ def run(
                 got = s.collect(rock[0])
                 if got is not None:
                     track.state = "collected"
-                    collected.append({"t": t, "rock": int(rock[0]), "colour": track.colour, "points": got})
+                    record = {"t": t, "rock": int(rock[0]), "colour": track.colour, "points": got}
+                    collected.append(record)
                     return
             track.state = "abandoned" if not reached else "missed"
             near = "none" if rock is None else f"{rock[1]:.2f} m"
@@ -179,6 +187,8 @@ def run(
                 [origin[0] + (p.cells[:, 1] + 0.5) * 0.1, origin[1] + (p.cells[:, 0] + 0.5) * 0.1]
             )
             path = xy
+            if recorder is not None:
+                recorder.log_path(t, xy)
             handle({"kind": "planned", "length_m": float(p.length_m)})
         except Exception as e:  # noqa: BLE001 - every planning error is the same event
             timings["plan_ms"].append(1e3 * (time.perf_counter() - t0))
@@ -236,7 +246,8 @@ def run(
             if best is not None:
                 best.state = "goal"
                 goal_ids[next_id] = ("track", best.id)
-                handle({"kind": "goal", "id": next_id, "x": best.x, "y": best.y, "source": "classifier"})
+                goal = {"kind": "goal", "id": next_id, "x": best.x, "y": best.y}
+                handle(goal | {"source": "classifier"})
                 next_id += 1
             elif waypoints:
                 wx, wy = waypoints.pop(0)
@@ -269,13 +280,16 @@ def run(
                     np.array(poses),
                 )
                 timings["map_ms"].append(1e3 * (time.perf_counter() - t0))
+                if recorder is not None:
+                    recorder.log_costmap(t, mapper.costmap, 0.1, origin)
                 sweep_from = None
                 handle({"kind": "sweep_done"})
         elif motion and motion[0] == "follow" and path is not None:
             t0 = time.perf_counter()
             cm = Costmap(mapper.costmap, resolution=0.1, origin=origin)
             goal_xy = current_goal(goal_xy)
-            out = controller.compute((est[1], est[2], est[3]), (v, omega), path, (*goal_xy, None), cm)
+            pose = (est[1], est[2], est[3])
+            out = controller.compute(pose, (v, omega), path, (*goal_xy, None), cm)
             timings["control_ms"].append(1e3 * (time.perf_counter() - t0))
             if out["kind"] == "drive":
                 v, omega = out["v"], out["omega"]
@@ -299,6 +313,10 @@ def run(
         if sweep_from is None and len(scans["t"]) > 400:
             for k in scans:
                 del scans[k][:-200]
+        if recorder is not None:
+            recorder.log_cmd(t, v, omega)
+            if est is not None:
+                recorder.log_estimate(t, est[1], est[2], est[3])
         if progress:
             progress(step + 1, steps)
         if realtime:

@@ -219,3 +219,62 @@ def plot_sweep_points(out, points: np.ndarray, point_class: np.ndarray, sensor_x
     fig.savefig(out)
     plt.close(fig)
     return out
+
+
+def plot_mission(out, costmap, resolution, origin, trajectory, world, collected, title=""):
+    """The mission's map: the global costmap, the true (black) and estimated (blue) paths,
+    target rocks (their colours; collected ones ringed) and grey obstacles."""
+    out = Path(out)
+    rows, cols = costmap.shape
+    fig, ax = plt.subplots(figsize=(9, 9 * rows / max(cols, 1) + 0.5), dpi=110)
+    extent = (origin[0], origin[0] + cols * resolution, origin[1], origin[1] + rows * resolution)
+    ax.imshow(
+        costmap, cmap=costmap_colors(), vmin=0, vmax=255, origin="lower", extent=extent,
+        interpolation="nearest",
+    )  # fmt: skip
+    if len(trajectory):
+        ax.plot(trajectory[:, 1], trajectory[:, 2], color="black", linewidth=1.2, label="truth")
+        est_x, est_y = trajectory[:, 4], trajectory[:, 5]
+        ax.plot(est_x, est_y, color="tab:blue", linewidth=0.9, label="estimate")
+    names = list(world["rock_columns"])
+    ix, iy = names.index("x"), names.index("y")
+    got = {c["rock"] for c in collected}
+    for k, (row, colour) in enumerate(zip(world["rocks"], world["rock_colours"], strict=True)):
+        if colour == "grey":
+            continue
+        ax.plot(row[ix], row[iy], "o", color=ROCK_RGB[colour], markersize=7, markeredgecolor="k")
+        if k in got:
+            ax.plot(row[ix], row[iy], "o", markersize=14, fillstyle="none", color="lime")
+    ax.set_xlabel("x east [m]")
+    ax.set_ylabel("y north [m]")
+    ax.set_title(title)
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return out
+
+
+def plot_state_timeline(out, transitions, duration_s: float, title=""):
+    """The state machine over the mission clock, one band per state."""
+    out = Path(out)
+    order = ["Initial", "Wait", "Scan", "Follow", "Forward", "Turn", "BackUp"]
+    colours = dict(zip(order, plt.get_cmap("tab10").colors, strict=False))
+    fig, ax = plt.subplots(figsize=(11, 2.8), dpi=110)
+    spans = []
+    state, since = "Initial", 0.0
+    for tr in transitions:
+        spans.append((state, since, tr["t"]))
+        state, since = tr["to"].split("/")[0], tr["t"]
+    spans.append((state, since, duration_s))
+    for name, a, b in spans:
+        ax.barh(order.index(name), b - a, left=a, color=colours[name], height=0.7)
+    ax.set_yticks(range(len(order)), order)
+    ax.set_xlim(0, duration_s)
+    ax.set_xlabel("mission clock [s]")
+    ax.set_title(title or "state machine")
+    ax.invert_yaxis()
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return out

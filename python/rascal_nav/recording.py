@@ -35,6 +35,7 @@ from foxglove.channels import (
     LocationFixChannel,
     PointCloudChannel,
     PoseInFrameChannel,
+    PosesInFrameChannel,
     RawImageChannel,
 )
 from foxglove.messages import (
@@ -49,6 +50,7 @@ from foxglove.messages import (
     PointCloud,
     Pose,
     PoseInFrame,
+    PosesInFrame,
     Quaternion,
     RawImage,
     Timestamp,
@@ -104,6 +106,25 @@ VELOCITY_SCHEMA = {
         "velocity": {"type": "array", "items": {"type": "number"}},
         "angular_rate": {"type": "array", "items": {"type": "number"}},
     },
+}
+STATE_SCHEMA = {
+    "type": "object",
+    "properties": {k: {"type": "string"} for k in ("from", "to", "reason")}
+    | {"t": {"type": "number"}},
+}
+GOAL_SCHEMA = {
+    "type": "object",
+    "properties": {
+        "t": {"type": "number"},
+        "id": {"type": "number"},
+        "x": {"type": "number"},
+        "y": {"type": "number"},
+        "source": {"type": "string"},
+    },
+}
+CMD_SCHEMA = {
+    "type": "object",
+    "properties": {k: {"type": "number"} for k in ("t", "v", "omega")},
 }
 EVENT_SCHEMA = {
     "type": "object",
@@ -397,6 +418,50 @@ class Recorder:
             )
         for event in batch["events"]:
             self.events.log(event, log_time=_ns(event["t"]))
+
+    # The mission's own topics (rascal run), made on first use.
+
+    def _mission_channels(self) -> None:
+        if hasattr(self, "estimate"):
+            return
+        self.estimate = PoseInFrameChannel("/estimate/pose")
+        self.costmap = GridChannel("/map/costmap")
+        self.path = PosesInFrameChannel("/plan/path")
+        self.state = _json_channel("/mission/state", "rascal.MissionState", STATE_SCHEMA)
+        self.goal = _json_channel("/mission/goal", "rascal.MissionGoal", GOAL_SCHEMA)
+        self.cmd = _json_channel("/cmd_vel", "rascal.CmdVel", CMD_SCHEMA)
+
+    def log_estimate(self, t: float, x: float, y: float, heading: float) -> None:
+        self._mission_channels()
+        pose = Pose(position=Vector3(x=x, y=y, z=0.0), orientation=_quaternion(0.0, 0.0, heading))
+        message = PoseInFrame(timestamp=_stamp(t), frame_id="map", pose=pose)
+        self.estimate.log(message, log_time=_ns(t))
+
+    def log_costmap(self, t: float, cells: np.ndarray, resolution: float, origin) -> None:
+        self._mission_channels()
+        self.costmap.log(grid_message(t, cells, resolution, origin), log_time=_ns(t))
+
+    def log_path(self, t: float, xy: np.ndarray) -> None:
+        self._mission_channels()
+        poses = [
+            Pose(position=Vector3(x=float(x), y=float(y), z=0.0), orientation=_quaternion(0, 0, 0))
+            for x, y in xy
+        ]
+        self.path.log(
+            PosesInFrame(timestamp=_stamp(t), frame_id="map", poses=poses), log_time=_ns(t)
+        )
+
+    def log_state(self, t: float, record: dict) -> None:
+        self._mission_channels()
+        self.state.log(record, log_time=_ns(t))
+
+    def log_goal(self, t: float, record: dict) -> None:
+        self._mission_channels()
+        self.goal.log(record, log_time=_ns(t))
+
+    def log_cmd(self, t: float, v: float, omega: float) -> None:
+        self._mission_channels()
+        self.cmd.log({"t": t, "v": v, "omega": omega}, log_time=_ns(t))
 
     def close(self) -> None:
         self.writer.close()
