@@ -38,13 +38,15 @@ test-rust:
 test-python: build
 	$(PY) -m pytest -q
 
-bench: build ## benchmarks: planner, simulator, localization and mapping beside their peers
+bench: build ## benchmarks: planner, simulator, localization, mapping, control, missions
 	cargo bench -p rascal-planning --bench astar -- --quiet
 	$(PY) benches/planners.py
 	cargo bench -p rascal-sim --bench sim_speed -- 3600
 	$(PY) benches/localization.py
 	cargo bench -p rascal-mapping --bench mapping -- --quiet
 	$(PY) benches/mapping.py
+	cargo bench -p rascal-control --bench control -- --quiet
+	$(PY) benches/missions.py --seeds 3 --duration 600
 
 lint: build ## rustfmt, clippy, ruff
 	cargo fmt --all --check
