@@ -87,13 +87,22 @@ def detect(image: np.ndarray, models: list[ColourModel] | None = None) -> list[D
     from scipy import ndimage
 
     models = models or colour_models()
-    hsv = rgb_to_hsv(image)
-    vivid = (hsv[..., 1] >= MIN_SATURATION) & (hsv[..., 2] >= MIN_VALUE)
+    # Saturation and value first, on integers (cheap); hue and the class scores only for
+    # the few vivid pixels.
+    rgb = np.asarray(image)
+    if rgb.dtype != np.uint8:
+        rgb = np.clip(rgb * 255.0, 0, 255).astype(np.uint8)
+    v = rgb.max(axis=-1)
+    chroma = v - rgb.min(axis=-1)
+    vivid = (chroma.astype(np.float32) >= MIN_SATURATION * v) & (v >= MIN_VALUE * 255)
     if not vivid.any():
         return []
-    scores = np.stack([m.confidence(hsv) for m in models])
-    best = scores.argmax(axis=0)
-    conf = scores.max(axis=0)
+    hsv_vivid = rgb_to_hsv(rgb[vivid][None, :, :])[0]
+    scores = np.stack([m.confidence(hsv_vivid) for m in models])
+    best_vivid, conf_vivid = scores.argmax(axis=0), scores.max(axis=0)
+    best = np.full(vivid.shape, -1)
+    conf = np.zeros(vivid.shape)
+    best[vivid], conf[vivid] = best_vivid, conf_vivid
     out = []
     for k, model in enumerate(models):
         mask = vivid & (best == k) & (conf >= MIN_CONFIDENCE)
