@@ -27,7 +27,7 @@ from rascal_nav.planning import Costmap, plan
 
 TICK_S = 0.1
 #: Reach of the collecting arm from the rover's centre [m].
-REACH_M = 0.8
+REACH_M = 0.9
 #: Exploration: waypoints on rings around the start [m].
 EXPLORE_RINGS_M = (7.0, 13.0, 19.0)
 EXPLORE_ID0 = 100_000
@@ -180,8 +180,9 @@ def run(
         t0 = time.perf_counter()
         cells = mapper.costmap
         to_cell = lambda x, y: (int((y - origin[1]) // 0.1), int((x - origin[0]) // 0.1))  # noqa: E731
+        target = _nearest_free(cells, to_cell(*goal), GOAL_SLACK_CELLS)
         try:
-            p = plan(cells, to_cell(est[1], est[2]), to_cell(*goal), resolution=0.1, lethal=253)
+            p = plan(cells, to_cell(est[1], est[2]), target, resolution=0.1, lethal=253)
             timings["plan_ms"].append(1e3 * (time.perf_counter() - t0))
             xy = np.column_stack(
                 [origin[0] + (p.cells[:, 1] + 0.5) * 0.1, origin[1] + (p.cells[:, 0] + 0.5) * 0.1]
@@ -242,7 +243,7 @@ def run(
                     tracker.add(d.colour, xy, d.confidence, (est[1], est[2]))
         state = machine.state
         if state == "Wait":
-            best = tracker.best((est[1], est[2]))
+            best = tracker.best((est[1], est[2]), min_sightings=3)
             if best is not None:
                 best.state = "goal"
                 goal_ids[next_id] = ("track", best.id)
@@ -365,6 +366,24 @@ def run(
         world,
         collected,
     )
+
+
+#: A goal inside the obstacles' safety margin moves to the nearest free cell this near.
+GOAL_SLACK_CELLS = 10
+
+
+def _nearest_free(cells: np.ndarray, cell, slack: int):
+    """`cell`, or the nearest cell within `slack` cells that the planner may enter."""
+    r, c = cell
+    if not (0 <= r < cells.shape[0] and 0 <= c < cells.shape[1]) or cells[r, c] < 253:
+        return cell
+    r0, c0 = max(r - slack, 0), max(c - slack, 0)
+    window = cells[r0 : r + slack + 1, c0 : c + slack + 1]
+    free = np.argwhere(window < 253)
+    if len(free) == 0:
+        return cell
+    k = np.argmin(((free - (r - r0, c - c0)) ** 2).sum(axis=1))
+    return int(free[k][0] + r0), int(free[k][1] + c0)
 
 
 #: The circle the footprint's corners sweep turning in place, plus the margin [m].
