@@ -11,6 +11,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import ListedColormap  # noqa: E402
 
+from rascal_nav.classifier import CLASS_RGB  # noqa: E402
+
 
 def costmap_colors() -> ListedColormap:
     """Nav2-style palette: free blue-white, graded to orange, inscribed red, lethal black,
@@ -96,15 +98,7 @@ def plot_costmap_path(
     return out
 
 
-ROCK_RGB = {
-    "grey": (0.42, 0.40, 0.38),
-    "red": (0.85, 0.08, 0.07),
-    "orange": (0.95, 0.45, 0.05),
-    "yellow": (0.95, 0.85, 0.10),
-    "green": (0.10, 0.70, 0.15),
-    "blue": (0.08, 0.25, 0.85),
-    "purple": (0.50, 0.12, 0.70),
-}
+ROCK_RGB = {"grey": (0.42, 0.40, 0.38)} | CLASS_RGB
 
 
 def plot_world(out, world: dict, *, path_xy=None, gps_xy=None, title: str = "") -> Path:

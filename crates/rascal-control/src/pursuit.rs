@@ -5,7 +5,7 @@
 
 use crate::config::PursuitConfig;
 use crate::footprint::Footprint;
-use crate::rollout::{ControlError, Decision, Goal, local_goal};
+use crate::rollout::{ControlError, Decision, Goal, check_inputs, local_goal};
 use crate::trajectory::{Pose2, Trajectory, Velocity, roll_out};
 use rascal_core::CostmapView;
 use rascal_core::costmap::cost;
@@ -30,12 +30,7 @@ impl PursuitController {
         goal: Goal,
         costmap: &CostmapView<'_>,
     ) -> Result<Decision, ControlError> {
-        if path.is_empty() {
-            return Err(ControlError::EmptyPath);
-        }
-        if ![pose.x, pose.y, pose.heading].iter().all(|v| v.is_finite()) {
-            return Err(ControlError::NonFinite { what: "pose" });
-        }
+        check_inputs(path, pose)?;
         let c = &self.config;
         let to_goal = (goal.x - pose.x).hypot(goal.y - pose.y);
         if to_goal <= c.xy_goal_tolerance_m {

@@ -81,12 +81,7 @@ impl RolloutController {
         goal: Goal,
         costmap: &CostmapView<'_>,
     ) -> Result<Decision, ControlError> {
-        if path.is_empty() {
-            return Err(ControlError::EmptyPath);
-        }
-        if ![pose.x, pose.y, pose.heading].iter().all(|v| v.is_finite()) {
-            return Err(ControlError::NonFinite { what: "pose" });
-        }
+        check_inputs(path, pose)?;
         if !(current.v.is_finite() && current.omega.is_finite()) {
             return Err(ControlError::NonFinite { what: "current velocity" });
         }
@@ -175,6 +170,17 @@ impl RolloutController {
             }
         }
     }
+}
+
+/// A path to follow and a finite pose, or the error that says which is missing.
+pub(crate) fn check_inputs(path: &[(f64, f64)], pose: Pose2) -> Result<(), ControlError> {
+    if path.is_empty() {
+        return Err(ControlError::EmptyPath);
+    }
+    if ![pose.x, pose.y, pose.heading].iter().all(|v| v.is_finite()) {
+        return Err(ControlError::NonFinite { what: "pose" });
+    }
+    Ok(())
 }
 
 /// The path point `lookahead` metres along from the one nearest `pose`, and the path's

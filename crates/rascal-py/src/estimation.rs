@@ -3,7 +3,6 @@ use crate::params::configure;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rascal_core::params::Params;
 use rascal_estimation::pose::GpsOutcome;
 use rascal_estimation::{PoseUkf, PoseUkfConfig};
 
@@ -24,12 +23,8 @@ impl PyPoseUkf {
 
     /// Every parameter: (key, unit, doc, default, min, max).
     #[staticmethod]
-    fn params() -> Vec<(String, &'static str, &'static str, String, f64, f64)> {
-        PoseUkfConfig::default()
-            .params()
-            .into_iter()
-            .map(|p| (p.key, p.unit, p.doc, p.default.to_string(), p.min, p.max))
-            .collect()
+    fn params() -> Vec<crate::params::ParamRow> {
+        crate::params::param_rows::<PoseUkfConfig>()
     }
 
     fn predict_yaw_rate(&mut self, yaw_rate: f64, dt: f64) -> PyResult<()> {

@@ -4,7 +4,6 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArra
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rascal_core::GridGeometry;
-use rascal_core::params::Params;
 use rascal_mapping::{GlobalMap, Inflation, MappingConfig, Mount, Pose3, Scan, Tilt};
 
 fn value_error(message: String) -> PyErr {
@@ -55,12 +54,8 @@ impl PyMapper {
 
     /// Every mapping parameter: (key, unit, meaning, default, min, max).
     #[staticmethod]
-    fn params() -> Vec<(String, &'static str, &'static str, String, f64, f64)> {
-        MappingConfig::default()
-            .params()
-            .into_iter()
-            .map(|p| (p.key, p.unit, p.doc, p.default.to_string(), p.min, p.max))
-            .collect()
+    fn params() -> Vec<crate::params::ParamRow> {
+        crate::params::param_rows::<MappingConfig>()
     }
 
     /// integrate(scan_t (N,), scan_ranges (N, R) float32, angles (angle_min, increment,

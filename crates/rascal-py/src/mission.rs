@@ -27,13 +27,8 @@ impl PyController {
     }
 
     #[staticmethod]
-    fn params() -> Vec<(String, &'static str, &'static str, String, f64, f64)> {
-        use rascal_core::params::Params;
-        RolloutConfig::default()
-            .params()
-            .into_iter()
-            .map(|p| (p.key, p.unit, p.doc, p.default.to_string(), p.min, p.max))
-            .collect()
+    fn params() -> Vec<crate::params::ParamRow> {
+        crate::params::param_rows::<RolloutConfig>()
     }
 
     /// compute(pose (x, y, heading), velocity (v, omega), path (N, 2), goal (x, y,
@@ -180,13 +175,8 @@ impl PyMission {
     }
 
     #[staticmethod]
-    fn params() -> Vec<(String, &'static str, &'static str, String, f64, f64)> {
-        use rascal_core::params::Params;
-        MissionConfig::default()
-            .params()
-            .into_iter()
-            .map(|p| (p.key, p.unit, p.doc, p.default.to_string(), p.min, p.max))
-            .collect()
+    fn params() -> Vec<crate::params::ParamRow> {
+        crate::params::param_rows::<MissionConfig>()
     }
 
     /// handle(event: dict) -> list of action dicts. Raises MissionTransitionError for an

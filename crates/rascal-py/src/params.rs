@@ -43,3 +43,11 @@ pub fn configure<P: Params + Default>(config: Option<&Bound<'_, PyDict>>) -> PyR
     }
     Ok(c)
 }
+
+/// A parameter table row for Python: (key, unit, meaning, default, min, max).
+pub type ParamRow = (String, &'static str, &'static str, String, f64, f64);
+
+/// Every parameter of `P` as table rows.
+pub fn param_rows<P: Params + Default>() -> Vec<ParamRow> {
+    P::default().params().into_iter().map(|p| (p.key, p.unit, p.doc, p.default.to_string(), p.min, p.max)).collect()
+}
