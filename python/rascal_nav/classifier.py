@@ -153,9 +153,14 @@ class Camera:
             float(params.get("rover.wheel_radius_m", 0.15)),
         )
 
-    def ground_point(self, u: float, v: float, pose) -> tuple[float, float] | None:
-        """Where the ray through pixel (u, v) meets the ground plane under the rover.
-        `pose` = (x, y, heading, roll, pitch)."""
+    def ground_point(
+        self, u: float, v: float, pose, ground=None, rover_z: float = 0.0
+    ) -> tuple[float, float] | None:
+        """Where the ray through pixel (u, v) meets the ground. `pose` = (x, y, heading,
+        roll, pitch); `ground(x, y)` gives the mapped ground height (NaN where unknown) in
+        the frame in which the rover's body origin is at `rover_z`: the ray is marched
+        against it, and where it finds no mapped ground, meets the plane under the rover
+        (which, far out, places a rock short or long by the terrain's relief)."""
         from rascal_nav.rotations import rotation_matrix
 
         x, y, heading, roll, pitch = pose
@@ -167,10 +172,39 @@ class Camera:
         body = rotation_matrix(roll, pitch, heading)
         ray = body @ tilt @ optical_to_body @ ray_optical
         centre = np.array([x, y, 0.0]) + body @ np.array([self.mount_x, 0.0, self.mount_z])
+        centre[2] += rover_z
+        if ground is not None:
+            hit = _march(centre, ray, ground)
+            if hit is not None:
+                return hit
         if ray[2] >= -1e-6:
             return None
-        t = (-self.ground_below_origin - centre[2]) / ray[2]
+        t = (rover_z - self.ground_below_origin - centre[2]) / ray[2]
         return float(centre[0] + t * ray[0]), float(centre[1] + t * ray[1])
+
+
+def _march(centre: np.ndarray, ray: np.ndarray, ground, step_m: float = 0.1, reach_m: float = 20.0):
+    """The first crossing of the ray below the mapped ground, linearly interpolated."""
+    horizontal = math.hypot(ray[0], ray[1])
+    if horizontal < 1e-9:
+        return None
+    dt = step_m / horizontal
+    prev = None
+    for k in range(1, int(reach_m / step_m) + 1):
+        p = centre + k * dt * ray
+        g = ground(p[0], p[1])
+        if not math.isfinite(g):
+            prev = None
+            continue
+        gap = p[2] - g
+        if gap <= 0:
+            if prev is None:
+                return float(p[0]), float(p[1])
+            f = prev[1] / (prev[1] - gap)
+            q = prev[0] + f * (p - prev[0])
+            return float(q[0]), float(q[1])
+        prev = (p, gap)
+    return None
 
 
 @dataclass

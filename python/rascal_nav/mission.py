@@ -181,8 +181,11 @@ def run(
         cells = mapper.costmap
         to_cell = lambda x, y: (int((y - origin[1]) // 0.1), int((x - origin[0]) // 0.1))  # noqa: E731
         target = _nearest_free(cells, to_cell(*goal), GOAL_SLACK_CELLS)
+        # Inside the safety margin already (the margin is wider than the footprint):
+        # plan from the nearest free cell; the controller checks the real footprint.
+        here = _nearest_free(cells, to_cell(est[1], est[2]), GOAL_SLACK_CELLS // 2)
         try:
-            p = plan(cells, to_cell(est[1], est[2]), target, resolution=0.1, lethal=253)
+            p = plan(cells, here, target, resolution=0.1, lethal=253)
             timings["plan_ms"].append(1e3 * (time.perf_counter() - t0))
             xy = np.column_stack(
                 [origin[0] + (p.cells[:, 1] + 0.5) * 0.1, origin[1] + (p.cells[:, 0] + 0.5) * 0.1]
@@ -237,8 +240,17 @@ def run(
             last_detect = t
             _, image = batch["images"][-1]
             pose5 = (est[1], est[2], est[3], est[4], est[5])
+            heights = mapper.ground_z
+
+            def ground(x, y, heights=heights):
+                r, c = int((y - origin[1]) // 0.1), int((x - origin[0]) // 0.1)
+                inside = 0 <= r < heights.shape[0] and 0 <= c < heights.shape[1]
+                return float(heights[r, c]) if inside else math.nan
+
+            under = ground(est[1], est[2])
+            rover_z = under + wheel_radius if math.isfinite(under) else 0.0
             for d in detect(image):
-                xy = camera.ground_point(d.u, d.v, pose5)
+                xy = camera.ground_point(d.u, d.v, pose5, ground, rover_z)
                 if xy is not None:
                     tracker.add(d.colour, xy, d.confidence, (est[1], est[2]))
         state = machine.state
@@ -368,7 +380,8 @@ def run(
     )
 
 
-#: A goal inside the obstacles' safety margin moves to the nearest free cell this near.
+#: A goal inside the obstacles' safety margin moves to the nearest free cell this near
+#: (the start half as far).
 GOAL_SLACK_CELLS = 10
 
 
