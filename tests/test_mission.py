@@ -17,6 +17,9 @@ def test_rascal_run_hunts_rocks_without_collisions_and_records_everything(tmp_pa
     summary = json.loads((tmp_path / "summary.json").read_text())
     print("\n", {k: summary[k] for k in ("rocks_collected", "points", "distance_driven_m")})
     assert summary["collisions"] == 0 and summary["tip_overs"] == 0
+    # Reported, not yet held at zero (see the closing note of issue 6): moves whose
+    # footprint, at the estimated pose, newly covers a cell the map holds lethal.
+    assert "moves_into_own_lethal_cells" in summary
     assert summary["distance_driven_m"] > 10 and summary["rocks_seen"] >= 1
     assert summary["localization_error_m"]["rmse"] < 1.0
     states = {t["to"].split("/")[0] for t in summary["transitions"]}

@@ -112,6 +112,9 @@ def run(
     wall0 = time.perf_counter()
     travelled = 0.0
     last_true = None
+    entered_lethal = 0
+    lethal_states = {}
+    previous_cover = set()
 
     def handle(event: dict):
         nonlocal motion, path, goal_xy, sweep_from, v, omega
@@ -314,7 +317,11 @@ def run(
                 handle({"kind": "blocked", "reason": out["reason"]})
         elif motion and motion[0] == "straight":
             sign, distance, from_travelled = motion[1]
-            if travelled - from_travelled >= distance:
+            # Blind behind (the LIDAR sees 270 degrees ahead), but not to the map: stop
+            # short of a cell it holds lethal.
+            here, _ = _footprint_cells(mapper, origin, est)
+            _, ahead = _footprint_cells(mapper, origin, est, back_m=-0.15 * sign)
+            if travelled - from_travelled >= distance or (ahead - here):
                 v, omega, motion = 0.0, 0.0, None
                 handle({"kind": "motion_done"})
             else:
@@ -322,6 +329,14 @@ def run(
         elif motion and motion[0] == "turn":
             v, omega, motion = 0.0, 0.0, None
             handle({"kind": "motion_done"})
+        # The rule the controller keeps: never into a cell the map holds lethal now.
+        if est is not None:
+            covered, lethal_cells = _footprint_cells(mapper, origin, est)
+            entered = lethal_cells - previous_cover
+            if (v != 0.0 or omega != 0.0) and entered:
+                entered_lethal += 1
+                lethal_states[machine.state] = lethal_states.get(machine.state, 0) + 1
+            previous_cover = covered
         # Drop scans no sweep will need (keep a full cycle).
         if sweep_from is None and len(scans["t"]) > 400:
             for k in scans:
@@ -353,6 +368,8 @@ def run(
         "distance_driven_m": travelled,
         "collisions": collisions,
         "tip_overs": tipovers,
+        "moves_into_own_lethal_cells": entered_lethal,
+        "moves_into_own_lethal_cells_by_state": lethal_states,
         "time_in_states_s": dict(machine.time_in_states),
         "localization_error_m": {
             "rmse": float(np.sqrt((err**2).mean())) if len(err) else None,
@@ -401,6 +418,27 @@ def _nearest_free(cells: np.ndarray, cell, slack: int):
 
 #: The circle the footprint's corners sweep turning in place, plus the margin [m].
 SWEPT_RADIUS_M = 0.54 + 0.25
+
+
+#: Sample points of the 0.9 x 0.6 m footprint in the body frame (every 0.05 m).
+_FOOTPRINT = np.array(
+    [(x, y) for x in np.arange(-0.45, 0.451, 0.05) for y in np.arange(-0.3, 0.301, 0.05)]
+)
+
+
+def _footprint_cells(mapper: Mapper, origin, est, back_m: float = 0.0):
+    """Cells under the footprint at the estimated pose (moved `back_m` backwards), and
+    those of them the map holds lethal."""
+    c, s_ = math.cos(est[3]), math.sin(est[3])
+    bx = _FOOTPRINT[:, 0] - back_m
+    x = est[1] + c * bx - s_ * _FOOTPRINT[:, 1]
+    y = est[2] + s_ * bx + c * _FOOTPRINT[:, 1]
+    cols = ((x - origin[0]) // 0.1).astype(int)
+    rows = ((y - origin[1]) // 0.1).astype(int)
+    base = mapper.base
+    ok = (rows >= 0) & (rows < base.shape[0]) & (cols >= 0) & (cols < base.shape[1])
+    cells = set(zip(rows[ok].tolist(), cols[ok].tolist(), strict=True))
+    return cells, {rc for rc in cells if base[rc] == 254}
 
 
 def _obstacle_within(mapper: Mapper, origin, est, radius: float) -> bool:
