@@ -12,7 +12,10 @@ from rascal_nav.planning import Costmap
 
 
 def test_rascal_run_hunts_rocks_without_collisions_and_records_everything(tmp_path):
-    r = rascal("run", "--duration", "150", "--seed", "1", "--out", tmp_path, "--quiet")
+    r = rascal(
+        "run", "--duration", "150", "--seed", "1", "--out", tmp_path, "--quiet",
+        "--goal", "60,-3,2",
+    )  # fmt: skip
     assert r.returncode == 0, r.stderr
     summary = json.loads((tmp_path / "summary.json").read_text())
     print("\n", {k: summary[k] for k in ("rocks_collected", "points", "distance_driven_m")})
@@ -25,6 +28,9 @@ def test_rascal_run_hunts_rocks_without_collisions_and_records_everything(tmp_pa
     states = {t["to"].split("/")[0] for t in summary["transitions"]}
     assert {"Wait", "Scan", "Follow"} <= states
     assert summary["transitions"][0]["from"] == "Initial"
+    # The operator's goal at 60 s pre-empts whatever the rover was doing.
+    operator = [t for t in summary["transitions"] if t["reason"].startswith("operator goal")]
+    assert operator and 60.0 <= operator[0]["t"] < 61.0
     for name in ("map.png", "states.png"):
         assert (tmp_path / name).stat().st_size > 10_000
     from mcap.reader import make_reader

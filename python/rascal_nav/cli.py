@@ -39,14 +39,23 @@ def _two(convert, what: str):
     return parse
 
 
-def _three(text: str) -> tuple[float, float, float]:
-    try:
-        a, b, c = (float(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected YAW,PITCH,ROLL (three numbers), got {text!r}"
-        ) from None
-    return a, b, c
+def _numbers(count: int, what: str):
+    """An argparse type for `count` comma-separated numbers."""
+
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(v) for v in text.split(","))
+        except ValueError:
+            values = ()
+        if len(values) != count:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+        return values
+
+    return parse
+
+
+_three = _numbers(3, "YAW,PITCH,ROLL (three numbers)")
+_goal = _numbers(3, "T,X,Y (three numbers)")
 
 
 _cell = _two(int, "ROW,COL (two integers)")
@@ -336,6 +345,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             realtime=args.realtime,
             recorder=recorder,
             progress=progress,
+            operator_goals=args.goal,
         )
     finally:
         recorder.close()
@@ -745,6 +755,13 @@ def parser() -> argparse.ArgumentParser:
     rn.add_argument("--seed", type=int, default=1)
     rn.add_argument("--duration", type=float, default=600.0, help="mission clock [s]")
     rn.add_argument("--realtime", action="store_true", help="pace to the wall clock")
+    rn.add_argument(
+        "--goal",
+        type=_goal,
+        action="append",
+        default=[],
+        help="an operator goal T,X,Y: at mission time T [s], go to (X, Y) [m] (repeatable)",
+    )
     rn.add_argument("--out", default=None, help="output folder (default runs/<name>)")
     rn.add_argument("--name", default=None, help="run name (default <scenario>-seed<N>)")
     rn.add_argument("--quiet", action="store_true", help="no progress on stderr")
