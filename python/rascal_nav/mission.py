@@ -34,8 +34,6 @@ EXPLORE_ID0 = 100_000
 #: Clearance the plan keeps from obstacles: the footprint's inscribed radius (0.3 m)
 #: plus a margin for the localization error.
 SAFE_RADIUS_M = 0.5
-#: Padding of the footprint the controller checks against lethal cells [m].
-PADDING_M = 0.1
 
 
 @dataclass
@@ -94,11 +92,7 @@ def run(
     )  # fmt: skip
     localizer = _core.Localizer(world["datum"], wheel_radius, int(params["encoders.ticks_per_rev"]))
     machine = _core.MissionMachine()
-    # The footprint padded by 0.1 m a side for the localization's error (Nav2's
-    # footprint_padding): the map is built with earlier estimates than the current one.
-    controller = _core.Controller(
-        {"footprint_length_m": 0.9 + 2 * PADDING_M, "footprint_width_m": 0.6 + 2 * PADDING_M}
-    )
+    controller = _core.Controller()
     waypoints = _explore_waypoints(start, half)
     pending_operator = sorted(operator_goals)
     t, v, omega = 0.0, 0.0, 0.0
