@@ -28,7 +28,9 @@ CLASS_RGB = {
 }
 #: Spread of each class's Gaussian: hue (a fraction of the circle) and saturation.
 HUE_SIGMA, SATURATION_SIGMA = 0.025, 0.12
-MIN_SATURATION, MIN_VALUE = 0.45, 0.12
+#: Painted rocks render at saturation 0.8-0.95; Mars's reddish ground at 0.64-0.67, which
+#: 0.7 leaves out (it cost 18 ms a frame there, now 3.5, with the same detections).
+MIN_SATURATION, MIN_VALUE = 0.7, 0.12
 MIN_CONFIDENCE, MIN_PIXELS = 0.1, 2
 #: Sightings of one class merge within this distance, plus a share of the range (a far
 #: sighting's ground point errs with the terrain's relief, in proportion to range^2).
