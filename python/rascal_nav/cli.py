@@ -251,14 +251,13 @@ def cmd_map(args: argparse.Namespace) -> int:
     res, origin = m.resolution, m.origin
     to_cell = lambda x, y: (int((y - origin[1]) // res), int((x - origin[0]) // res))  # noqa: E731
     last = run.sweeps[-1]
-    cell_of_point = [to_cell(x, y) for x, y in last.points[:, :2]]
+    # Each point's class: that of its cell in the sweep's window.
     r0, c0, rows, cols = last.window
-    point_class = np.array(
-        [
-            last.cls[r - r0, c - c0] if 0 <= r - r0 < rows and 0 <= c - c0 < cols else 0
-            for r, c in cell_of_point
-        ]
-    )
+    r = ((last.points[:, 1] - origin[1]) // res).astype(int) - r0
+    c = ((last.points[:, 0] - origin[0]) // res).astype(int) - c0
+    inside = (r >= 0) & (r < rows) & (c >= 0) & (c < cols)
+    point_class = np.zeros(len(last.points), np.uint8)
+    point_class[inside] = last.cls[r[inside], c[inside]]
     plot_sweep_points(folder / "points.png", last.points, point_class, last.sensor_xy)
     path = None
     start_xy = run.poses[-1, 1:3]

@@ -149,6 +149,11 @@ def truth_hazards(
     """Cells (on the world's heightmap grid) the rover cannot drive: rocks standing more
     than `clearance` above the ground under them, and terrain steeper than the slope limit
     over `window_m` (crater walls and rims, steep dunes). Returns (rocks, terrain)."""
+    return rock_cells(world, clearance), heightmap_slope_deg(world, window_m) > max_slope_deg
+
+
+def rock_cells(world: dict, clearance: float = 0.15) -> np.ndarray:
+    """Heightmap cells where a present rock stands more than `clearance` above the ground."""
     h = np.asarray(world["heightmap"], float)
     res = float(world["heightmap_resolution"])
     x0, y0 = world["heightmap_origin"]
@@ -169,7 +174,7 @@ def truth_hazards(
         d2 = (gx - cx) ** 2 + (gy - cy) ** 2
         top = cz + np.sqrt(np.clip(r * r - d2, 0, None))
         rocks[r0:r1, c0:c1] |= (d2 < r * r) & (top - h[r0:r1, c0:c1] > clearance)
-    return rocks, heightmap_slope_deg(world, window_m) > max_slope_deg
+    return rocks
 
 
 def heightmap_slope_deg(world: dict, window_m: float = 0.5) -> np.ndarray:
@@ -187,10 +192,13 @@ def heightmap_slope_deg(world: dict, window_m: float = 0.5) -> np.ndarray:
 
 
 def _dilate(mask: np.ndarray, cells: int = 1) -> np.ndarray:
-    out = mask.copy()
-    for dr in range(-cells, cells + 1):
-        for dc in range(-cells, cells + 1):
-            out |= np.roll(np.roll(mask, dr, 0), dc, 1)
+    """`mask` grown by `cells` in every direction (no wrap-around at the edges)."""
+    rows, cols = mask.shape
+    padded = np.pad(mask, cells)
+    out = np.zeros_like(mask)
+    for dr in range(2 * cells + 1):
+        for dc in range(2 * cells + 1):
+            out |= padded[dr : dr + rows, dc : dc + cols]
     return out
 
 
@@ -206,11 +214,11 @@ class Truth:
 
     @classmethod
     def of(cls, world: dict, clearance: float = 0.15, max_slope_deg: float = 20.0) -> Truth:
-        rocks, steep = truth_hazards(world, clearance, max_slope_deg)
+        slope = heightmap_slope_deg(world)
         return cls(
-            rocks,
-            steep,
-            heightmap_slope_deg(world),
+            rock_cells(world, clearance),
+            slope > max_slope_deg,
+            slope,
             tuple(world["heightmap_origin"]),
             float(world["heightmap_resolution"]),
         )

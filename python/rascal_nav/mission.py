@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rascal_nav import _core
-from rascal_nav.classifier import Camera, Tracker, detect
+from rascal_nav.classifier import CLASS_RGB, Camera, Tracker, detect
 from rascal_nav.mapping import Mapper, grid_around, sweep_bounds
 from rascal_nav.planning import Costmap, plan
 
@@ -30,7 +30,6 @@ TICK_S = 0.1
 REACH_M = 0.9
 #: Exploration: waypoints on rings around the start [m].
 EXPLORE_RINGS_M = (7.0, 13.0, 19.0)
-EXPLORE_ID0 = 100_000
 #: Clearance the plan keeps from obstacles: the footprint's inscribed radius (0.3 m)
 #: plus a margin for the localization error.
 SAFE_RADIUS_M = 0.5
@@ -81,7 +80,7 @@ def run(
     wheel_radius = float(params["rover.wheel_radius_m"])
     half = float(params["world.size_m"]) / 2
     start = (float(params["world.start_x_m"]), float(params["world.start_y_m"]))
-    points = {c: int(params[f"world.points_{c}"]) for c in camera_colours()}
+    points = {c: int(params[f"world.points_{c}"]) for c in CLASS_RGB}
     tracker = Tracker(points=points)
     rows, cols, origin = grid_around(np.array([[-half, -half], [half, half]]), 2.0, 0.1)
     # Obstacles inflated beyond the footprint's inscribed radius by the localization's
@@ -90,6 +89,17 @@ def run(
         rows, cols, 0.1, origin, mount=world["lidar_mount"],
         inscribed_radius_m=SAFE_RADIUS_M, inflation_radius_m=SAFE_RADIUS_M + 0.5,
     )  # fmt: skip
+    # The map's arrays, copied out of Rust once per sweep (the map changes only then),
+    # not on every tick that reads them.
+    view = {}
+
+    def refresh_view():
+        view["base"], view["costmap"], view["ground"] = (
+            mapper.base, mapper.costmap, mapper.ground_z,
+        )  # fmt: skip
+        view["controller_map"] = Costmap(view["costmap"], resolution=0.1, origin=origin)
+
+    refresh_view()
     localizer = _core.Localizer(world["datum"], wheel_radius, int(params["encoders.ticks_per_rev"]))
     machine = _core.MissionMachine()
     controller = _core.Controller()
@@ -118,10 +128,10 @@ def run(
 
     def handle(event: dict):
         nonlocal motion, path, goal_xy, sweep_from, v, omega
-        before = len(machine.log)
+        before = machine.transitions
         actions = machine.handle(event)
         if recorder is not None:
-            for tr in machine.log[before:]:
+            for tr in machine.log_since(before):
                 recorder.log_state(t, tr)
             if event["kind"] == "goal":
                 recorder.log_goal(t, {k: event[k] for k in ("id", "x", "y", "source")} | {"t": t})
@@ -181,7 +191,7 @@ def run(
     def do_plan(goal):
         nonlocal path
         t0 = time.perf_counter()
-        cells = mapper.costmap
+        cells = view["costmap"]
         to_cell = lambda x, y: (int((y - origin[1]) // 0.1), int((x - origin[0]) // 0.1))  # noqa: E731
         target = _nearest_free(cells, to_cell(*goal), GOAL_SLACK_CELLS)
         # Inside the safety margin already (the margin is wider than the footprint):
@@ -243,7 +253,7 @@ def run(
             last_detect = t
             _, image = batch["images"][-1]
             pose5 = (est[1], est[2], est[3], est[4], est[5])
-            heights = mapper.ground_z
+            heights = view["ground"]
 
             def ground(x, y, heights=heights):
                 r, c = int((y - origin[1]) // 0.1), int((x - origin[0]) // 0.1)
@@ -276,7 +286,7 @@ def run(
             err = _wrap(math.atan2(motion[1][1] - est[2], motion[1][0] - est[1]) - est[3])
             # Turning in place sweeps the footprint's corners round a circle: with an
             # obstacle inside it, scan where it stands (the LIDAR sees 270 degrees).
-            if abs(err) < 0.08 or _obstacle_within(mapper, origin, est, SWEPT_RADIUS_M):
+            if abs(err) < 0.08 or _obstacle_within(view["base"], origin, est, SWEPT_RADIUS_M):
                 v, omega, motion = 0.0, 0.0, None
                 handle({"kind": "faced"})
             else:
@@ -296,13 +306,14 @@ def run(
                     np.array(poses),
                 )
                 timings["map_ms"].append(1e3 * (time.perf_counter() - t0))
+                refresh_view()
                 if recorder is not None:
-                    recorder.log_costmap(t, mapper.costmap, 0.1, origin)
+                    recorder.log_costmap(t, view["costmap"], 0.1, origin)
                 sweep_from = None
                 handle({"kind": "sweep_done"})
         elif motion and motion[0] == "follow" and path is not None:
             t0 = time.perf_counter()
-            cm = Costmap(mapper.costmap, resolution=0.1, origin=origin)
+            cm = view["controller_map"]
             goal_xy = current_goal(goal_xy)
             pose = (est[1], est[2], est[3])
             out = controller.compute(pose, (v, omega), path, (*goal_xy, None), cm)
@@ -319,8 +330,8 @@ def run(
             sign, distance, from_travelled = motion[1]
             # Blind behind (the LIDAR sees 270 degrees ahead), but not to the map: stop
             # short of a cell it holds lethal.
-            here, _ = _footprint_cells(mapper, origin, est)
-            _, ahead = _footprint_cells(mapper, origin, est, back_m=-0.15 * sign)
+            here, _ = _footprint_cells(view["base"], origin, est)
+            _, ahead = _footprint_cells(view["base"], origin, est, back_m=-0.15 * sign)
             if travelled - from_travelled >= distance or (ahead - here):
                 v, omega, motion = 0.0, 0.0, None
                 handle({"kind": "motion_done"})
@@ -331,7 +342,7 @@ def run(
             handle({"kind": "motion_done"})
         # The rule the controller keeps: never into a cell the map holds lethal now.
         if est is not None:
-            covered, lethal_cells = _footprint_cells(mapper, origin, est)
+            covered, lethal_cells = _footprint_cells(view["base"], origin, est)
             entered = lethal_cells - previous_cover
             if (v != 0.0 or omega != 0.0) and entered:
                 entered_lethal += 1
@@ -426,7 +437,7 @@ _FOOTPRINT = np.array(
 )
 
 
-def _footprint_cells(mapper: Mapper, origin, est, back_m: float = 0.0):
+def _footprint_cells(base: np.ndarray, origin, est, back_m: float = 0.0):
     """Cells under the footprint at the estimated pose (moved `back_m` backwards), and
     those of them the map holds lethal."""
     c, s_ = math.cos(est[3]), math.sin(est[3])
@@ -435,28 +446,21 @@ def _footprint_cells(mapper: Mapper, origin, est, back_m: float = 0.0):
     y = est[2] + s_ * bx + c * _FOOTPRINT[:, 1]
     cols = ((x - origin[0]) // 0.1).astype(int)
     rows = ((y - origin[1]) // 0.1).astype(int)
-    base = mapper.base
     ok = (rows >= 0) & (rows < base.shape[0]) & (cols >= 0) & (cols < base.shape[1])
     cells = set(zip(rows[ok].tolist(), cols[ok].tolist(), strict=True))
     return cells, {rc for rc in cells if base[rc] == 254}
 
 
-def _obstacle_within(mapper: Mapper, origin, est, radius: float) -> bool:
+def _obstacle_within(base: np.ndarray, origin, est, radius: float) -> bool:
     r0 = int((est[2] - radius - origin[1]) // 0.1)
     c0 = int((est[1] - radius - origin[0]) // 0.1)
     n = int(math.ceil(2 * radius / 0.1)) + 1
-    window = mapper.base[max(r0, 0) : r0 + n, max(c0, 0) : c0 + n]
+    window = base[max(r0, 0) : r0 + n, max(c0, 0) : c0 + n]
     rr, cc = np.mgrid[0 : window.shape[0], 0 : window.shape[1]]
     x = origin[0] + (max(c0, 0) + cc + 0.5) * 0.1
     y = origin[1] + (max(r0, 0) + rr + 0.5) * 0.1
     near = np.hypot(x - est[1], y - est[2]) <= radius
     return bool((window[near] == 254).any())
-
-
-def camera_colours():
-    from rascal_nav.classifier import CLASS_RGB
-
-    return list(CLASS_RGB)
 
 
 def _wrap(a: float) -> float:

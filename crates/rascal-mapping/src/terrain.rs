@@ -102,8 +102,14 @@ pub struct Terrain {
     pub cleared: Vec<bool>,
     /// Lowest landing height of the rays that cleared the cell [m] (+inf if none).
     pub cleared_floor_z: Vec<f32>,
-    /// The planes and ground mask between classification and gap filling.
-    scratch: Option<(Planes, Vec<bool>, usize)>,
+}
+
+/// What classification hands to the gap filling: the planes, the ground mask and the
+/// small window's half-width.
+struct Fitted {
+    planes: Planes,
+    ground: Vec<bool>,
+    half: usize,
 }
 
 /// Ground plane fits from one summed-area table of the ten sums a least-squares plane
@@ -201,17 +207,16 @@ impl Planes {
 pub fn build(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> Terrain {
     std::thread::scope(|scope| {
         let clearing = scope.spawn(|| crate::raytrace::clear(sweep, &geometry, config));
-        let mut terrain = classify(sweep, geometry, config);
+        let (mut terrain, fitted) = classify(sweep, geometry, config);
         let (cleared, floor) = clearing.join().unwrap_or_else(|e| std::panic::resume_unwind(e));
         terrain.cleared = cleared;
         terrain.cleared_floor_z = floor;
-        let (planes, ground, small) = terrain.scratch.take().expect("classify leaves its planes");
-        fill_sampling_gaps(&mut terrain, &planes, &ground, small, config);
+        fill_sampling_gaps(&mut terrain, &fitted.planes, &fitted.ground, fitted.half, config);
         terrain
     })
 }
 
-fn classify(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> Terrain {
+fn classify(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> (Terrain, Fitted) {
     let (rows, cols, res) = (geometry.rows, geometry.cols, geometry.resolution_m);
     let len = rows * cols;
     // 1. Elevation statistics.
@@ -283,7 +288,6 @@ fn classify(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> Te
         roughness_m: vec![f32::NAN; len],
         cleared: Vec::new(),
         cleared_floor_z: Vec::new(),
-        scratch: None,
     };
     let max_slope = config.max_slope_deg.to_radians();
     // The highest ground next to each cell: a cell whose lowest point lies well below it
@@ -349,8 +353,7 @@ fn classify(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> Te
     }
     climb_faces(&mut terrain, &z_min, config);
     crate::dropoff::mark(sweep, &cell_of, &mut terrain, config);
-    terrain.scratch = Some((planes, ground, small));
-    terrain
+    (terrain, Fitted { planes, ground, half: small })
 }
 
 /// Far out, a rock's top can be all the ground its windows hold, and pass for ground.

@@ -208,8 +208,19 @@ impl PyMission {
     /// Every transition: dicts of t, from, to, reason.
     #[getter]
     fn log<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        self.log_since(py, 0)
+    }
+
+    /// The number of transitions so far.
+    #[getter]
+    fn transitions(&self) -> usize {
+        self.inner.log().len()
+    }
+
+    /// The transitions from the `start`-th on (a running loop logs only the new ones).
+    fn log_since<'py>(&self, py: Python<'py>, start: usize) -> PyResult<Bound<'py, PyList>> {
         let list = PyList::empty(py);
-        for t in self.inner.log() {
+        for t in self.inner.log().iter().skip(start) {
             let d = PyDict::new(py);
             d.set_item("t", t.t_s)?;
             d.set_item("from", state_name(t.from))?;
