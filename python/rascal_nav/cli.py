@@ -367,6 +367,19 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    """Seeded missions per scenario, audited against the true world."""
+    from rascal_nav import campaign
+
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    results = campaign.run(args.scenarios, seeds, args.duration, jobs=args.jobs, progress=not args.quiet)
+    folder = Path(args.out)
+    campaign.write(results, folder)
+    print(campaign.table(results))
+    print(f"-> {folder}/results.json, table.md")
+    return 0
+
+
 def _number(text: str):
     """A parameter's default as printed by Rust, back to a number where it is one."""
     try:
@@ -765,6 +778,16 @@ def parser() -> argparse.ArgumentParser:
     rn.add_argument("--name", default=None, help="run name (default <scenario>-seed<N>)")
     rn.add_argument("--quiet", action="store_true", help="no progress on stderr")
     rn.set_defaults(run=cmd_run)
+
+    ev = sub.add_parser("evaluate", help="seeded missions per scenario, audited against the truth")
+    ev.add_argument("--scenarios", nargs="+", default=["rockyard", "mars", "moon"])
+    ev.add_argument("--seeds", type=int, default=20, help="missions per scenario")
+    ev.add_argument("--first-seed", type=int, default=1)
+    ev.add_argument("--duration", type=float, default=600.0, help="mission clock [s]")
+    ev.add_argument("--jobs", type=int, default=None, help="parallel missions (default: cores)")
+    ev.add_argument("--out", default="runs/evaluation", help="folder for results.json, table.md")
+    ev.add_argument("--quiet", action="store_true", help="no line per finished mission")
+    ev.set_defaults(run=cmd_evaluate)
 
     mp = sub.add_parser("map", help="replay a log's LIDAR into costmaps (figures 5-7)")
     mp.add_argument("log", help="log.mcap from rascal sim")

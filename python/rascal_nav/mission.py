@@ -41,7 +41,8 @@ class MissionResult:
     seed: int
     duration_s: float
     summary: dict
-    trajectory: np.ndarray  # (N, 7): t, true x, y, yaw, estimated x, y, heading
+    #: (N, 9): t, true x, y, yaw, estimated x, y, heading, true roll, pitch
+    trajectory: np.ndarray
     transitions: list
     tracks: list
     mapper: Mapper
@@ -104,7 +105,7 @@ def run(
     machine = _core.MissionMachine()
     controller = _core.Controller()
     waypoints = _explore_waypoints(start, half)
-    pending_operator = sorted(operator_goals)
+    pending_operator = sorted([*sim.operator_goals(scenario), *operator_goals])
     t, v, omega = 0.0, 0.0, 0.0
     est = None
     poses = []  # estimated (t, x, y, 0, roll, pitch, heading) for sweeps
@@ -113,7 +114,8 @@ def run(
     motion = None  # (kind, target) for face / back_up / forward / turn
     path = None
     goal_xy = None
-    goal_ids = {}  # mission goal id -> track id or waypoint index
+    goal_ids = {}  # mission goal id -> (kind, track id or None)
+    goals = {}  # mission goal id -> its record: where, when, from where, how it ended
     next_id = 1
     trajectory, events = [], []
     collected, abandoned = [], []
@@ -124,7 +126,19 @@ def run(
     last_true = None
     entered_lethal = 0
     lethal_states = {}
-    previous_cover = set()
+    guard_stops = {}
+    last_move = None  # (state, estimated pose, true pose, map, cells covered) at the command
+
+    def give_goal(kind: str, x: float, y: float, source: str, track=None):
+        nonlocal next_id
+        goal_ids[next_id] = (kind, track)
+        rover = s.rover()
+        goals[next_id] = {
+            "id": next_id, "kind": kind, "source": source, "x": x, "y": y, "t_given": t,
+            "rover_true_xy": (rover["x"], rover["y"]), "outcome": "active",
+        }  # fmt: skip
+        handle({"kind": "goal", "id": next_id, "x": x, "y": y, "source": source})
+        next_id += 1
 
     def handle(event: dict):
         nonlocal motion, path, goal_xy, sweep_from, v, omega
@@ -162,7 +176,7 @@ def run(
     def current_goal(fallback):
         """A rock's goal moves with its track: nearer sightings place it better."""
         goal = machine.goal
-        if goal is not None and goal_ids.get(goal[0], ("", None))[0] == "track":
+        if goal is not None and goal_ids.get(goal[0], ("", None))[0] == "rock":
             track = tracker.tracks[goal_ids[goal[0]][1]]
             return (track.x, track.y)
         return fallback
@@ -171,8 +185,15 @@ def run(
         what = goal_ids.get(goal_id)
         if what is None:
             return
+        record = goals[goal_id]
+        record["t_end"] = t
+        if reached:
+            record["outcome"] = "reached"
+        else:
+            record["outcome"] = "replaced" if reason.startswith("replaced") else "abandoned"
+            record["reason"] = reason
         kind, ref = what
-        if kind == "track":
+        if kind == "rock":
             track = tracker.tracks[ref]
             rover = s.rover()
             rock = _nearest_target(s.world(), track, (rover["x"], rover["y"]))
@@ -204,6 +225,7 @@ def run(
                 [origin[0] + (p.cells[:, 1] + 0.5) * 0.1, origin[1] + (p.cells[:, 0] + 0.5) * 0.1]
             )
             path = xy
+            controller.reset()  # a new plan on a new map: nothing forgiven any more
             if recorder is not None:
                 recorder.log_path(t, xy)
             handle({"kind": "planned", "length_m": float(p.length_m)})
@@ -222,6 +244,15 @@ def run(
         if last_true is not None:
             travelled += math.dist(last_true, (rover["x"], rover["y"]))
         last_true = (rover["x"], rover["y"])
+        # The rule, measured: the rover's true motion over the tick, from where it thought
+        # it was, on the map it had then; did that take it onto a lethal cell?
+        if last_move is not None:
+            was_state, was_est, was_true, was_map, was_covered = last_move
+            moved = _moved_by(was_est, was_true, rover)
+            _, onto = _footprint_cells(was_map, origin, moved)
+            if np.setdiff1d(onto, was_covered, assume_unique=True).size:
+                entered_lethal += 1
+                lethal_states[was_state] = lethal_states.get(was_state, 0) + 1
         for e in batch["events"]:
             events.append({**e, "state": machine.state})
         scans["t"].extend(batch["scan_t"].tolist())
@@ -231,7 +262,11 @@ def run(
         if estimate is not None:
             est = estimate
             poses.append((est[0], est[1], est[2], 0.0, est[4], est[5], est[3]))
-            trajectory.append((t, rover["x"], rover["y"], rover["yaw"], est[1], est[2], est[3]))
+        # The truth every tick (the audit checks all of it), the estimate once there is one.
+        mine = (est[1], est[2], est[3]) if est is not None else (math.nan,) * 3
+        trajectory.append(
+            (t, rover["x"], rover["y"], rover["yaw"], *mine, rover["roll"], rover["pitch"])
+        )  # fmt: skip
         state = machine.state
         if est is not None:
             handle({"kind": "tick", "t": t, "x": est[1], "y": est[2], "heading": est[3]})
@@ -245,9 +280,7 @@ def run(
         # Operator goals at their times.
         while pending_operator and pending_operator[0][0] <= t:
             _, gx, gy = pending_operator.pop(0)
-            goal_ids[next_id] = ("operator", None)
-            handle({"kind": "goal", "id": next_id, "x": gx, "y": gy, "source": "operator"})
-            next_id += 1
+            give_goal("operator", gx, gy, "operator")
         # The classifier, twice a second.
         if batch["images"] and t - last_detect >= 0.5 and est is not None:
             last_detect = t
@@ -271,15 +304,10 @@ def run(
             best = tracker.best((est[1], est[2]), min_sightings=3)
             if best is not None:
                 best.state = "goal"
-                goal_ids[next_id] = ("track", best.id)
-                goal = {"kind": "goal", "id": next_id, "x": best.x, "y": best.y}
-                handle(goal | {"source": "classifier"})
-                next_id += 1
+                give_goal("rock", best.x, best.y, "classifier", track=best.id)
             elif waypoints:
                 wx, wy = waypoints.pop(0)
-                goal_ids[next_id] = ("waypoint", None)
-                handle({"kind": "goal", "id": next_id, "x": wx, "y": wy, "source": "classifier"})
-                next_id += 1
+                give_goal("waypoint", wx, wy, "classifier")
         # Do what the state asks.
         state = machine.state
         if motion and motion[0] == "face":
@@ -332,7 +360,7 @@ def run(
             # short of a cell it holds lethal.
             here, _ = _footprint_cells(view["base"], origin, est)
             _, ahead = _footprint_cells(view["base"], origin, est, back_m=-0.15 * sign)
-            if travelled - from_travelled >= distance or (ahead - here):
+            if travelled - from_travelled >= distance or np.setdiff1d(ahead, here).size:
                 v, omega, motion = 0.0, 0.0, None
                 handle({"kind": "motion_done"})
             else:
@@ -340,14 +368,24 @@ def run(
         elif motion and motion[0] == "turn":
             v, omega, motion = 0.0, 0.0, None
             handle({"kind": "motion_done"})
-        # The rule the controller keeps: never into a cell the map holds lethal now.
-        if est is not None:
-            covered, lethal_cells = _footprint_cells(view["base"], origin, est)
-            entered = lethal_cells - previous_cover
-            if (v != 0.0 or omega != 0.0) and entered:
-                entered_lethal += 1
-                lethal_states[machine.state] = lethal_states.get(machine.state, 0) + 1
-            previous_cover = covered
+        # The guard (Nav2's collision monitor, on the rover's own map): no command that
+        # would take the footprint onto a lethal cell it is not on already.
+        if est is not None and (v != 0.0 or omega != 0.0):
+            covered, _ = _footprint_cells(view["base"], origin, est)
+            if _command_enters_lethal(view["base"], origin, est, v, omega, covered):
+                what = machine.state
+                guard_stops[what] = guard_stops.get(what, 0) + 1
+                v, omega, was = 0.0, 0.0, motion
+                motion = None
+                if was and was[0] == "follow":
+                    handle({"kind": "blocked", "reason": "the guard: the command enters a lethal cell"})
+                elif was and was[0] == "face":
+                    handle({"kind": "faced"})
+                elif was and was[0] == "straight":
+                    handle({"kind": "motion_done"})
+            last_move = (machine.state, est, rover, view["base"], covered)
+        else:
+            last_move = None
         # Drop scans no sweep will need (keep a full cycle).
         if sweep_from is None and len(scans["t"]) > 400:
             for k in scans:
@@ -363,8 +401,9 @@ def run(
             if ahead > 0:
                 time.sleep(ahead)
     wall = time.perf_counter() - wall0
-    traj = np.array(trajectory).reshape(-1, 7)
-    err = np.hypot(traj[:, 1] - traj[:, 4], traj[:, 2] - traj[:, 5]) if len(traj) else np.zeros(0)
+    traj = np.array(trajectory).reshape(-1, 9)
+    err = np.hypot(traj[:, 1] - traj[:, 4], traj[:, 2] - traj[:, 5])
+    err = err[np.isfinite(err)]
     collisions = sum(1 for e in events if e.get("kind") == "collision")
     tipovers = sum(1 for e in events if e.get("kind") == "tip_over")
     summary = {
@@ -381,6 +420,7 @@ def run(
         "tip_overs": tipovers,
         "moves_into_own_lethal_cells": entered_lethal,
         "moves_into_own_lethal_cells_by_state": lethal_states,
+        "guard_stops_by_state": guard_stops,
         "time_in_states_s": dict(machine.time_in_states),
         "localization_error_m": {
             "rmse": float(np.sqrt((err**2).mean())) if len(err) else None,
@@ -392,6 +432,7 @@ def run(
             if v_
         },
         "goals_abandoned": abandoned,
+        "goals": list(goals.values()),
         "events": events,
     }
     return MissionResult(
@@ -439,16 +480,50 @@ _FOOTPRINT = np.array(
 
 def _footprint_cells(base: np.ndarray, origin, est, back_m: float = 0.0):
     """Cells under the footprint at the estimated pose (moved `back_m` backwards), and
-    those of them the map holds lethal."""
-    c, s_ = math.cos(est[3]), math.sin(est[3])
+    those of them the map holds lethal, as sorted flat indices into `base`. The pose's
+    x, y, heading (est[1:4]) may be arrays of poses: then the cells under any of them."""
+    x0, y0, h0 = (np.asarray(est[k], float).reshape(-1, 1) for k in (1, 2, 3))
+    c, s_ = np.cos(h0), np.sin(h0)
     bx = _FOOTPRINT[:, 0] - back_m
-    x = est[1] + c * bx - s_ * _FOOTPRINT[:, 1]
-    y = est[2] + s_ * bx + c * _FOOTPRINT[:, 1]
+    x = (x0 + c * bx - s_ * _FOOTPRINT[:, 1]).ravel()
+    y = (y0 + s_ * bx + c * _FOOTPRINT[:, 1]).ravel()
     cols = ((x - origin[0]) // 0.1).astype(int)
     rows = ((y - origin[1]) // 0.1).astype(int)
     ok = (rows >= 0) & (rows < base.shape[0]) & (cols >= 0) & (cols < base.shape[1])
-    cells = set(zip(rows[ok].tolist(), cols[ok].tolist(), strict=True))
-    return cells, {rc for rc in cells if base[rc] == 254}
+    cells = np.unique(rows[ok] * base.shape[1] + cols[ok])
+    return cells, cells[base.ravel()[cells] == 254]
+
+
+#: How far ahead the guard looks along a command [s]: the rover needs about 0.7 s and
+#: 0.35 m to stop from full speed (0.5 m/s at 0.5 m/s^2 after a 0.2 s lag).
+GUARD_HORIZON_S = 1.0
+
+
+def _command_enters_lethal(base, origin, est, v: float, omega: float, covered) -> bool:
+    """Holding (v, omega) for the guard's horizon from the estimated pose puts the
+    footprint on a lethal cell that is not under it now (`covered`, flat indices)."""
+    n = int(round(GUARD_HORIZON_S / TICK_S))
+    k = np.arange(1, n + 1)
+    heading = est[3] + omega * TICK_S * k
+    if abs(omega) > 1e-9:
+        x = est[1] + v / omega * (np.sin(heading) - math.sin(est[3]))
+        y = est[2] - v / omega * (np.cos(heading) - math.cos(est[3]))
+    else:
+        x = est[1] + v * TICK_S * k * math.cos(est[3])
+        y = est[2] + v * TICK_S * k * math.sin(est[3])
+    _, lethal = _footprint_cells(base, origin, (None, x, y, heading))
+    return bool(np.setdiff1d(lethal, covered, assume_unique=True).size)
+
+
+def _moved_by(est, true_before: dict, true_after: dict):
+    """The estimated pose moved by the rover's true motion between two instants (in
+    its body frame), as an estimate tuple (only x, y, heading are filled)."""
+    dx, dy = true_after["x"] - true_before["x"], true_after["y"] - true_before["y"]
+    c, s_ = math.cos(true_before["yaw"]), math.sin(true_before["yaw"])
+    fwd, left = c * dx + s_ * dy, -s_ * dx + c * dy
+    dyaw = _wrap(true_after["yaw"] - true_before["yaw"])
+    ce, se = math.cos(est[3]), math.sin(est[3])
+    return (None, est[1] + ce * fwd - se * left, est[2] + se * fwd + ce * left, est[3] + dyaw)
 
 
 def _obstacle_within(base: np.ndarray, origin, est, radius: float) -> bool:

@@ -33,8 +33,7 @@ def scenario_names() -> list[str]:
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
 
 
-def load_scenario(scenario: str | Path) -> dict:
-    """Flattened `section.key -> value` overrides from a scenario name or a TOML path."""
+def _scenario_path(scenario: str | Path) -> Path:
     path = Path(scenario)
     if path.suffix != ".toml":
         path = SCENARIO_DIR / f"{scenario}.toml"
@@ -42,12 +41,27 @@ def load_scenario(scenario: str | Path) -> dict:
             raise BadFile(
                 f"unknown scenario {str(scenario)!r}; built-in ones: {', '.join(scenario_names())}"
             )
+    return path
+
+
+def _scenario_table(scenario: str | Path) -> tuple[Path, dict]:
+    path = _scenario_path(scenario)
     try:
-        data = tomllib.loads(path.read_text())
+        return path, tomllib.loads(path.read_text())
     except FileNotFoundError:
         raise BadFile(f"{path}: no such file") from None
     except tomllib.TOMLDecodeError as e:
         raise BadFile(f"{path}: {e}") from None
+
+
+#: The scenario table of timed operator goals (not simulator parameters).
+OPERATOR_GOALS = "operator_goals"
+
+
+def load_scenario(scenario: str | Path) -> dict:
+    """Flattened `section.key -> value` overrides from a scenario name or a TOML path."""
+    _, data = _scenario_table(scenario)
+    data = {k: v for k, v in data.items() if k != OPERATOR_GOALS}
     flat: dict = {}
 
     def walk(prefix: str, table: dict) -> None:
@@ -60,6 +74,33 @@ def load_scenario(scenario: str | Path) -> dict:
 
     walk("", data)
     return flat
+
+
+def operator_goals(scenario: str | Path) -> list[tuple[float, float, float]]:
+    """The scenario's timed operator goals, `[[operator_goals]]` tables of `t_s` (mission
+    clock), `x_m`, `y_m` (world frame), as (t, x, y) in time order."""
+    path, data = _scenario_table(scenario)
+    goals = data.get(OPERATOR_GOALS, [])
+    if not isinstance(goals, list):
+        raise InvalidConfig(f"{path}: {OPERATOR_GOALS} must be an array of tables [[...]]")
+    out = []
+    for k, goal in enumerate(goals):
+        where = f"{path}: {OPERATOR_GOALS}[{k}]"
+        if not isinstance(goal, dict):
+            raise InvalidConfig(f"{where}: expected a table of t_s, x_m, y_m, got {goal!r}")
+        unknown = sorted(set(goal) - {"t_s", "x_m", "y_m"})
+        if unknown:
+            raise InvalidConfig(f"{where}: unknown key '{unknown[0]}' (keys: t_s, x_m, y_m)")
+        row = []
+        for key in ("t_s", "x_m", "y_m"):
+            value = goal.get(key)
+            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+                raise InvalidConfig(f"{where}.{key}: expected a finite number, got {value!r}")
+            row.append(float(value))
+        if row[0] < 0:
+            raise InvalidConfig(f"{where}.t_s: the mission clock starts at 0, got {row[0]}")
+        out.append(tuple(row))
+    return sorted(out)
 
 
 def params(scenario: str | Path | None = None, overrides: dict | None = None) -> list[dict]:

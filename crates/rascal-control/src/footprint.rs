@@ -55,4 +55,40 @@ impl Footprint {
     pub fn collides(&self, pose: &Pose2, map: &CostmapView<'_>) -> bool {
         self.max_cost(pose, map).is_none_or(|c| c >= cost::LETHAL)
     }
+
+    /// Indices of the lethal cells under the whole rectangle (the outline's points and
+    /// the inside, sampled every half cell) at `pose`.
+    pub fn lethal_cells_under(
+        &self,
+        length_m: f64,
+        width_m: f64,
+        pose: &Pose2,
+        map: &CostmapView<'_>,
+    ) -> Vec<usize> {
+        let g = &map.geometry;
+        let step = g.resolution_m / 2.0;
+        let (nx, ny) = ((length_m / step).ceil() as usize, (width_m / step).ceil() as usize);
+        let (s, c) = pose.heading.sin_cos();
+        let inside = (0..=nx).flat_map(|i| {
+            (0..=ny).map(move |j| {
+                (-length_m / 2.0 + length_m * i as f64 / nx as f64, -width_m / 2.0 + width_m * j as f64 / ny as f64)
+            })
+        });
+        let mut out = Vec::new();
+        for (bx, by) in inside.chain(self.outline.iter().copied()) {
+            {
+                let (x, y) = (pose.x + c * bx - s * by, pose.y + s * bx + c * by);
+                let (col, row) = ((x - g.origin.0) / g.resolution_m, (y - g.origin.1) / g.resolution_m);
+                if col >= 0.0 && row >= 0.0 && col < g.cols as f64 && row < g.rows as f64 {
+                    let k = row as usize * g.cols + col as usize;
+                    if map.cells[k] >= cost::LETHAL && map.cells[k] != cost::UNKNOWN {
+                        out.push(k);
+                    }
+                }
+            }
+        }
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
 }

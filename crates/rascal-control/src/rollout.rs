@@ -6,12 +6,21 @@
 //! total wins. Near the goal (within the position tolerance) the robot turns in place
 //! to the goal's heading if it has one, then reports `Reached`. When every sample is
 //! rejected it stops and says why.
+//!
+//! Lethal cells under the rover where it stands are not obstacles to leaving them: the
+//! rover is there, so they are an error of the map or of the pose (a sweep placed with
+//! an estimate that has since moved). DWB rejects every trajectory then and the robot
+//! is stuck for good; here those cells are forgiven (they cost as much as an inscribed
+//! one) until the footprint is clear of lethal cells again or [`RolloutController::reset`]
+//! (a new plan on a new map). Only those: a cell not forgiven when the rover first
+//! stood on it is lethal still, so the rover can leave but not creep deeper.
 
 use crate::config::RolloutConfig;
 use crate::critics::{self, Context, Critic};
 use crate::footprint::Footprint;
 use crate::trajectory::{Pose2, Trajectory, Velocity, roll_out};
 use rascal_core::CostmapView;
+use rascal_core::costmap::cost;
 use rascal_core::rotation::wrap_angle;
 use thiserror::Error;
 
@@ -50,11 +59,19 @@ pub struct RolloutController {
     previous: Velocity,
     /// Footprint outline for the costmap resolution it was built for.
     footprint: Option<(f64, Footprint)>,
+    /// Lethal cells the rover stood on when it first found itself on lethal cells.
+    forgiven: Vec<usize>,
 }
 
 impl RolloutController {
     pub fn new(config: RolloutConfig) -> Self {
-        Self { config, previous: Velocity::default(), footprint: None }
+        Self { config, previous: Velocity::default(), footprint: None, forgiven: Vec::new() }
+    }
+
+    /// Forgets the forgiven cells and the previous command (a new plan, a new map).
+    pub fn reset(&mut self) {
+        self.previous = Velocity::default();
+        self.forgiven.clear();
     }
 
     /// The velocity window reachable within one period from `current`.
@@ -104,6 +121,23 @@ impl RolloutController {
                 Some((resolution, Footprint::rectangle(c.footprint_length_m, c.footprint_width_m, resolution)));
         }
         let footprint = self.footprint.as_ref().map(|(_, f)| f.clone()).expect("just built");
+        let under = footprint.lethal_cells_under(c.footprint_length_m, c.footprint_width_m, &pose, costmap);
+        if under.is_empty() {
+            self.forgiven.clear();
+        } else if self.forgiven.is_empty() {
+            self.forgiven = under;
+        }
+        let cleared: Vec<u8>;
+        let costmap = if self.forgiven.is_empty() {
+            costmap
+        } else {
+            let mut cells = costmap.cells.to_vec();
+            for &k in &self.forgiven {
+                cells[k] = cost::INSCRIBED;
+            }
+            cleared = cells;
+            &CostmapView { geometry: costmap.geometry, cells: &cleared }
+        };
         let (local_goal, path_heading) = local_goal(path, pose, c.lookahead_m);
         let ctx = Context {
             path,

@@ -145,3 +145,29 @@ fn bad_inputs_are_errors() {
     let nan = Pose2 { x: f64::NAN, ..Pose2::default() };
     assert!(c.compute(nan, Velocity::default(), &[(1.0, 0.0)], goal, &view).is_err());
 }
+
+/// A sweep placed with an older pose can put lethal cells under the rover where it
+/// stands. Those do not trap it: it drives out along the path, and the rest of the
+/// obstacle (the cells ahead of them) still stops it going deeper.
+#[test]
+fn lethal_cells_under_the_rover_do_not_trap_it_but_the_rest_still_stop_it() {
+    let g = grid();
+    let mut cells = vec![0u8; g.len()];
+    // A patch under the rear of the rover (at the origin, facing +x), reaching 1 m behind.
+    for r in 0..g.rows {
+        for c in 0..g.cols {
+            let (x, y) = g.cell_to_world(Cell::new(r, c));
+            if (-1.4..-0.3).contains(&x) && y.abs() < 0.2 {
+                cells[r * g.cols + c] = 254;
+            }
+        }
+    }
+    let start = Pose2 { x: 0.0, y: 0.0, heading: 0.0 };
+    let ahead = drive(&cells, start, &straight_path((0.0, 0.0), (3.0, 0.0)), Goal { x: 3.0, y: 0.0, heading: None }, RolloutConfig::default());
+    assert!(ahead.reached, "blocked: {:?}", ahead.blocked);
+    // Backwards into it: the cells behind the ones it stands on are lethal still.
+    let behind = RolloutConfig { min_speed_mps: -0.3, ..RolloutConfig::default() };
+    let back = drive(&cells, start, &straight_path((0.0, 0.0), (-3.0, 0.0)), Goal { x: -3.0, y: 0.0, heading: None }, behind);
+    assert!(!back.reached);
+    assert!(back.end.x > -0.35, "went {:.2} m into the obstacle", -back.end.x);
+}

@@ -31,6 +31,12 @@ impl PyController {
         crate::params::param_rows::<RolloutConfig>()
     }
 
+    /// Forgets the cells forgiven under the rover and the previous command (call it
+    /// with a new plan on a new map).
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
     /// compute(pose (x, y, heading), velocity (v, omega), path (N, 2), goal (x, y,
     /// heading or None), costmap) -> dict: kind "drive" (v, omega, trajectory (K, 3),
     /// score, valid), "reached" or "blocked" (reason).

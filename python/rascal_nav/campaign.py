@@ -1,0 +1,101 @@
+"""Seeded missions in bulk, each audited against the true world (rascal_nav.audit):
+what issue 6 is checked by. Missions run in parallel processes, one per core; each
+finished mission is reported on stderr.
+
+    rascal evaluate --scenarios rockyard mars moon --seeds 20 --duration 600
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import statistics
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+
+def one(scenario: str, seed: int, duration_s: float) -> dict:
+    """One mission and its audit, as plain data (it crosses a process boundary)."""
+    from rascal_nav import audit, mission, sim
+
+    params = {p["key"]: p["value"] for p in sim.params(scenario)}
+    world = sim.Simulator(scenario, seed=seed).world()  # before any rock is collected
+    r = mission.run(scenario, seed, duration_s)
+    s = r.summary
+    checked = audit.audit(world, params, r.trajectory, s["goals"])
+    keep = (
+        "rocks_seen", "rocks_collected", "points", "distance_driven_m", "collisions",
+        "tip_overs", "moves_into_own_lethal_cells", "moves_into_own_lethal_cells_by_state",
+        "guard_stops_by_state", "time_in_states_s", "localization_error_m", "timings_ms",
+        "wall_clock_s",
+    )  # fmt: skip
+    failed = [
+        {k: g.get(k) for k in ("id", "kind", "x", "y", "t_given", "t_end", "reason")}
+        for g in s["goals"]
+        if g.get("reachable") and g["outcome"] != "reached"
+    ]
+    return {"scenario": scenario, "seed": seed, "duration_s": duration_s} | {
+        k: s[k] for k in keep
+    } | {"audit": checked, "reachable_goals_missed": failed}
+
+
+def run(scenarios, seeds, duration_s: float, jobs: int | None = None, progress=True) -> list[dict]:
+    """Every (scenario, seed) mission, in parallel; results in (scenario, seed) order."""
+    work = [(sc, seed) for sc in scenarios for seed in seeds]
+    jobs = max(1, min(jobs or os.cpu_count() or 1, len(work)))
+    out = []
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(jobs) as pool:
+        futures = {pool.submit(one, sc, seed, duration_s): (sc, seed) for sc, seed in work}
+        for k, f in enumerate(as_completed(futures), 1):
+            r = f.result()
+            out.append(r)
+            if progress:
+                a = r["audit"]
+                print(
+                    f"[{k}/{len(work)} {time.perf_counter() - t0:5.0f} s] {r['scenario']} seed "
+                    f"{r['seed']}: {r['rocks_collected']} rocks, goals {a['goals_reached']}/"
+                    f"{a['goals_reachable']}, contacts {a['contacts']}, own-lethal "
+                    f"{r['moves_into_own_lethal_cells']}, {r['wall_clock_s']:.1f} s",
+                    file=sys.stderr,
+                    flush=True,
+                )
+    order = {key: k for k, key in enumerate(work)}
+    return sorted(out, key=lambda r: order[(r["scenario"], r["seed"])])
+
+
+COLUMNS = (
+    "| scenario | missions | collisions (truth / reported) | tip-overs | into own lethal cells "
+    "| reachable goals reached | rocks / 10 min | points / 10 min | wall s per 10 min |"
+)
+
+
+def table(results: list[dict]) -> str:
+    """The markdown table of docs/benchmarks.md, a row per scenario."""
+    lines = [COLUMNS, "|" + "---|" * (COLUMNS.count("|") - 1)]
+    for scenario in dict.fromkeys(r["scenario"] for r in results):
+        rows = [r for r in results if r["scenario"] == scenario]
+        per10 = [600.0 / r["duration_s"] for r in rows]
+        contacts = sum(r["audit"]["contacts"] for r in rows)
+        reported = sum(r["collisions"] for r in rows)
+        tips = sum(r["audit"]["tip_overs"] for r in rows)
+        lethal = sum(r["moves_into_own_lethal_cells"] for r in rows)
+        reached = sum(r["audit"]["goals_reached"] for r in rows)
+        reachable = sum(r["audit"]["goals_reachable"] for r in rows)
+        share = f"{reached}/{reachable} ({100 * reached / reachable:.1f}%)" if reachable else "-"
+        rocks = statistics.mean(r["rocks_collected"] * k for r, k in zip(rows, per10, strict=True))
+        points = statistics.mean(r["points"] * k for r, k in zip(rows, per10, strict=True))
+        wall = statistics.mean(r["wall_clock_s"] * k for r, k in zip(rows, per10, strict=True))
+        lines.append(
+            f"| {scenario} | {len(rows)} | {contacts} / {reported} | {tips} | {lethal} | {share} "
+            f"| {rocks:.1f} | {points:.1f} | {wall:.1f} |"
+        )
+    return "\n".join(lines)
+
+
+def write(results: list[dict], folder: Path) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "results.json").write_text(json.dumps(results, indent=1) + "\n")
+    (folder / "table.md").write_text(table(results) + "\n")
