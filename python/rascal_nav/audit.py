@@ -5,7 +5,8 @@
   as a clearance under one simulator step, `CONTACT_M`).
 - Tip-over: the true roll and pitch against the simulator's limits.
 - Reachability: a goal is reachable when the true world has a path for the footprint
-  from where the rover was when it got the goal to within `GOAL_SLACK_M` of it. The
+  from where the rover was when it got the goal to within its slack of it (the
+  mission's: how near the plan may end when the goal itself cannot be entered). The
   true hazards are the mapper's (rocks over the clearance, terrain over the slope
   limit), grown by the footprint's inscribed radius; free cells are connected 8-ways.
 """
@@ -20,11 +21,9 @@ from scipy import ndimage
 from rascal_nav.mapping import heightmap_slope_deg, rock_cells
 
 #: Clearance under which the footprint touches a rock [m]: the simulator stops the
-#: rover short of contact by less than one of its steps (0.5 m/s x 10 ms).
-CONTACT_M = 0.01
-#: A goal counts as reachable when a free cell this near it is [m] (the mission moves
-#: a goal inside an obstacle's margin to the nearest free cell within 1 m).
-GOAL_SLACK_M = 1.0
+#: rover short of contact by less than one physics step (0.5 m/s x 5 ms); a pass this
+#: close counts as a contact too.
+CONTACT_M = 0.003
 
 
 def footprint_clearance(world: dict, poses: np.ndarray, length_m: float, width_m: float,
@@ -79,7 +78,7 @@ class Reachability:
         near = np.hypot(rr - r, cc - c) * self.resolution <= radius_m
         return self.labels[r0:r1, c0:c1][near]
 
-    def reachable(self, start_xy, goal_xy, slack_m: float = GOAL_SLACK_M) -> bool:
+    def reachable(self, start_xy, goal_xy, slack_m: float) -> bool:
         """A free path from `start_xy` (or a free cell within 0.5 m of it: the true pose
         may stand inside the grown margin) to within `slack_m` of `goal_xy`."""
         start = {int(k) for k in self._cells_near(start_xy, 0.5) if k}
@@ -102,7 +101,7 @@ def audit(world: dict, params: dict, trajectory: np.ndarray, goals: list[dict]) 
     reach = Reachability(world, inscribed_radius_m=width / 2, clearance_m=clearance)
     ended = [g for g in goals if g["outcome"] in ("reached", "abandoned")]
     for g in ended:
-        g["reachable"] = reach.reachable(g["rover_true_xy"], (g["x"], g["y"]))
+        g["reachable"] = reach.reachable(g["rover_true_xy"], (g["x"], g["y"]), g["slack_m"])
     reachable = [g for g in ended if g["reachable"]]
     return {
         "contacts": contacts,

@@ -30,9 +30,24 @@ TICK_S = 0.1
 REACH_M = 0.9
 #: Exploration: waypoints on rings around the start [m].
 EXPLORE_RINGS_M = (7.0, 13.0, 19.0)
-#: Clearance the plan keeps from obstacles: the footprint's inscribed radius (0.3 m)
-#: plus a margin for the localization error.
-SAFE_RADIUS_M = 0.5
+#: The controller keeps this much more than the footprint on every side [m]: rocks sit
+#: in the map where the pose put them at their sweep, and the pose has moved since by
+#: up to about 0.2 m (GPS corrections). The guard and the audit keep the real footprint.
+CONTROL_PADDING_M = 0.1
+#: The padded footprint's inscribed radius [m]: the costmap's inscribed cells (253).
+INSCRIBED_RADIUS_M = 0.3 + CONTROL_PADDING_M
+#: Clearance the plan keeps from obstacles where it can: the inscribed radius plus a
+#: margin for the localization error. Where no path keeps it (a gap narrower than
+#: 1 m, a goal among rocks), the plan keeps the inscribed radius only.
+SAFE_RADIUS_M = INSCRIBED_RADIUS_M + 0.2
+#: Nav2's inflation: cost 252 exp(-k (d - inscribed)) out to the inflation radius.
+COST_SCALING_PER_M = 3.0
+INFLATION_RADIUS_M = 1.2
+#: The cost at SAFE_RADIUS_M: the safe plan's lethal threshold.
+SAFE_COST = int(round(252 * math.exp(-COST_SCALING_PER_M * (SAFE_RADIUS_M - INSCRIBED_RADIUS_M))))
+#: How near a goal the plan may end when the goal itself cannot be entered [m]: a rock
+#: within the arm's reach, an exploration waypoint anywhere near.
+GOAL_SLACK_M = {"rock": 0.8, "operator": 1.0, "waypoint": 2.0}
 
 
 @dataclass
@@ -84,11 +99,10 @@ def run(
     points = {c: int(params[f"world.points_{c}"]) for c in CLASS_RGB}
     tracker = Tracker(points=points)
     rows, cols, origin = grid_around(np.array([[-half, -half], [half, half]]), 2.0, 0.1)
-    # Obstacles inflated beyond the footprint's inscribed radius by the localization's
-    # error (about 0.3 m RMS): the plan keeps that much more clearance.
     mapper = Mapper(
         rows, cols, 0.1, origin, mount=world["lidar_mount"],
-        inscribed_radius_m=SAFE_RADIUS_M, inflation_radius_m=SAFE_RADIUS_M + 0.5,
+        inscribed_radius_m=INSCRIBED_RADIUS_M, inflation_radius_m=INFLATION_RADIUS_M,
+        cost_scaling_factor=COST_SCALING_PER_M,
     )  # fmt: skip
     # The map's arrays, copied out of Rust once per sweep (the map changes only then),
     # not on every tick that reads them.
@@ -103,7 +117,7 @@ def run(
     refresh_view()
     localizer = _core.Localizer(world["datum"], wheel_radius, int(params["encoders.ticks_per_rev"]))
     machine = _core.MissionMachine()
-    controller = _core.Controller()
+    controller = _core.Controller({"footprint_padding_m": CONTROL_PADDING_M})
     waypoints = _explore_waypoints(start, half)
     pending_operator = sorted([*sim.operator_goals(scenario), *operator_goals])
     t, v, omega = 0.0, 0.0, 0.0
@@ -127,6 +141,7 @@ def run(
     entered_lethal = 0
     lethal_states = {}
     guard_stops = {}
+    margins = {"safe": 0, "footprint": 0}  # plans by the margin they keep
     last_move = None  # (state, estimated pose, true pose, map, cells covered) at the command
 
     def give_goal(kind: str, x: float, y: float, source: str, track=None):
@@ -135,7 +150,8 @@ def run(
         rover = s.rover()
         goals[next_id] = {
             "id": next_id, "kind": kind, "source": source, "x": x, "y": y, "t_given": t,
-            "rover_true_xy": (rover["x"], rover["y"]), "outcome": "active",
+            "slack_m": GOAL_SLACK_M[kind], "rover_true_xy": (rover["x"], rover["y"]),
+            "outcome": "active",
         }  # fmt: skip
         handle({"kind": "goal", "id": next_id, "x": x, "y": y, "source": source})
         next_id += 1
@@ -214,12 +230,22 @@ def run(
         t0 = time.perf_counter()
         cells = view["costmap"]
         to_cell = lambda x, y: (int((y - origin[1]) // 0.1), int((x - origin[0]) // 0.1))  # noqa: E731
-        target = _nearest_free(cells, to_cell(*goal), GOAL_SLACK_CELLS)
-        # Inside the safety margin already (the margin is wider than the footprint):
-        # plan from the nearest free cell; the controller checks the real footprint.
-        here = _nearest_free(cells, to_cell(est[1], est[2]), GOAL_SLACK_CELLS // 2)
+        active = goals.get(machine.goal[0]) if machine.goal is not None else None
+        slack = int(round((active["slack_m"] if active else 1.0) / 0.1))
         try:
-            p = plan(cells, here, target, resolution=0.1, lethal=253)
+            # The safe margin first; the footprint's own where the safe one finds nothing.
+            for k, lethal in enumerate((SAFE_COST, 253)):
+                target = _nearest_free(cells, to_cell(*goal), slack, lethal)
+                # Inside the margin already: plan from the nearest free cell (the
+                # controller checks the real footprint against lethal cells).
+                here = _nearest_free(cells, to_cell(est[1], est[2]), 10, lethal)
+                try:
+                    p = plan(cells, here, target, resolution=0.1, lethal=lethal)
+                    break
+                except Exception:  # noqa: BLE001 - tried again with the narrower margin
+                    if k == 1:
+                        raise
+            margins[("safe", "footprint")[k]] += 1
             timings["plan_ms"].append(1e3 * (time.perf_counter() - t0))
             xy = np.column_stack(
                 [origin[0] + (p.cells[:, 1] + 0.5) * 0.1, origin[1] + (p.cells[:, 0] + 0.5) * 0.1]
@@ -421,6 +447,7 @@ def run(
         "moves_into_own_lethal_cells": entered_lethal,
         "moves_into_own_lethal_cells_by_state": lethal_states,
         "guard_stops_by_state": guard_stops,
+        "plans_by_margin": margins,
         "time_in_states_s": dict(machine.time_in_states),
         "localization_error_m": {
             "rmse": float(np.sqrt((err**2).mean())) if len(err) else None,
@@ -449,19 +476,15 @@ def run(
     )
 
 
-#: A goal inside the obstacles' safety margin moves to the nearest free cell this near
-#: (the start half as far).
-GOAL_SLACK_CELLS = 10
-
-
-def _nearest_free(cells: np.ndarray, cell, slack: int):
-    """`cell`, or the nearest cell within `slack` cells that the planner may enter."""
+def _nearest_free(cells: np.ndarray, cell, slack: int, lethal: int):
+    """`cell`, or the nearest cell within `slack` cells that the planner may enter
+    (cost under `lethal`, or unknown)."""
     r, c = cell
-    if not (0 <= r < cells.shape[0] and 0 <= c < cells.shape[1]) or cells[r, c] < 253:
+    if not (0 <= r < cells.shape[0] and 0 <= c < cells.shape[1]) or cells[r, c] < lethal:
         return cell
     r0, c0 = max(r - slack, 0), max(c - slack, 0)
     window = cells[r0 : r + slack + 1, c0 : c + slack + 1]
-    free = np.argwhere(window < 253)
+    free = np.argwhere((window < lethal) | (window == 255))
     if len(free) == 0:
         return cell
     k = np.argmin(((free - (r - r0, c - c0)) ** 2).sum(axis=1))

@@ -30,6 +30,9 @@ params! {
         footprint_length_m: f64 = 0.9, "m", 0.01, 10.0;
         /// Footprint width along y.
         footprint_width_m: f64 = 0.6, "m", 0.01, 10.0;
+        /// Margin kept clear around the footprint on every side (the map's obstacles
+        /// are where the pose was at their sweep; it has moved since).
+        footprint_padding_m: f64 = 0.0, "m", 0.0, 5.0;
         /// Weight of the distance from a trajectory's end to the path (DWB PathDist: 32).
         path_distance_weight: f64 = 32.0, "-", 0.0, 1e6;
         /// Weight of the distance from its end to the local goal (DWB GoalDist: 24).

@@ -7,10 +7,13 @@ use crate::trajectory::Pose2;
 use rascal_core::CostmapView;
 use rascal_core::costmap::cost;
 
-/// Outline points in the body frame.
+/// Points in the body frame: the outline's, and the whole rectangle's.
 #[derive(Debug, Clone)]
 pub struct Footprint {
+    /// The points checked against the costmap.
     outline: Vec<(f64, f64)>,
+    /// Every half cell over the rectangle, edges included.
+    area: Vec<(f64, f64)>,
 }
 
 impl Footprint {
@@ -27,11 +30,31 @@ impl Footprint {
             }
         }
         outline.push((0.0, 0.0));
-        Self { outline }
+        let step = resolution_m / 2.0;
+        let (nx, ny) = ((length_m / step).ceil() as usize, (width_m / step).ceil() as usize);
+        let area = (0..=nx)
+            .flat_map(|i| {
+                (0..=ny).map(move |j| (-hl + length_m * i as f64 / nx as f64, -hw + width_m * j as f64 / ny as f64))
+            })
+            .collect();
+        Self { outline, area }
+    }
+
+    /// The same rectangle checked over its whole area, not its outline: for a rover
+    /// standing on lethal cells, where a cell could be inside it without having crossed
+    /// the outline.
+    pub fn filled(&self) -> Self {
+        Self { outline: self.area.clone(), area: self.area.clone() }
     }
 
     /// The highest cost under the outline at `pose`: `None` when a point is off the map.
     pub fn max_cost(&self, pose: &Pose2, map: &CostmapView<'_>) -> Option<u8> {
+        self.max_cost_forgiving(pose, map, &[])
+    }
+
+    /// As [`Self::max_cost`], with the cells in `forgiven` (sorted indices) costing as
+    /// much as an inscribed cell whatever they hold.
+    pub fn max_cost_forgiving(&self, pose: &Pose2, map: &CostmapView<'_>, forgiven: &[usize]) -> Option<u8> {
         let (s, c) = pose.heading.sin_cos();
         let g = &map.geometry;
         let inv = 1.0 / g.resolution_m;
@@ -42,7 +65,11 @@ impl Footprint {
             if !(col >= 0.0 && row >= 0.0 && col < g.cols as f64 && row < g.rows as f64) {
                 return None;
             }
-            let v = map.cells[row as usize * g.cols + col as usize];
+            let k = row as usize * g.cols + col as usize;
+            let mut v = map.cells[k];
+            if v >= cost::LETHAL && !forgiven.is_empty() && forgiven.binary_search(&k).is_ok() {
+                v = cost::INSCRIBED;
+            }
             // Unknown ground is not an obstacle to the footprint (the planner's business).
             if v != cost::UNKNOWN {
                 worst = worst.max(v);
@@ -56,34 +83,37 @@ impl Footprint {
         self.max_cost(pose, map).is_none_or(|c| c >= cost::LETHAL)
     }
 
-    /// Indices of the lethal cells under the whole rectangle (the outline's points and
-    /// the inside, sampled every half cell) at `pose`.
-    pub fn lethal_cells_under(
-        &self,
-        length_m: f64,
-        width_m: f64,
-        pose: &Pose2,
-        map: &CostmapView<'_>,
-    ) -> Vec<usize> {
+    /// A lethal cell under the whole rectangle at `pose` that is not in `allowed`
+    /// (sorted indices), or the rectangle off the map.
+    pub fn touches_lethal_outside(&self, pose: &Pose2, map: &CostmapView<'_>, allowed: &[usize]) -> bool {
         let g = &map.geometry;
-        let step = g.resolution_m / 2.0;
-        let (nx, ny) = ((length_m / step).ceil() as usize, (width_m / step).ceil() as usize);
         let (s, c) = pose.heading.sin_cos();
-        let inside = (0..=nx).flat_map(|i| {
-            (0..=ny).map(move |j| {
-                (-length_m / 2.0 + length_m * i as f64 / nx as f64, -width_m / 2.0 + width_m * j as f64 / ny as f64)
-            })
-        });
+        let inv = 1.0 / g.resolution_m;
+        self.area.iter().any(|&(bx, by)| {
+            let (x, y) = (pose.x + c * bx - s * by, pose.y + s * bx + c * by);
+            let (col, row) = ((x - g.origin.0) * inv, (y - g.origin.1) * inv);
+            if !(col >= 0.0 && row >= 0.0 && col < g.cols as f64 && row < g.rows as f64) {
+                return true;
+            }
+            let k = row as usize * g.cols + col as usize;
+            let v = map.cells[k];
+            v >= cost::LETHAL && v != cost::UNKNOWN && allowed.binary_search(&k).is_err()
+        })
+    }
+
+    /// Indices of the lethal cells under the whole rectangle at `pose`, sorted.
+    pub fn lethal_cells_under(&self, pose: &Pose2, map: &CostmapView<'_>) -> Vec<usize> {
+        let g = &map.geometry;
+        let (s, c) = pose.heading.sin_cos();
+        let inv = 1.0 / g.resolution_m;
         let mut out = Vec::new();
-        for (bx, by) in inside.chain(self.outline.iter().copied()) {
-            {
-                let (x, y) = (pose.x + c * bx - s * by, pose.y + s * bx + c * by);
-                let (col, row) = ((x - g.origin.0) / g.resolution_m, (y - g.origin.1) / g.resolution_m);
-                if col >= 0.0 && row >= 0.0 && col < g.cols as f64 && row < g.rows as f64 {
-                    let k = row as usize * g.cols + col as usize;
-                    if map.cells[k] >= cost::LETHAL && map.cells[k] != cost::UNKNOWN {
-                        out.push(k);
-                    }
+        for &(bx, by) in &self.area {
+            let (x, y) = (pose.x + c * bx - s * by, pose.y + s * bx + c * by);
+            let (col, row) = ((x - g.origin.0) * inv, (y - g.origin.1) * inv);
+            if col >= 0.0 && row >= 0.0 && col < g.cols as f64 && row < g.rows as f64 {
+                let k = row as usize * g.cols + col as usize;
+                if map.cells[k] >= cost::LETHAL && map.cells[k] != cost::UNKNOWN {
+                    out.push(k);
                 }
             }
         }

@@ -10,17 +10,16 @@
 //! Lethal cells under the rover where it stands are not obstacles to leaving them: the
 //! rover is there, so they are an error of the map or of the pose (a sweep placed with
 //! an estimate that has since moved). DWB rejects every trajectory then and the robot
-//! is stuck for good; here those cells are forgiven (they cost as much as an inscribed
-//! one) until the footprint is clear of lethal cells again or [`RolloutController::reset`]
-//! (a new plan on a new map). Only those: a cell not forgiven when the rover first
-//! stood on it is lethal still, so the rover can leave but not creep deeper.
+//! is stuck for good; here those cells cost as much as an inscribed one, and the
+//! trajectories are checked over the footprint's whole area, so a trajectory is
+//! rejected for any lethal cell it would put under the rover that is not under it
+//! now: the rover can leave, never go deeper.
 
 use crate::config::RolloutConfig;
 use crate::critics::{self, Context, Critic};
 use crate::footprint::Footprint;
 use crate::trajectory::{Pose2, Trajectory, Velocity, roll_out};
 use rascal_core::CostmapView;
-use rascal_core::costmap::cost;
 use rascal_core::rotation::wrap_angle;
 use thiserror::Error;
 
@@ -57,21 +56,18 @@ pub enum ControlError {
 pub struct RolloutController {
     pub config: RolloutConfig,
     previous: Velocity,
-    /// Footprint outline for the costmap resolution it was built for.
-    footprint: Option<(f64, Footprint)>,
-    /// Lethal cells the rover stood on when it first found itself on lethal cells.
-    forgiven: Vec<usize>,
+    /// The padded and the real footprint for the costmap resolution they were built for.
+    footprint: Option<(f64, Footprint, Footprint)>,
 }
 
 impl RolloutController {
     pub fn new(config: RolloutConfig) -> Self {
-        Self { config, previous: Velocity::default(), footprint: None, forgiven: Vec::new() }
+        Self { config, previous: Velocity::default(), footprint: None }
     }
 
-    /// Forgets the forgiven cells and the previous command (a new plan, a new map).
+    /// Forgets the previous command (a new plan: the oscillation critic starts afresh).
     pub fn reset(&mut self) {
         self.previous = Velocity::default();
-        self.forgiven.clear();
     }
 
     /// The velocity window reachable within one period from `current`.
@@ -116,27 +112,20 @@ impl RolloutController {
             return Ok(Decision::Drive { command, trajectory: Trajectory::default(), score: 0.0, valid: 1 });
         }
         let resolution = costmap.geometry.resolution_m;
-        if self.footprint.as_ref().is_none_or(|(r, _)| *r != resolution) {
-            self.footprint =
-                Some((resolution, Footprint::rectangle(c.footprint_length_m, c.footprint_width_m, resolution)));
+        if self.footprint.as_ref().is_none_or(|(r, _, _)| *r != resolution) {
+            let pad = 2.0 * c.footprint_padding_m;
+            let real = Footprint::rectangle(c.footprint_length_m, c.footprint_width_m, resolution);
+            let padded = Footprint::rectangle(c.footprint_length_m + pad, c.footprint_width_m + pad, resolution);
+            self.footprint = Some((resolution, padded, real));
         }
-        let footprint = self.footprint.as_ref().map(|(_, f)| f.clone()).expect("just built");
-        let under = footprint.lethal_cells_under(c.footprint_length_m, c.footprint_width_m, &pose, costmap);
-        if under.is_empty() {
-            self.forgiven.clear();
-        } else if self.forgiven.is_empty() {
-            self.forgiven = under;
-        }
-        let cleared: Vec<u8>;
-        let costmap = if self.forgiven.is_empty() {
-            costmap
+        let (_, padded, real) = self.footprint.as_ref().expect("just built");
+        let under = padded.lethal_cells_under(&pose, costmap);
+        let (footprint, unpadded) = if under.is_empty() {
+            (padded.clone(), None)
         } else {
-            let mut cells = costmap.cells.to_vec();
-            for &k in &self.forgiven {
-                cells[k] = cost::INSCRIBED;
-            }
-            cleared = cells;
-            &CostmapView { geometry: costmap.geometry, cells: &cleared }
+            let strict = (c.footprint_padding_m > 0.0)
+                .then(|| (real.filled(), costmap, real.lethal_cells_under(&pose, costmap)));
+            (padded.filled(), strict)
         };
         let (local_goal, path_heading) = local_goal(path, pose, c.lookahead_m);
         let ctx = Context {
@@ -158,7 +147,7 @@ impl RolloutController {
             (&critics::oscillation::Oscillation, c.oscillation_weight),
             (&critics::speed::Speed, c.speed_weight),
         ];
-        let obstacle = critics::obstacle::Obstacle { footprint };
+        let obstacle = critics::obstacle::Obstacle { footprint, forgiven: under, unpadded };
         let ((v0, v1), (w0, w1)) = self.window(current);
         let steps = (c.horizon_s / c.step_s).round().max(1.0) as usize;
         let (nv, nw) = (c.v_samples.max(1) as usize, c.omega_samples.max(1) as usize);

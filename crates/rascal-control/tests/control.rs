@@ -153,21 +153,43 @@ fn bad_inputs_are_errors() {
 fn lethal_cells_under_the_rover_do_not_trap_it_but_the_rest_still_stop_it() {
     let g = grid();
     let mut cells = vec![0u8; g.len()];
-    // A patch under the rear of the rover (at the origin, facing +x), reaching 1 m behind.
+    // A wall under the rear of the rover (at the origin, facing +x), 1 m thick behind it.
     for r in 0..g.rows {
         for c in 0..g.cols {
             let (x, y) = g.cell_to_world(Cell::new(r, c));
-            if (-1.4..-0.3).contains(&x) && y.abs() < 0.2 {
+            if (-1.4..-0.3).contains(&x) && y.abs() < 2.0 {
                 cells[r * g.cols + c] = 254;
             }
         }
     }
     let start = Pose2 { x: 0.0, y: 0.0, heading: 0.0 };
-    let ahead = drive(&cells, start, &straight_path((0.0, 0.0), (3.0, 0.0)), Goal { x: 3.0, y: 0.0, heading: None }, RolloutConfig::default());
+    let ahead = drive(
+        &cells,
+        start,
+        &straight_path((0.0, 0.0), (3.0, 0.0)),
+        Goal { x: 3.0, y: 0.0, heading: None },
+        RolloutConfig::default(),
+    );
     assert!(ahead.reached, "blocked: {:?}", ahead.blocked);
     // Backwards into it: the cells behind the ones it stands on are lethal still.
     let behind = RolloutConfig { min_speed_mps: -0.3, ..RolloutConfig::default() };
-    let back = drive(&cells, start, &straight_path((0.0, 0.0), (-3.0, 0.0)), Goal { x: -3.0, y: 0.0, heading: None }, behind);
+    let back =
+        drive(&cells, start, &straight_path((0.0, 0.0), (-3.0, 0.0)), Goal { x: -3.0, y: 0.0, heading: None }, behind);
     assert!(!back.reached);
     assert!(back.end.x > -0.35, "went {:.2} m into the obstacle", -back.end.x);
+}
+
+/// The padding is kept like the footprint: a 0.9 m gap takes the 0.6 m rover, not the
+/// rover padded by 0.2 m a side.
+#[test]
+fn the_padding_is_kept_like_the_footprint() {
+    let cells = wall_with_gap(0.9);
+    let goal = Goal { x: 7.0, y: 0.0, heading: None };
+    let path = straight_path((0.0, 0.0), (goal.x, goal.y));
+    let padded = RolloutConfig { footprint_padding_m: 0.2, ..RolloutConfig::default() };
+    let run = drive(&cells, Pose2 { x: 0.0, y: 0.0, heading: 0.0 }, &path, goal, padded);
+    assert!(!run.reached && !run.collided);
+    let padded_footprint = Footprint::rectangle(1.3, 1.0, RES);
+    let view = CostmapView::new(grid(), &cells).unwrap();
+    assert!(!padded_footprint.collides(&run.end, &view), "it stopped at {:?}", run.end);
 }
