@@ -84,6 +84,10 @@ class Detection:
     v: float  # blob bottom row (where the rock meets the ground)
 
 
+#: Detections kept per image.
+MAX_DETECTIONS = 8
+
+
 def detect(image: np.ndarray, models: list[ColourModel] | None = None) -> list[Detection]:
     """Blobs of competition colours in an RGB image."""
     from scipy import ndimage
@@ -126,7 +130,10 @@ def detect(image: np.ndarray, models: list[ColourModel] | None = None) -> list[D
                     v=float(sl[0].start + rows.max() + 1.0),
                 )
             )
-    return out
+    # The biggest, surest blobs: on Mars's red ground a frame can hold dozens of
+    # small vivid patches, each a ray march to place.
+    out.sort(key=lambda d: -d.pixels * d.confidence)
+    return out[:MAX_DETECTIONS]
 
 
 @dataclass

@@ -40,13 +40,6 @@ impl Footprint {
         Self { outline, area }
     }
 
-    /// The same rectangle checked over its whole area, not its outline: for a rover
-    /// standing on lethal cells, where a cell could be inside it without having crossed
-    /// the outline.
-    pub fn filled(&self) -> Self {
-        Self { outline: self.area.clone(), area: self.area.clone() }
-    }
-
     /// The highest cost under the outline at `pose`: `None` when a point is off the map.
     pub fn max_cost(&self, pose: &Pose2, map: &CostmapView<'_>) -> Option<u8> {
         self.max_cost_forgiving(pose, map, &[])
@@ -83,13 +76,13 @@ impl Footprint {
         self.max_cost(pose, map).is_none_or(|c| c >= cost::LETHAL)
     }
 
-    /// A lethal cell under the whole rectangle at `pose` that is not in `allowed`
-    /// (sorted indices), or the rectangle off the map.
+    /// A lethal cell under the outline at `pose` that is not in `allowed` (sorted
+    /// indices), or the outline off the map.
     pub fn touches_lethal_outside(&self, pose: &Pose2, map: &CostmapView<'_>, allowed: &[usize]) -> bool {
         let g = &map.geometry;
         let (s, c) = pose.heading.sin_cos();
         let inv = 1.0 / g.resolution_m;
-        self.area.iter().any(|&(bx, by)| {
+        self.outline.iter().any(|&(bx, by)| {
             let (x, y) = (pose.x + c * bx - s * by, pose.y + s * bx + c * by);
             let (col, row) = ((x - g.origin.0) * inv, (y - g.origin.1) * inv);
             if !(col >= 0.0 && row >= 0.0 && col < g.cols as f64 && row < g.rows as f64) {

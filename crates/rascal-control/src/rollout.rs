@@ -10,10 +10,9 @@
 //! Lethal cells under the rover where it stands are not obstacles to leaving them: the
 //! rover is there, so they are an error of the map or of the pose (a sweep placed with
 //! an estimate that has since moved). DWB rejects every trajectory then and the robot
-//! is stuck for good; here those cells cost as much as an inscribed one, and the
-//! trajectories are checked over the footprint's whole area, so a trajectory is
-//! rejected for any lethal cell it would put under the rover that is not under it
-//! now: the rover can leave, never go deeper.
+//! is stuck for good; here the lethal cells under the whole footprint now cost as much
+//! as an inscribed one, and a trajectory is still rejected for any other lethal cell
+//! its outline crosses: the rover can leave, never go deeper.
 
 use crate::config::RolloutConfig;
 use crate::critics::{self, Context, Critic};
@@ -120,13 +119,9 @@ impl RolloutController {
         }
         let (_, padded, real) = self.footprint.as_ref().expect("just built");
         let under = padded.lethal_cells_under(&pose, costmap);
-        let (footprint, unpadded) = if under.is_empty() {
-            (padded.clone(), None)
-        } else {
-            let strict = (c.footprint_padding_m > 0.0)
-                .then(|| (real.filled(), costmap, real.lethal_cells_under(&pose, costmap)));
-            (padded.filled(), strict)
-        };
+        let unpadded = (!under.is_empty() && c.footprint_padding_m > 0.0)
+            .then(|| (real.clone(), costmap, real.lethal_cells_under(&pose, costmap)));
+        let footprint = padded.clone();
         let (local_goal, path_heading) = local_goal(path, pose, c.lookahead_m);
         let ctx = Context {
             path,

@@ -14,7 +14,7 @@ pub struct Obstacle<'a> {
     pub footprint: Footprint,
     /// Lethal cells under the (padded) footprint now, sorted: not obstacles to leaving.
     pub forgiven: Vec<usize>,
-    /// The unpadded footprint (filled), the costmap as it is, and the lethal cells
+    /// The unpadded footprint, the costmap as it is, and the lethal cells
     /// under that footprint now.
     pub unpadded: Option<(Footprint, &'a CostmapView<'a>, Vec<usize>)>,
 }
