@@ -20,9 +20,13 @@ def test_rascal_run_hunts_rocks_without_collisions_and_records_everything(tmp_pa
     summary = json.loads((tmp_path / "summary.json").read_text())
     print("\n", {k: summary[k] for k in ("rocks_collected", "points", "distance_driven_m")})
     assert summary["collisions"] == 0 and summary["tip_overs"] == 0
-    # Reported, not yet held at zero (see the closing note of issue 6): moves whose
-    # footprint, at the estimated pose, newly covers a cell the map holds lethal.
-    assert "moves_into_own_lethal_cells" in summary
+    # The same from the true trajectory against the true world.
+    audit = summary["audit"]
+    assert audit["contacts"] == 0 and audit["tip_overs"] == 0 and audit["min_clearance_m"] > 0.003
+    # The rover's true motion, from where it thought it was, never onto a cell its own
+    # map held lethal then.
+    assert summary["moves_into_own_lethal_cells"] == 0
+    assert audit["goals_reachable"] >= 2 and audit["goals_reached"] >= audit["goals_reachable"] - 1
     assert summary["distance_driven_m"] > 10 and summary["rocks_seen"] >= 1
     assert summary["localization_error_m"]["rmse"] < 1.0
     states = {t["to"].split("/")[0] for t in summary["transitions"]}
@@ -69,3 +73,61 @@ def test_the_controller_binding_drives_and_stops_at_a_wall():
     assert out["kind"] == "blocked" and "no valid trajectory" in out["reason"]
     with pytest.raises(errors.InvalidConfig, match="horizon_s"):
         _core.Controller({"horizon_s": -1.0})
+
+
+def test_timed_operator_goals_come_from_the_scenario_file(tmp_path):
+    from rascal_nav import mission, sim
+
+    scenario = tmp_path / "yard.toml"
+    base = (sim.SCENARIO_DIR / "moon.toml").read_text()
+    scenario.write_text(base + "\n[[operator_goals]]\nt_s = 20.0\nx_m = 4.0\ny_m = -3.0\n")
+    assert sim.operator_goals(scenario) == [(20.0, 4.0, -3.0)]
+    r = mission.run(scenario, 3, 30.0)
+    operator = [g for g in r.summary["goals"] if g["source"] == "operator"]
+    assert len(operator) == 1 and operator[0]["t_given"] == pytest.approx(20.0, abs=0.05)
+    assert any(t["reason"].startswith("operator goal") for t in r.transitions)
+
+
+@pytest.mark.parametrize(
+    "table, message",
+    [
+        ("[[operator_goals]]\nt_s = 1.0\nx_m = 2.0\n", r"operator_goals\[0\]\.y_m: expected a finite number"),
+        ("[[operator_goals]]\nt_s = 1.0\nx_m = 2.0\ny_m = 1\nz_m = 3\n", "unknown key 'z_m'"),
+        ("[[operator_goals]]\nt_s = -1.0\nx_m = 2.0\ny_m = 1\n", "t_s: the mission clock starts at 0"),
+        ("operator_goals = 3\n", "must be an array of tables"),
+    ],
+)
+def test_a_bad_operator_goal_names_the_entry_and_key(tmp_path, table, message):
+    from rascal_nav import sim
+
+    scenario = tmp_path / "bad.toml"
+    scenario.write_text(table)
+    with pytest.raises(errors.InvalidConfig, match=message):
+        sim.operator_goals(scenario)
+    r = rascal("run", "--scenario", scenario, "--duration", "1", "--out", tmp_path / "r", "--quiet")
+    assert r.returncode != 0 and "Traceback" not in r.stderr and "operator_goals" in r.stderr
+
+
+def test_realtime_paces_the_mission_to_the_wall_clock(tmp_path):
+    import time
+
+    t0 = time.perf_counter()
+    r = rascal("run", "--scenario", "moon", "--duration", "3", "--realtime", "--out", tmp_path, "--quiet")
+    assert r.returncode == 0, r.stderr
+    # A lower bound only (the mission may not run faster than the clock it keeps).
+    assert time.perf_counter() - t0 >= 3.0
+
+
+def test_rascal_evaluate_audits_each_mission_and_writes_the_table(tmp_path):
+    r = rascal(
+        "evaluate", "--scenarios", "moon", "--seeds", "2", "--duration", "40", "--jobs", "2",
+        "--out", tmp_path, "--quiet",
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    results = json.loads((tmp_path / "results.json").read_text())
+    assert [(x["scenario"], x["seed"]) for x in results] == [("moon", 1), ("moon", 2)]
+    for x in results:
+        assert {"contacts", "tip_overs", "goals_reachable", "goals_reached"} <= set(x["audit"])
+        assert x["audit"]["contacts"] == x["collisions"] == 0
+    table = (tmp_path / "table.md").read_text().splitlines()
+    assert table[0].startswith("| scenario |") and table[2].startswith("| moon | 2 | 0 / 0 |")

@@ -61,7 +61,7 @@ class Reachability:
         hazard = rock_cells(world, clearance_m) | (heightmap_slope_deg(world) > max_slope_deg)
         grow = int(math.ceil(inscribed_radius_m / self.resolution))
         yy, xx = np.mgrid[-grow : grow + 1, -grow : grow + 1]
-        disc = np.hypot(yy, xx) * self.resolution <= inscribed_radius_m
+        disc = np.hypot(yy, xx) * self.resolution <= inscribed_radius_m + 1e-9
         self.free = ~ndimage.binary_dilation(hazard, structure=disc)
         self.free[[0, -1], :] = self.free[:, [0, -1]] = False  # the world's edge
         self.labels, _ = ndimage.label(self.free, structure=np.ones((3, 3)))

@@ -323,7 +323,7 @@ def cmd_map(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     """The main job: a full autonomous mission, recorded."""
-    from rascal_nav import mission, sim
+    from rascal_nav import audit, mission, sim
     from rascal_nav.plots import plot_mission, plot_state_timeline
     from rascal_nav.progress import Progress
     from rascal_nav.recording import Recorder
@@ -356,12 +356,19 @@ def cmd_run(args: argparse.Namespace) -> int:
         f"{result.summary['points']} points in {args.duration:.0f} s",
     )  # fmt: skip
     plot_state_timeline(folder / "states.png", result.transitions, args.duration)
-    summary = result.summary | {"collected": result.collected, "transitions": result.transitions}
+    # Checked against the true world, not only the rover's own report.
+    values = {p["key"]: p["value"] for p in params}
+    checked = audit.audit(world, values, result.trajectory, result.summary["goals"])
+    summary = result.summary | {
+        "audit": checked, "collected": result.collected, "transitions": result.transitions,
+    }  # fmt: skip
     (folder / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
     s = result.summary
     print(
         f"{s['rocks_collected']} rocks ({s['points']} points), {s['distance_driven_m']:.0f} m, "
-        f"{s['collisions']} collisions, {s['tip_overs']} tip-overs in {s['wall_clock_s']:.1f} s "
+        f"{s['collisions']} collisions, {s['tip_overs']} tip-overs (truth: {checked['contacts']} "
+        f"contacts, {checked['tip_overs']} tip-overs), reachable goals reached "
+        f"{checked['goals_reached']}/{checked['goals_reachable']} in {s['wall_clock_s']:.1f} s "
         f"-> {folder}/log.mcap, summary.json, map.png, states.png"
     )
     return 0
