@@ -8,7 +8,7 @@ DEPS_STAMP := $(VENV)/.deps-installed
 EXT_STAMP := $(VENV)/.extension-built
 RUST_SOURCES := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml Cargo.lock pyproject.toml
 
-.PHONY: help build run test test-rust test-python bench lint clean
+.PHONY: help build run evaluate test test-rust test-python bench lint clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-12s %s\n", $$1, $$2}'
@@ -29,6 +29,9 @@ build: $(EXT_STAMP) ## create .venv, install pinned dependencies, build the exte
 
 run: build ## the main job: a 10-minute autonomous mission on the rock yard -> runs/<name>/
 	$(VENV)/bin/rascal run --scenario rockyard --seed 1 --duration 600
+
+evaluate: build ## issue 6's check: 20 audited 10-minute missions per scenario -> runs/evaluation/
+	$(VENV)/bin/rascal evaluate --seeds 20 --duration 600 --out runs/evaluation
 
 test: build test-rust test-python ## every test, Rust and Python
 

@@ -187,3 +187,25 @@ def test_starting_at_heading_zero_converges_without_a_calibration_drive():
     assert ev.heading_rmse_deg(later, truth) < 3.0 and ev.ate(later, truth)["rmse"] < 0.8
     with pytest.raises(errors.InvalidConfig, match="initial_heading"):
         localize_batch(batch, world, wheel_radius=0.15, initial_heading="north")
+
+
+def test_backing_up_fast_enough_for_gps_course_keeps_the_heading():
+    # Backing up, GPS course points opposite the heading: fused as it is, it turns the
+    # heading round. Forward 30 s, back 30 s at 0.4 m/s (over the 0.3 m/s course
+    # threshold), forward again.
+    from rascal_nav import _core, sim
+
+    s = sim.Simulator("rockyard", seed=4)
+    world = s.world()
+    params = {p["key"]: p["value"] for p in sim.params("rockyard")}
+    loc = _core.Localizer(world["datum"], params["rover.wheel_radius_m"], params["encoders.ticks_per_rev"])
+    worst = 0.0
+    for step in range(900):
+        t = (step + 1) * 0.1
+        v = 0.4 if t < 30 or t >= 60 else -0.4
+        s.command(v, 0.02)
+        b = s.run(t)
+        est = loc.feed(b["imu"], b["wheels"], b["gps"])
+        if est is not None and t > 10:
+            worst = max(worst, abs(wrap(est[3] - s.rover()["yaw"])))
+    assert math.degrees(worst) < 10.0, f"heading off by {math.degrees(worst):.0f} deg"

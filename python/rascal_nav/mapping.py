@@ -132,14 +132,19 @@ class Mapper:
         return self._core.local_costmap(float(x), float(y), float(size))
 
 
-def sweep_bounds(scan_tilt: np.ndarray) -> list[tuple[int, int]]:
+def sweep_bounds(scan_tilt: np.ndarray, half: bool = False) -> list[tuple[int, int]]:
     """Index ranges [start, end) of full tilt cycles: from one lowest tilt (the servo's
-    turn at its top end, scan plane up) to the next."""
+    turn at its top end, scan plane up) to the next. `half`: from one turn of the servo
+    to the next, either end (every tilt once, in half the time)."""
     tilt = np.asarray(scan_tilt)
     if len(tilt) < 3:
         return []
-    turns = [i for i in range(1, len(tilt) - 1) if tilt[i] <= tilt[i - 1] and tilt[i] < tilt[i + 1]]
-    starts = [0, *turns] if turns and tilt[0] < tilt[1] else turns
+    low = [i for i in range(1, len(tilt) - 1) if tilt[i] <= tilt[i - 1] and tilt[i] < tilt[i + 1]]
+    if half:
+        high = [i for i in range(1, len(tilt) - 1) if tilt[i] >= tilt[i - 1] and tilt[i] > tilt[i + 1]]
+        turns = sorted(low + high)
+        return [(a, b + 1) for a, b in zip(turns, turns[1:], strict=False) if b - a > 2]
+    starts = [0, *low] if low and tilt[0] < tilt[1] else low
     return [(a, b + 1) for a, b in zip(starts, starts[1:], strict=False) if b - a > 2]
 
 

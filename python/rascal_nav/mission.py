@@ -30,6 +30,9 @@ TICK_S = 0.1
 REACH_M = 0.9
 #: Exploration: waypoints on rings around the start [m].
 EXPLORE_RINGS_M = (7.0, 13.0, 19.0)
+#: A Scan's sweep is one pass of the tilt servo, bottom to top or top to bottom (every
+#: tilt once), not a full cycle: half the time standing still.
+HALF_SWEEPS = True
 #: The controller keeps this much more than the footprint on every side [m]: rocks sit
 #: in the map where the pose put them at their sweep, and the pose has moved since by
 #: up to about 0.2 m (GPS corrections). The guard and the audit keep the real footprint.
@@ -136,6 +139,7 @@ def run(
     timings = {"plan_ms": [], "control_ms": [], "map_ms": []}
     last_detect = -1.0
     wall0 = time.perf_counter()
+    response = Response.of(params)
     travelled = 0.0
     last_true = None
     entered_lethal = 0
@@ -263,6 +267,7 @@ def run(
     for step in range(steps):
         t = round((step + 1) * TICK_S, 9)
         s.command(v, omega)
+        response.step(v, omega, TICK_S)  # the velocity the rover will have at t
         batch = s.run(t)
         if recorder is not None:
             recorder.write(batch)
@@ -347,7 +352,7 @@ def run(
                 v, omega = 0.0, max(-0.6, min(0.6, 1.5 * err))
         elif state == "Scan/sweeping" and sweep_from is not None:
             tilts = np.array(scans["tilt"][sweep_from:])
-            bounds = sweep_bounds(tilts)
+            bounds = sweep_bounds(tilts, half=HALF_SWEEPS)
             if bounds:
                 a, b = bounds[0]
                 a, b = a + sweep_from, b + sweep_from
@@ -368,9 +373,10 @@ def run(
         elif motion and motion[0] == "follow" and path is not None:
             t0 = time.perf_counter()
             cm = view["controller_map"]
-            goal_xy = current_goal(goal_xy)
+            # To the plan's end: the goal itself may be a rock, or inside its margin.
             pose = (est[1], est[2], est[3])
-            out = controller.compute(pose, (v, omega), path, (*goal_xy, None), cm)
+            end = (float(path[-1, 0]), float(path[-1, 1]), None)
+            out = controller.compute(pose, (v, omega), path, end, cm)
             timings["control_ms"].append(1e3 * (time.perf_counter() - t0))
             if out["kind"] == "drive":
                 v, omega = out["v"], out["omega"]
@@ -398,7 +404,7 @@ def run(
         # would take the footprint onto a lethal cell it is not on already.
         if est is not None and (v != 0.0 or omega != 0.0):
             covered, _ = _footprint_cells(view["base"], origin, est)
-            if _command_enters_lethal(view["base"], origin, est, v, omega, covered):
+            if _command_enters_lethal(view["base"], origin, est, response, v, omega, covered):
                 what = machine.state
                 guard_stops[what] = guard_stops.get(what, 0) + 1
                 v, omega, was = 0.0, 0.0, motion
@@ -517,23 +523,67 @@ def _footprint_cells(base: np.ndarray, origin, est, back_m: float = 0.0):
     return cells, cells[base.ravel()[cells] == 254]
 
 
-#: How far ahead the guard looks along a command [s]: the rover needs about 0.7 s and
-#: 0.35 m to stop from full speed (0.5 m/s at 0.5 m/s^2 after a 0.2 s lag).
-GUARD_HORIZON_S = 1.0
+@dataclass
+class Response:
+    """The rover's response to commands, as the simulator models it: first order with
+    a time constant, then the acceleration limits. It tracks the velocity the rover
+    has (not the one commanded) for the guard."""
+
+    tau_s: float
+    max_accel: float
+    max_yaw_accel: float
+    v: float = 0.0
+    omega: float = 0.0
+
+    @classmethod
+    def of(cls, params: dict) -> Response:
+        return cls(
+            float(params["rover.response_tau_s"]), float(params["rover.max_accel_mps2"]),
+            float(params["rover.max_yaw_accel_radps2"]),
+        )  # fmt: skip
+
+    @property
+    def moving(self) -> bool:
+        return abs(self.v) > 1e-3 or abs(self.omega) > 1e-3
+
+    def step(self, v_cmd: float, omega_cmd: float, dt: float, substep: float = 0.01) -> None:
+        for _ in range(max(1, int(round(dt / substep)))):
+            k = substep / (self.tau_s + substep)
+            a, b = self.max_accel * substep, self.max_yaw_accel * substep
+            self.v += min(max((v_cmd - self.v) * k, -a), a)
+            self.omega += min(max((omega_cmd - self.omega) * k, -b), b)
 
 
-def _command_enters_lethal(base, origin, est, v: float, omega: float, covered) -> bool:
-    """Holding (v, omega) for the guard's horizon from the estimated pose puts the
-    footprint on a lethal cell that is not under it now (`covered`, flat indices)."""
-    n = int(round(GUARD_HORIZON_S / TICK_S))
-    k = np.arange(1, n + 1)
-    heading = est[3] + omega * TICK_S * k
-    if abs(omega) > 1e-9:
-        x = est[1] + v / omega * (np.sin(heading) - math.sin(est[3]))
-        y = est[2] - v / omega * (np.cos(heading) - math.cos(est[3]))
-    else:
-        x = est[1] + v * TICK_S * k * math.cos(est[3])
-        y = est[2] + v * TICK_S * k * math.sin(est[3])
+#: How long the guard follows a command before braking [s], and the step of its path.
+GUARD_COMMAND_S = 0.1
+GUARD_STEP_S = 0.05
+
+
+def _braking_path(est, response: Response, v: float, omega: float):
+    """Poses (x, y, heading arrays) the rover passes holding (v, omega) for one tick and
+    then braking to a stop, from its present velocity (its response to commands)."""
+    r = Response(response.tau_s, response.max_accel, response.max_yaw_accel, response.v, response.omega)
+    x, y, h = est[1], est[2], est[3]
+    xs, ys, hs = [], [], []
+    t = 0.0
+    while t < 3.0:
+        commanded = t < GUARD_COMMAND_S
+        r.step(v if commanded else 0.0, omega if commanded else 0.0, GUARD_STEP_S, substep=0.025)
+        h_mid = h + r.omega * GUARD_STEP_S / 2
+        x, y = x + r.v * GUARD_STEP_S * math.cos(h_mid), y + r.v * GUARD_STEP_S * math.sin(h_mid)
+        h += r.omega * GUARD_STEP_S
+        xs.append(x), ys.append(y), hs.append(h)
+        t += GUARD_STEP_S
+        if not commanded and not r.moving:
+            break
+    return np.array(xs), np.array(ys), np.array(hs)
+
+
+def _command_enters_lethal(base, origin, est, response, v: float, omega: float, covered) -> bool:
+    """Holding (v, omega) for one tick, then braking, puts the footprint on a lethal cell
+    that is not under it now (`covered`, flat indices). Checked every tick, this keeps a
+    safe way to stop always open: the command is refused while braking is still safe."""
+    x, y, heading = _braking_path(est, response, v, omega)
     _, lethal = _footprint_cells(base, origin, (None, x, y, heading))
     return bool(np.setdiff1d(lethal, covered, assume_unique=True).size)
 

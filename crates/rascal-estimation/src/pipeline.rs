@@ -22,6 +22,9 @@ pub struct Wheels {
 /// Default reorder window [s] (see `merge`).
 pub const REORDER_WINDOW_S: f64 = 0.5;
 
+/// Wheel speed [m/s] below which the course says nothing of the heading's direction.
+const COURSE_MIN_WHEEL_SPEED_MPS: f64 = 0.05;
+
 /// Calibration fixes: courses averaged before the filter starts.
 pub const CALIBRATION_FIXES: usize = 5;
 
@@ -137,6 +140,9 @@ pub struct Localizer {
     yaw: Option<f64>,
     last_heading_update: Option<f64>,
     metres_per_tick: f64,
+    /// Forward speed over the last encoder interval [m/s] and that message's time.
+    wheel_speed: f64,
+    last_wheel_t: Option<f64>,
     /// Counters and NIS so far (estimates are not kept here).
     pub report: RunReport,
 }
@@ -160,6 +166,8 @@ impl Localizer {
             yaw: None,
             last_heading_update: None,
             metres_per_tick,
+            wheel_speed: 0.0,
+            last_wheel_t: None,
             report: RunReport::default(),
         }
     }
@@ -243,6 +251,13 @@ impl Localizer {
                 self.report.rejected += 1;
             }
         }
+        if let (Some((l0, r0)), Some(t0)) = (self.last_ticks, self.last_wheel_t)
+            && m.t_s > t0
+        {
+            let k = self.metres_per_tick;
+            self.wheel_speed = ((m.left_ticks - l0) + (m.right_ticks - r0)) as f64 * k / 2.0 / (m.t_s - t0);
+        }
+        self.last_wheel_t = Some(m.t_s);
         self.last_ticks = Some((m.left_ticks, m.right_ticks));
         self.estimate(m.t_s)
     }
@@ -255,7 +270,16 @@ impl Localizer {
         let pose_config = &self.config.pose;
         let enu = self.frame.to_enu(rascal_core::Geodetic { lat_deg: m.lat_deg, lon_deg: m.lon_deg, alt_m: m.alt_m });
         // Course over ground, clockwise from north -> ENU heading, counter-clockwise from east.
-        let heading = wrap_angle(std::f64::consts::FRAC_PI_2 - m.course_deg.to_radians());
+        let course = wrap_angle(std::f64::consts::FRAC_PI_2 - m.course_deg.to_radians());
+        // The course is the direction of travel: the heading when the wheels turn forward,
+        // opposite it backing up (a BackUp fused as it is turns the heading round), and
+        // nothing while they are still. Without encoders it is taken as the heading.
+        let heading = match self.last_wheel_t {
+            None => course,
+            Some(_) if self.wheel_speed >= COURSE_MIN_WHEEL_SPEED_MPS => course,
+            Some(_) if self.wheel_speed <= -COURSE_MIN_WHEEL_SPEED_MPS => wrap_angle(course + std::f64::consts::PI),
+            Some(_) => f64::NAN,
+        };
         match self.pose.as_mut() {
             None if self.yaw.is_some()
                 && self.last_imu_t.zip(self.first_imu_t).is_some_and(|(t, t0)| t - t0 >= 1.0) =>
@@ -269,8 +293,11 @@ impl Localizer {
                 self.report.started_at_s = Some(m.t_s);
             }
             None => {
+                // The calibration drive is forward (a reversed course would average in as
+                // the heading's opposite).
                 let straight = m.ground_speed_mps >= pose_config.gps_heading_min_speed_mps
-                    && self.yaw_rate.abs() <= pose_config.gps_heading_max_yaw_rate_radps;
+                    && self.yaw_rate.abs() <= pose_config.gps_heading_max_yaw_rate_radps
+                    && (self.last_wheel_t.is_none() || self.wheel_speed > 0.0);
                 if straight && heading.is_finite() {
                     self.courses.push(heading);
                 } else {
