@@ -20,7 +20,7 @@ def one(scenario: str, seed: int, duration_s: float) -> dict:
     """One mission and its audit, as plain data (it crosses a process boundary)."""
     from rascal_nav import audit, mission, sim
 
-    params = {p["key"]: p["value"] for p in sim.params(scenario)}
+    params = {p["key"]: p["value"] for p in sim.params(scenario, mission.SENSOR_OVERRIDES)}
     world = sim.Simulator(scenario, seed=seed).world()  # before any rock is collected
     r = mission.run(scenario, seed, duration_s)
     s = r.summary

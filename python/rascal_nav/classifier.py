@@ -115,11 +115,13 @@ def detect(image: np.ndarray, models: list[ColourModel] | None = None) -> list[D
         if not mask.any():
             continue
         labels, n = ndimage.label(mask)
+        # Sizes of all blobs at once: most are specks under MIN_PIXELS.
+        sizes = np.bincount(labels.ravel(), minlength=n + 1)
         for i, sl in enumerate(ndimage.find_objects(labels), start=1):
-            blob = labels[sl] == i
-            count = int(blob.sum())
-            if count < MIN_PIXELS:
+            if sizes[i] < MIN_PIXELS:
                 continue
+            blob = labels[sl] == i
+            count = int(sizes[i])
             rows, cols = np.nonzero(blob)
             out.append(
                 Detection(

@@ -331,7 +331,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     name = args.name or f"{Path(str(args.scenario)).stem}-seed{args.seed}"
     folder = Path(args.out) if args.out else Path("runs") / name
     folder.mkdir(parents=True, exist_ok=True)
-    params = sim.params(args.scenario)
+    params = sim.params(args.scenario, mission.SENSOR_OVERRIDES)
     world = sim.Simulator(args.scenario, seed=args.seed).world()
     recorder = Recorder(folder / "log.mcap", world, params)
     steps = int(round(args.duration / mission.TICK_S))

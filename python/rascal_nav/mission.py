@@ -22,10 +22,19 @@ import numpy as np
 
 from rascal_nav import _core
 from rascal_nav.classifier import CLASS_RGB, Camera, Tracker, detect
+from rascal_nav.localization import magnetic_field_enu
 from rascal_nav.mapping import Mapper, grid_around, sweep_bounds
 from rascal_nav.planning import Costmap, plan
 
 TICK_S = 0.1
+#: The mission's sensors differ from a scenario's defaults only here: the camera takes
+#: the classifier's two frames a second (rendering the scenario's five cost a quarter
+#: of the mission's time), and the IMU has its magnetometer (one of the paper's
+#: improvements): GPS course alone let the heading drift 6-9 degrees between straight
+#: drives, and the map's rocks with it.
+SENSOR_OVERRIDES = {"camera.rate_hz": 2.0, "imu.magnetometer": True}
+#: The magnetometer's heading: its standard deviation [rad] and how often it is fused [s].
+HEADING_SIGMA_RAD, HEADING_INTERVAL_S = 0.05, 1.0
 #: Reach of the collecting arm from the rover's centre [m].
 REACH_M = 0.9
 #: Exploration: waypoints on rings around the start [m].
@@ -92,9 +101,9 @@ def run(
     """Runs one mission for `duration_s` of mission clock. `operator_goals`: (t, x, y)."""
     from rascal_nav import sim
 
-    s = sim.Simulator(scenario, seed=seed)
+    s = sim.Simulator(scenario, seed=seed, overrides=SENSOR_OVERRIDES)
     world = s.world()
-    params = {p["key"]: p["value"] for p in sim.params(scenario)}
+    params = {p["key"]: p["value"] for p in sim.params(scenario, SENSOR_OVERRIDES)}
     camera = Camera.from_params(params)
     wheel_radius = float(params["rover.wheel_radius_m"])
     half = float(params["world.size_m"]) / 2
@@ -118,7 +127,13 @@ def run(
         view["controller_map"] = Costmap(view["costmap"], resolution=0.1, origin=origin)
 
     refresh_view()
-    localizer = _core.Localizer(world["datum"], wheel_radius, int(params["encoders.ticks_per_rev"]))
+    field = None
+    if params["imu.magnetometer"]:
+        strength = (params[f"imu.mag_{k}"] for k in ("field_ut", "inclination_deg", "declination_deg"))
+        field = (*magnetic_field_enu(*strength), HEADING_SIGMA_RAD, HEADING_INTERVAL_S)
+    localizer = _core.Localizer(
+        world["datum"], wheel_radius, int(params["encoders.ticks_per_rev"]), magnetometer=field
+    )
     machine = _core.MissionMachine()
     controller = _core.Controller({"footprint_padding_m": CONTROL_PADDING_M})
     waypoints = _explore_waypoints(start, half)
@@ -313,7 +328,7 @@ def run(
             _, gx, gy = pending_operator.pop(0)
             give_goal("operator", gx, gy, "operator")
         # The classifier, twice a second.
-        if batch["images"] and t - last_detect >= 0.5 and est is not None:
+        if batch["images"] and t - last_detect >= 0.45 and est is not None:
             last_detect = t
             _, image = batch["images"][-1]
             pose5 = (est[1], est[2], est[3], est[4], est[5])

@@ -17,20 +17,26 @@ pub struct Footprint {
 }
 
 impl Footprint {
+    /// Outline and area points every half cell.
     pub fn rectangle(length_m: f64, width_m: f64, resolution_m: f64) -> Self {
+        Self::rectangle_spaced(length_m, width_m, resolution_m / 2.0, resolution_m / 2.0)
+    }
+
+    /// Outline points every `outline_step_m`, area points every `area_step_m`.
+    pub fn rectangle_spaced(length_m: f64, width_m: f64, outline_step_m: f64, area_step_m: f64) -> Self {
         let (hl, hw) = (length_m / 2.0, width_m / 2.0);
         let corners = [(hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw)];
         let mut outline = Vec::new();
         for k in 0..4 {
             let (a, b) = (corners[k], corners[(k + 1) % 4]);
-            let n = (((b.0 - a.0).hypot(b.1 - a.1)) / (resolution_m / 2.0)).ceil().max(1.0) as usize;
+            let n = (((b.0 - a.0).hypot(b.1 - a.1)) / outline_step_m).ceil().max(1.0) as usize;
             for i in 0..n {
                 let f = i as f64 / n as f64;
                 outline.push((a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1)));
             }
         }
         outline.push((0.0, 0.0));
-        let step = resolution_m / 2.0;
+        let step = area_step_m;
         let (nx, ny) = ((length_m / step).ceil() as usize, (width_m / step).ceil() as usize);
         let area = (0..=nx)
             .flat_map(|i| {

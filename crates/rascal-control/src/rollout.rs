@@ -114,7 +114,14 @@ impl RolloutController {
         if self.footprint.as_ref().is_none_or(|(r, _, _)| *r != resolution) {
             let pad = 2.0 * c.footprint_padding_m;
             let real = Footprint::rectangle(c.footprint_length_m, c.footprint_width_m, resolution);
-            let padded = Footprint::rectangle(c.footprint_length_m + pad, c.footprint_width_m + pad, resolution);
+            // The padded outline every cell, not every half: a cell it could miss lies
+            // within 0.04 cells of it, still well outside the footprint it pads.
+            let padded = if pad > 0.0 {
+                let (l, w) = (c.footprint_length_m + pad, c.footprint_width_m + pad);
+                Footprint::rectangle_spaced(l, w, resolution.min(pad / 2.0).max(resolution / 2.0), resolution / 2.0)
+            } else {
+                real.clone()
+            };
             self.footprint = Some((resolution, padded, real));
         }
         let (_, padded, real) = self.footprint.as_ref().expect("just built");
@@ -149,25 +156,38 @@ impl RolloutController {
         let spread = |lo: f64, hi: f64, n: usize, i: usize| {
             if n == 1 { (lo + hi) / 2.0 } else { lo + (hi - lo) * i as f64 / (n - 1) as f64 }
         };
-        let mut best: Option<(f64, Trajectory)> = None;
-        let mut valid = 0;
+        // Every sample's cheap score first, then the obstacle walk in order of that score:
+        // once a sample's cheap score alone reaches the best total, so do all after it.
         let mut candidate = Trajectory::default();
+        let mut ranked = Vec::with_capacity(nv * nw);
         for i in 0..nv {
             for j in 0..nw {
                 candidate.velocity = Velocity { v: spread(v0, v1, nv, i), omega: spread(w0, w1, nw, j) };
                 roll_out(pose, candidate.velocity, c.step_s, steps, &mut candidate.poses);
                 let partial: f64 = cheap.iter().filter_map(|(k, w)| k.score(&candidate, &ctx).map(|s| w * s)).sum();
-                if best.as_ref().is_some_and(|(b, _)| partial >= *b) {
-                    continue;
-                }
-                let Some(near_obstacles) = obstacle.score(&candidate, &ctx) else {
-                    continue;
-                };
-                valid += 1;
-                let total = partial + c.obstacle_weight * near_obstacles;
-                if best.as_ref().is_none_or(|(b, _)| total < *b) {
-                    best = Some((total, candidate.clone()));
-                }
+                ranked.push((partial, candidate.velocity));
+            }
+        }
+        ranked.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut best: Option<(f64, Trajectory)> = None;
+        let mut valid = 0;
+        for (partial, velocity) in ranked {
+            if best.as_ref().is_some_and(|(b, _)| partial >= *b) {
+                break;
+            }
+            candidate.velocity = velocity;
+            roll_out(pose, velocity, c.step_s, steps, &mut candidate.poses);
+            let limit = match &best {
+                Some((b, _)) if c.obstacle_weight > 0.0 => (b - partial) / c.obstacle_weight,
+                _ => f64::INFINITY,
+            };
+            let Some(near_obstacles) = obstacle.score_under(&candidate, &ctx, limit) else {
+                continue;
+            };
+            valid += 1;
+            let total = partial + c.obstacle_weight * near_obstacles;
+            if best.as_ref().is_none_or(|(b, _)| total < *b) {
+                best = Some((total, candidate.clone()));
             }
         }
         match best {

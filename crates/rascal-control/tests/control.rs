@@ -189,7 +189,8 @@ fn the_padding_is_kept_like_the_footprint() {
     let padded = RolloutConfig { footprint_padding_m: 0.2, ..RolloutConfig::default() };
     let run = drive(&cells, Pose2 { x: 0.0, y: 0.0, heading: 0.0 }, &path, goal, padded);
     assert!(!run.reached && !run.collided);
-    let padded_footprint = Footprint::rectangle(1.3, 1.0, RES);
+    // Kept to within a cell: the padded outline is checked every cell.
+    let padded_footprint = Footprint::rectangle(1.3 - 2.0 * RES, 1.0 - 2.0 * RES, RES);
     let view = CostmapView::new(grid(), &cells).unwrap();
     assert!(!padded_footprint.collides(&run.end, &view), "it stopped at {:?}", run.end);
 }

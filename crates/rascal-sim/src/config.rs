@@ -207,6 +207,9 @@ params! {
         mount_z_m: f64 = 0.45, "m", -5.0, 5.0;
         /// Optical centre above the tilt axis.
         offset_z_m: f64 = 0.05, "m", -1.0, 1.0;
+        /// Threads casting one scan's rays (the scan is the same for any number; more
+        /// help a lone simulation, not missions run side by side).
+        threads: u32 = 1, "-", 1, 64;
         /// Fitted at all.
         enabled: bool = true, "-", 0, 1;
     }

@@ -131,6 +131,20 @@ fn same_seed_same_streams_other_seed_differs() {
 }
 
 #[test]
+fn the_lidar_casts_the_same_scans_on_any_number_of_threads() {
+    let drive = |threads| {
+        let mut config = small();
+        config.lidar.threads = threads;
+        let mut sim = Simulator::new(config, 7).unwrap();
+        sim.command(CmdVel { v_mps: 0.4, omega_radps: 0.2 });
+        run(&mut sim, 1.5)
+    };
+    let one = drive(1);
+    assert_eq!(one, drive(2));
+    assert_eq!(one, drive(5));
+}
+
+#[test]
 fn gps_error_matches_its_configuration() {
     let mut config = blind();
     config.gps.bias_tau_s = 5.0;

@@ -19,11 +19,12 @@ pub struct Obstacle<'a> {
     pub unpadded: Option<(Footprint, &'a CostmapView<'a>, Vec<usize>)>,
 }
 
-impl Critic for Obstacle<'_> {
-    fn name(&self) -> &'static str {
-        "obstacle"
-    }
-    fn score(&self, t: &Trajectory, ctx: &Context<'_>) -> Option<f64> {
+impl Obstacle<'_> {
+    /// The score, or `None` for a rejected trajectory or as soon as its mean can no
+    /// longer stay under `limit` (a sample that cannot win is not walked to its end).
+    pub fn score_under(&self, t: &Trajectory, ctx: &Context<'_>, limit: f64) -> Option<f64> {
+        let n = t.poses.len().max(1) as f64;
+        let budget = limit * n;
         let mut sum = 0.0;
         for pose in &t.poses {
             let worst = self.footprint.max_cost_forgiving(pose, ctx.costmap, &self.forgiven)?;
@@ -36,7 +37,19 @@ impl Critic for Obstacle<'_> {
                 return None;
             }
             sum += f64::from(worst.min(cost::MAX_NON_OBSTACLE));
+            if sum >= budget {
+                return None;
+            }
         }
-        Some(sum / t.poses.len().max(1) as f64)
+        Some(sum / n)
+    }
+}
+
+impl Critic for Obstacle<'_> {
+    fn name(&self) -> &'static str {
+        "obstacle"
+    }
+    fn score(&self, t: &Trajectory, ctx: &Context<'_>) -> Option<f64> {
+        self.score_under(t, ctx, f64::INFINITY)
     }
 }

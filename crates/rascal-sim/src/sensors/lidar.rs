@@ -59,11 +59,27 @@ impl LidarModel {
         let c = &self.config;
         let tilt = self.tilt_at(t_s);
         let (origin, r) = self.pose(rover, tilt);
+        // The rays are cast on `threads` threads (pure: the same hits for any number),
+        // then the noise is drawn in ray order from the one stream, as ever.
+        let cast_all = |rays: &[(f64, f64)]| -> Vec<Option<f64>> {
+            rays.iter()
+                .map(|&(ca, sa)| cast(world, origin, mul_vec(&r, [ca, sa, 0.0]), c.range_max_m).map(|h| h.0))
+                .collect()
+        };
+        let threads = (c.threads.max(1) as usize).min(self.rays.len().max(1));
+        let hits: Vec<Option<f64>> = if threads == 1 {
+            cast_all(&self.rays)
+        } else {
+            let chunk = self.rays.len().div_ceil(threads);
+            std::thread::scope(|scope| {
+                let parts: Vec<_> = self.rays.chunks(chunk).map(|part| scope.spawn(move || cast_all(part))).collect();
+                parts.into_iter().flat_map(|h| h.join().expect("a ray caster panicked")).collect()
+            })
+        };
         let mut ranges = Vec::with_capacity(self.rays.len());
-        for &(ca, sa) in &self.rays {
-            let d = mul_vec(&r, [ca, sa, 0.0]);
-            let range = match cast(world, origin, d, c.range_max_m) {
-                Some((t, _)) => t + c.range_noise_m * normal(&mut self.rng),
+        for hit in hits {
+            let range = match hit {
+                Some(t) => t + c.range_noise_m * normal(&mut self.rng),
                 None => f64::INFINITY,
             };
             let valid = range >= c.range_min_m && range <= c.range_max_m;
