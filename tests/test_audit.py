@@ -46,7 +46,9 @@ def test_contacts_and_tip_overs_are_counted_once_per_episode():
     traj[12:14, 8] = 0.7  # pitched past the limit for two samples
     checked = audit.audit(world, PARAMS, traj, [])
     assert checked["contacts"] == 1 and checked["tip_overs"] == 1
-    assert checked["min_clearance_m"] == 0.0 and checked["max_tilt_deg"] == pytest.approx(40.1, abs=0.1)
+    assert checked["min_clearance_m"] == 0.0 and checked["max_tilt_deg"] == pytest.approx(
+        40.1, abs=0.1
+    )
 
 
 def test_a_goal_behind_a_cliff_is_unreachable_and_one_beside_it_reachable():
@@ -81,4 +83,8 @@ def test_ended_goals_are_judged_reachable_or_not_and_active_ones_left_out():
         {"x": 5.0, "y": 5.0, "slack_m": 1.0, "rover_true_xy": (2.0, 2.0), "outcome": "replaced"},
     ]
     checked = audit.audit(world, PARAMS, traj, goals)
-    assert (checked["goals_ended"], checked["goals_reachable"], checked["goals_reached"]) == (2, 1, 1)
+    assert (checked["goals_ended"], checked["goals_reachable"], checked["goals_reached"]) == (
+        2,
+        1,
+        1,
+    )

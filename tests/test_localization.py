@@ -198,7 +198,9 @@ def test_backing_up_fast_enough_for_gps_course_keeps_the_heading():
     s = sim.Simulator("rockyard", seed=4)
     world = s.world()
     params = {p["key"]: p["value"] for p in sim.params("rockyard")}
-    loc = _core.Localizer(world["datum"], params["rover.wheel_radius_m"], params["encoders.ticks_per_rev"])
+    loc = _core.Localizer(
+        world["datum"], params["rover.wheel_radius_m"], params["encoders.ticks_per_rev"]
+    )
     worst = 0.0
     for step in range(900):
         t = (step + 1) * 0.1

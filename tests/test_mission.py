@@ -91,9 +91,15 @@ def test_timed_operator_goals_come_from_the_scenario_file(tmp_path):
 @pytest.mark.parametrize(
     "table, message",
     [
-        ("[[operator_goals]]\nt_s = 1.0\nx_m = 2.0\n", r"operator_goals\[0\]\.y_m: expected a finite number"),
+        (
+            "[[operator_goals]]\nt_s = 1.0\nx_m = 2.0\n",
+            r"operator_goals\[0\]\.y_m: expected a finite number",
+        ),
         ("[[operator_goals]]\nt_s = 1.0\nx_m = 2.0\ny_m = 1\nz_m = 3\n", "unknown key 'z_m'"),
-        ("[[operator_goals]]\nt_s = -1.0\nx_m = 2.0\ny_m = 1\n", "t_s: the mission clock starts at 0"),
+        (
+            "[[operator_goals]]\nt_s = -1.0\nx_m = 2.0\ny_m = 1\n",
+            "t_s: the mission clock starts at 0",
+        ),
         ("operator_goals = 3\n", "must be an array of tables"),
     ],
 )
@@ -112,7 +118,9 @@ def test_realtime_paces_the_mission_to_the_wall_clock(tmp_path):
     import time
 
     t0 = time.perf_counter()
-    r = rascal("run", "--scenario", "moon", "--duration", "3", "--realtime", "--out", tmp_path, "--quiet")
+    r = rascal(
+        "run", "--scenario", "moon", "--duration", "3", "--realtime", "--out", tmp_path, "--quiet"
+    )
     assert r.returncode == 0, r.stderr
     # A lower bound only (the mission may not run faster than the clock it keeps).
     assert time.perf_counter() - t0 >= 3.0

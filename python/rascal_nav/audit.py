@@ -97,7 +97,9 @@ def audit(world: dict, params: dict, trajectory: np.ndarray, goals: list[dict]) 
     # One contact per run of touching samples.
     contacts = int(np.count_nonzero(touching[1:] & ~touching[:-1]) + (touching[:1].sum()))
     roll, pitch = np.abs(trajectory[:, 7]), np.abs(trajectory[:, 8])
-    tipped = (roll > float(params["rover.tip_roll_rad"])) | (pitch > float(params["rover.tip_pitch_rad"]))
+    tipped = (roll > float(params["rover.tip_roll_rad"])) | (
+        pitch > float(params["rover.tip_pitch_rad"])
+    )
     reach = Reachability(world, inscribed_radius_m=width / 2, clearance_m=clearance)
     ended = [g for g in goals if g["outcome"] in ("reached", "abandoned")]
     for g in ended:
@@ -111,5 +113,7 @@ def audit(world: dict, params: dict, trajectory: np.ndarray, goals: list[dict]) 
         "goals_ended": len(ended),
         "goals_reachable": len(reachable),
         "goals_reached": sum(1 for g in reachable if g["outcome"] == "reached"),
-        "unreachable_reached": sum(1 for g in ended if not g["reachable"] and g["outcome"] == "reached"),
+        "unreachable_reached": sum(
+            1 for g in ended if not g["reachable"] and g["outcome"] == "reached"
+        ),
     }

@@ -36,9 +36,11 @@ def one(scenario: str, seed: int, duration_s: float) -> dict:
         for g in s["goals"]
         if g.get("reachable") and g["outcome"] != "reached"
     ]
-    return {"scenario": scenario, "seed": seed, "duration_s": duration_s} | {
-        k: s[k] for k in keep
-    } | {"audit": checked, "reachable_goals_missed": failed}
+    return (
+        {"scenario": scenario, "seed": seed, "duration_s": duration_s}
+        | {k: s[k] for k in keep}
+        | {"audit": checked, "reachable_goals_missed": failed}
+    )
 
 
 def run(scenarios, seeds, duration_s: float, jobs: int | None = None, progress=True) -> list[dict]:

@@ -379,7 +379,9 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from rascal_nav import campaign
 
     seeds = range(args.first_seed, args.first_seed + args.seeds)
-    results = campaign.run(args.scenarios, seeds, args.duration, jobs=args.jobs, progress=not args.quiet)
+    results = campaign.run(
+        args.scenarios, seeds, args.duration, jobs=args.jobs, progress=not args.quiet
+    )
     folder = Path(args.out)
     campaign.write(results, folder)
     print(campaign.table(results))

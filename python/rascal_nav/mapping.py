@@ -141,7 +141,9 @@ def sweep_bounds(scan_tilt: np.ndarray, half: bool = False) -> list[tuple[int, i
         return []
     low = [i for i in range(1, len(tilt) - 1) if tilt[i] <= tilt[i - 1] and tilt[i] < tilt[i + 1]]
     if half:
-        high = [i for i in range(1, len(tilt) - 1) if tilt[i] >= tilt[i - 1] and tilt[i] > tilt[i + 1]]
+        high = [
+            i for i in range(1, len(tilt) - 1) if tilt[i] >= tilt[i - 1] and tilt[i] > tilt[i + 1]
+        ]
         turns = sorted(low + high)
         return [(a, b + 1) for a, b in zip(turns, turns[1:], strict=False) if b - a > 2]
     starts = [0, *low] if low and tilt[0] < tilt[1] else low

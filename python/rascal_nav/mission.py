@@ -129,7 +129,9 @@ def run(
     refresh_view()
     field = None
     if params["imu.magnetometer"]:
-        strength = (params[f"imu.mag_{k}"] for k in ("field_ut", "inclination_deg", "declination_deg"))
+        strength = (
+            params[f"imu.mag_{k}"] for k in ("field_ut", "inclination_deg", "declination_deg")
+        )
         field = (*magnetic_field_enu(*strength), HEADING_SIGMA_RAD, HEADING_INTERVAL_S)
     localizer = _core.Localizer(
         world["datum"], wheel_radius, int(params["encoders.ticks_per_rev"]), magnetometer=field
@@ -425,7 +427,9 @@ def run(
                 v, omega, was = 0.0, 0.0, motion
                 motion = None
                 if was and was[0] == "follow":
-                    handle({"kind": "blocked", "reason": "the guard: the command enters a lethal cell"})
+                    handle(
+                        {"kind": "blocked", "reason": "the guard: the command enters a lethal cell"}
+                    )
                 elif was and was[0] == "face":
                     handle({"kind": "faced"})
                 elif was and was[0] == "straight":
@@ -577,7 +581,9 @@ GUARD_STEP_S = 0.05
 def _braking_path(est, response: Response, v: float, omega: float):
     """Poses (x, y, heading arrays) the rover passes holding (v, omega) for one tick and
     then braking to a stop, from its present velocity (its response to commands)."""
-    r = Response(response.tau_s, response.max_accel, response.max_yaw_accel, response.v, response.omega)
+    r = Response(
+        response.tau_s, response.max_accel, response.max_yaw_accel, response.v, response.omega
+    )
     x, y, h = est[1], est[2], est[3]
     xs, ys, hs = [], [], []
     t = 0.0

@@ -94,7 +94,11 @@ def operator_goals(scenario: str | Path) -> list[tuple[float, float, float]]:
         row = []
         for key in ("t_s", "x_m", "y_m"):
             value = goal.get(key)
-            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, int | float)
+                or not math.isfinite(value)
+            ):
                 raise InvalidConfig(f"{where}.{key}: expected a finite number, got {value!r}")
             row.append(float(value))
         if row[0] < 0:
