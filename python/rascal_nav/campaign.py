@@ -70,7 +70,8 @@ def run(scenarios, seeds, duration_s: float, jobs: int | None = None, progress=T
 
 COLUMNS = (
     "| scenario | missions | collisions (truth / reported) | tip-overs | into own lethal cells "
-    "| reachable goals reached | rocks / 10 min | points / 10 min | wall s per 10 min |"
+    "| reachable goals reached | rocks / 10 min | points / 10 min | wall s per 10 min "
+    "| plan ms (median / max) | control ms (median) |"
 )
 
 
@@ -90,11 +91,19 @@ def table(results: list[dict]) -> str:
         rocks = statistics.mean(r["rocks_collected"] * k for r, k in zip(rows, per10, strict=True))
         points = statistics.mean(r["points"] * k for r, k in zip(rows, per10, strict=True))
         wall = statistics.mean(r["wall_clock_s"] * k for r, k in zip(rows, per10, strict=True))
+        plan_median = statistics.median(_timings(rows, "plan_ms", "median"))
+        plan = f"{plan_median:.1f} / {max(_timings(rows, 'plan_ms', 'max')):.1f}"
+        control = statistics.median(_timings(rows, "control_ms", "median"))
         lines.append(
             f"| {scenario} | {len(rows)} | {contacts} / {reported} | {tips} | {lethal} | {share} "
-            f"| {rocks:.1f} | {points:.1f} | {wall:.1f} |"
+            f"| {rocks:.1f} | {points:.1f} | {wall:.1f} | {plan} | {control:.2f} |"
         )
     return "\n".join(lines)
+
+
+def _timings(rows: list[dict], key: str, what: str) -> list[float]:
+    """One timing statistic of every mission that has it ([0] when none does)."""
+    return [r["timings_ms"][key][what] for r in rows if key in r["timings_ms"]] or [0.0]
 
 
 def write(results: list[dict], folder: Path) -> None:

@@ -14,6 +14,7 @@ simulator removes it and scores it).
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -161,6 +162,7 @@ def run(
     last_true = None
     entered_lethal = 0
     lethal_states = {}
+    lethal_moves = []  # when, in which state, under which command
     guard_stops = {}
     margins = {"safe": 0, "footprint": 0}  # plans by the margin they keep
     last_move = None  # (state, estimated pose, true pose, map, cells covered) at the command
@@ -301,6 +303,7 @@ def run(
             if np.setdiff1d(onto, was_covered, assume_unique=True).size:
                 entered_lethal += 1
                 lethal_states[was_state] = lethal_states.get(was_state, 0) + 1
+                lethal_moves.append({"t": t, "state": was_state, "cmd": (v, omega)})
         for e in batch["events"]:
             events.append({**e, "state": machine.state})
         scans["t"].extend(batch["scan_t"].tolist())
@@ -419,9 +422,12 @@ def run(
             handle({"kind": "motion_done"})
         # The guard (Nav2's collision monitor, on the rover's own map): no command that
         # would take the footprint onto a lethal cell it is not on already.
+        covered = _footprint_cells(view["base"], origin, est)[0] if est is not None else None
         if est is not None and (v != 0.0 or omega != 0.0):
-            covered, _ = _footprint_cells(view["base"], origin, est)
-            if _command_enters_lethal(view["base"], origin, est, response, v, omega, covered):
+            guarded = _footprint_cells(view["base"], origin, est, pad_m=GUARD_MARGIN_M)[0]
+            if _command_enters_lethal(
+                view["base"], origin, est, response, v, omega, covered, guarded
+            ):
                 what = machine.state
                 guard_stops[what] = guard_stops.get(what, 0) + 1
                 v, omega, was = 0.0, 0.0, motion
@@ -434,9 +440,8 @@ def run(
                     handle({"kind": "faced"})
                 elif was and was[0] == "straight":
                     handle({"kind": "motion_done"})
-            last_move = (machine.state, est, rover, view["base"], covered)
-        else:
-            last_move = None
+        # Measured whatever the command (a rover told to stop still coasts).
+        last_move = None if est is None else (machine.state, est, rover, view["base"], covered)
         # Drop scans no sweep will need (keep a full cycle).
         if sweep_from is None and len(scans["t"]) > 400:
             for k in scans:
@@ -471,6 +476,7 @@ def run(
         "tip_overs": tipovers,
         "moves_into_own_lethal_cells": entered_lethal,
         "moves_into_own_lethal_cells_by_state": lethal_states,
+        "moves_into_own_lethal_cells_at": lethal_moves,
         "guard_stops_by_state": guard_stops,
         "plans_by_margin": margins,
         "time_in_states_s": dict(machine.time_in_states),
@@ -520,21 +526,27 @@ def _nearest_free(cells: np.ndarray, cell, slack: int, lethal: int):
 SWEPT_RADIUS_M = 0.54 + 0.25
 
 
-#: Sample points of the 0.9 x 0.6 m footprint in the body frame (every 0.05 m).
-_FOOTPRINT = np.array(
-    [(x, y) for x in np.arange(-0.45, 0.451, 0.05) for y in np.arange(-0.3, 0.301, 0.05)]
-)
+@functools.cache
+def _footprint_points(pad_m: float = 0.0) -> np.ndarray:
+    """Sample points of the 0.9 x 0.6 m footprint grown by `pad_m` a side, in the body
+    frame, every 0.05 m (half a cell) and on its edges."""
+    hl, hw = 0.45 + pad_m, 0.3 + pad_m
+    xs = np.linspace(-hl, hl, int(math.ceil(2 * hl / 0.05)) + 1)
+    ys = np.linspace(-hw, hw, int(math.ceil(2 * hw / 0.05)) + 1)
+    return np.array([(x, y) for x in xs for y in ys])
 
 
-def _footprint_cells(base: np.ndarray, origin, est, back_m: float = 0.0):
-    """Cells under the footprint at the estimated pose (moved `back_m` backwards), and
-    those of them the map holds lethal, as sorted flat indices into `base`. The pose's
-    x, y, heading (est[1:4]) may be arrays of poses: then the cells under any of them."""
+def _footprint_cells(base: np.ndarray, origin, est, back_m: float = 0.0, pad_m: float = 0.0):
+    """Cells under the footprint (grown by `pad_m` a side) at the estimated pose (moved
+    `back_m` backwards), and those of them the map holds lethal, as sorted flat indices
+    into `base`. The pose's x, y, heading (est[1:4]) may be arrays of poses: then the
+    cells under any of them."""
+    points = _footprint_points(pad_m)
     x0, y0, h0 = (np.asarray(est[k], float).reshape(-1, 1) for k in (1, 2, 3))
     c, s_ = np.cos(h0), np.sin(h0)
-    bx = _FOOTPRINT[:, 0] - back_m
-    x = (x0 + c * bx - s_ * _FOOTPRINT[:, 1]).ravel()
-    y = (y0 + s_ * bx + c * _FOOTPRINT[:, 1]).ravel()
+    bx = points[:, 0] - back_m
+    x = (x0 + c * bx - s_ * points[:, 1]).ravel()
+    y = (y0 + s_ * bx + c * points[:, 1]).ravel()
     cols = ((x - origin[0]) // 0.1).astype(int)
     rows = ((y - origin[1]) // 0.1).astype(int)
     ok = (rows >= 0) & (rows < base.shape[0]) & (cols >= 0) & (cols < base.shape[1])
@@ -573,6 +585,10 @@ class Response:
             self.omega += min(max((omega_cmd - self.omega) * k, -b), b)
 
 
+#: The guard's margin round the footprint [m]: the estimate moves by a few centimetres
+#: between ticks (GPS corrections), so a braking path found clear from one estimate is
+#: still clear from the next.
+GUARD_MARGIN_M = 0.05
 #: How long the guard follows a command before braking [s], and the step of its path.
 GUARD_COMMAND_S = 0.1
 GUARD_STEP_S = 0.05
@@ -600,13 +616,19 @@ def _braking_path(est, response: Response, v: float, omega: float):
     return np.array(xs), np.array(ys), np.array(hs)
 
 
-def _command_enters_lethal(base, origin, est, response, v: float, omega: float, covered) -> bool:
+def _command_enters_lethal(base, origin, est, response, v, omega, covered, guarded) -> bool:
     """Holding (v, omega) for one tick, then braking, puts the footprint on a lethal cell
-    that is not under it now (`covered`, flat indices). Checked every tick, this keeps a
-    safe way to stop always open: the command is refused while braking is still safe."""
+    it is not on now (`covered`, flat indices), or the footprint grown by the guard's
+    margin on one that grown footprint is not on now (`guarded`). Checked every tick,
+    this keeps a safe way to stop always open: the command is refused while braking is
+    still safe."""
     x, y, heading = _braking_path(est, response, v, omega)
-    _, lethal = _footprint_cells(base, origin, (None, x, y, heading))
-    return bool(np.setdiff1d(lethal, covered, assume_unique=True).size)
+    path = (None, x, y, heading)
+    _, near = _footprint_cells(base, origin, path, pad_m=GUARD_MARGIN_M)
+    if np.setdiff1d(near, guarded, assume_unique=True).size:
+        return True
+    _, onto = _footprint_cells(base, origin, path)
+    return bool(np.setdiff1d(onto, covered, assume_unique=True).size)
 
 
 def _moved_by(est, true_before: dict, true_after: dict):
