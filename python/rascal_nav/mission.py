@@ -46,7 +46,7 @@ HALF_SWEEPS = True
 #: The controller keeps this much more than the footprint on every side [m]: rocks sit
 #: in the map where the pose put them at their sweep, and the pose has moved since by
 #: up to about 0.2 m (GPS corrections). The guard and the audit keep the real footprint.
-CONTROL_PADDING_M = 0.2
+CONTROL_PADDING_M = 0.15
 #: The padded footprint's inscribed radius [m]: the costmap's inscribed cells (253).
 INSCRIBED_RADIUS_M = 0.3 + CONTROL_PADDING_M
 #: Clearance the plan keeps from obstacles where it can: the inscribed radius plus a
