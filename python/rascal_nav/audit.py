@@ -86,6 +86,11 @@ class Reachability:
         return bool(start & goal)
 
 
+def _episodes(mask: np.ndarray) -> int:
+    """Runs of consecutive True samples: one contact (or tip-over) however long it lasts."""
+    return int(np.count_nonzero(mask[1:] & ~mask[:-1]) + mask[:1].sum())
+
+
 def audit(world: dict, params: dict, trajectory: np.ndarray, goals: list[dict]) -> dict:
     """The mission's trajectory (MissionResult.trajectory) and goal records checked
     against the true world (the world before the mission: rocks collected on the way
@@ -93,9 +98,6 @@ def audit(world: dict, params: dict, trajectory: np.ndarray, goals: list[dict]) 
     length, width = float(params["rover.length_m"]), float(params["rover.width_m"])
     clearance = float(params["rover.clearance_m"])
     gap = footprint_clearance(world, trajectory[:, [1, 2, 3]], length, width, clearance)
-    touching = gap < CONTACT_M
-    # One contact per run of touching samples.
-    contacts = int(np.count_nonzero(touching[1:] & ~touching[:-1]) + (touching[:1].sum()))
     roll, pitch = np.abs(trajectory[:, 7]), np.abs(trajectory[:, 8])
     tipped = (roll > float(params["rover.tip_roll_rad"])) | (
         pitch > float(params["rover.tip_pitch_rad"])
@@ -106,9 +108,9 @@ def audit(world: dict, params: dict, trajectory: np.ndarray, goals: list[dict]) 
         g["reachable"] = reach.reachable(g["rover_true_xy"], (g["x"], g["y"]), g["slack_m"])
     reachable = [g for g in ended if g["reachable"]]
     return {
-        "contacts": contacts,
+        "contacts": _episodes(gap < CONTACT_M),
         "min_clearance_m": float(gap.min()) if len(gap) else None,
-        "tip_overs": int(np.count_nonzero(tipped[1:] & ~tipped[:-1]) + tipped[:1].sum()),
+        "tip_overs": _episodes(tipped),
         "max_tilt_deg": float(np.degrees(max(roll.max(), pitch.max()))) if len(roll) else None,
         "goals_ended": len(ended),
         "goals_reachable": len(reachable),

@@ -21,10 +21,10 @@ def one(scenario: str, seed: int, duration_s: float) -> dict:
     from rascal_nav import audit, mission, sim
 
     params = {p["key"]: p["value"] for p in sim.params(scenario, mission.SENSOR_OVERRIDES)}
-    world = sim.Simulator(scenario, seed=seed).world()  # before any rock is collected
     r = mission.run(scenario, seed, duration_s)
     s = r.summary
-    checked = audit.audit(world, params, r.trajectory, s["goals"])
+    # r.world is the world as the mission found it, every rock in place.
+    checked = audit.audit(r.world, params, r.trajectory, s["goals"])
     keep = (
         "rocks_seen", "rocks_collected", "points", "distance_driven_m", "collisions",
         "tip_overs", "moves_into_own_lethal_cells", "moves_into_own_lethal_cells_by_state",

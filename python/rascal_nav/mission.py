@@ -274,7 +274,7 @@ def run(
                 [origin[0] + (p.cells[:, 1] + 0.5) * 0.1, origin[1] + (p.cells[:, 0] + 0.5) * 0.1]
             )
             path = xy
-            controller.reset()  # a new plan on a new map: nothing forgiven any more
+            controller.reset()  # a new plan: the oscillation critic starts afresh
             if recorder is not None:
                 recorder.log_path(t, xy)
             handle({"kind": "planned", "length_m": float(p.length_m)})
@@ -359,6 +359,8 @@ def run(
             elif waypoints:
                 wx, wy = waypoints.pop(0)
                 give_goal("waypoint", wx, wy, "classifier")
+        # Cells under the footprint now (the estimate does not change before the guard).
+        covered = _footprint_cells(view["base"], origin, est)[0] if est is not None else None
         # Do what the state asks.
         state = machine.state
         if motion and motion[0] == "face":
@@ -410,9 +412,8 @@ def run(
             sign, distance, from_travelled = motion[1]
             # Blind behind (the LIDAR sees 270 degrees ahead), but not to the map: stop
             # short of a cell it holds lethal.
-            here, _ = _footprint_cells(view["base"], origin, est)
             _, ahead = _footprint_cells(view["base"], origin, est, back_m=-0.15 * sign)
-            if travelled - from_travelled >= distance or np.setdiff1d(ahead, here).size:
+            if travelled - from_travelled >= distance or np.setdiff1d(ahead, covered).size:
                 v, omega, motion = 0.0, 0.0, None
                 handle({"kind": "motion_done"})
             else:
@@ -422,7 +423,6 @@ def run(
             handle({"kind": "motion_done"})
         # The guard (Nav2's collision monitor, on the rover's own map): no command that
         # would take the footprint onto a lethal cell it is not on already.
-        covered = _footprint_cells(view["base"], origin, est)[0] if est is not None else None
         if est is not None and (v != 0.0 or omega != 0.0):
             guarded = _footprint_cells(view["base"], origin, est, pad_m=GUARD_MARGIN_M)[0]
             if _command_enters_lethal(

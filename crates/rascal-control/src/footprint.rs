@@ -46,6 +46,25 @@ impl Footprint {
         Self { outline, area }
     }
 
+    /// The costmap cell under each of `points` (body frame) at `pose`: its index, or
+    /// `None` off the map.
+    fn cells<'m>(
+        points: &'m [(f64, f64)],
+        pose: &Pose2,
+        map: &'m CostmapView<'_>,
+    ) -> impl Iterator<Item = Option<usize>> + 'm {
+        let g = map.geometry;
+        let (s, c) = pose.heading.sin_cos();
+        let (px, py) = (pose.x, pose.y);
+        let inv = 1.0 / g.resolution_m;
+        points.iter().map(move |&(bx, by)| {
+            let (x, y) = (px + c * bx - s * by, py + s * bx + c * by);
+            let (col, row) = ((x - g.origin.0) * inv, (y - g.origin.1) * inv);
+            (col >= 0.0 && row >= 0.0 && col < g.cols as f64 && row < g.rows as f64)
+                .then(|| row as usize * g.cols + col as usize)
+        })
+    }
+
     /// The highest cost under the outline at `pose`: `None` when a point is off the map.
     pub fn max_cost(&self, pose: &Pose2, map: &CostmapView<'_>) -> Option<u8> {
         self.max_cost_forgiving(pose, map, &[])
@@ -54,17 +73,9 @@ impl Footprint {
     /// As [`Self::max_cost`], with the cells in `forgiven` (sorted indices) costing as
     /// much as an inscribed cell whatever they hold.
     pub fn max_cost_forgiving(&self, pose: &Pose2, map: &CostmapView<'_>, forgiven: &[usize]) -> Option<u8> {
-        let (s, c) = pose.heading.sin_cos();
-        let g = &map.geometry;
-        let inv = 1.0 / g.resolution_m;
         let mut worst = 0u8;
-        for &(bx, by) in &self.outline {
-            let (x, y) = (pose.x + c * bx - s * by, pose.y + s * bx + c * by);
-            let (col, row) = ((x - g.origin.0) * inv, (y - g.origin.1) * inv);
-            if !(col >= 0.0 && row >= 0.0 && col < g.cols as f64 && row < g.rows as f64) {
-                return None;
-            }
-            let k = row as usize * g.cols + col as usize;
+        for k in Self::cells(&self.outline, pose, map) {
+            let k = k?;
             let mut v = map.cells[k];
             if v >= cost::LETHAL && !forgiven.is_empty() && forgiven.binary_search(&k).is_ok() {
                 v = cost::INSCRIBED;
@@ -85,39 +96,21 @@ impl Footprint {
     /// A lethal cell under the outline at `pose` that is not in `allowed` (sorted
     /// indices), or the outline off the map.
     pub fn touches_lethal_outside(&self, pose: &Pose2, map: &CostmapView<'_>, allowed: &[usize]) -> bool {
-        let g = &map.geometry;
-        let (s, c) = pose.heading.sin_cos();
-        let inv = 1.0 / g.resolution_m;
-        self.outline.iter().any(|&(bx, by)| {
-            let (x, y) = (pose.x + c * bx - s * by, pose.y + s * bx + c * by);
-            let (col, row) = ((x - g.origin.0) * inv, (y - g.origin.1) * inv);
-            if !(col >= 0.0 && row >= 0.0 && col < g.cols as f64 && row < g.rows as f64) {
-                return true;
-            }
-            let k = row as usize * g.cols + col as usize;
-            let v = map.cells[k];
-            v >= cost::LETHAL && v != cost::UNKNOWN && allowed.binary_search(&k).is_err()
-        })
+        Self::cells(&self.outline, pose, map)
+            .any(|k| k.is_none_or(|k| is_lethal(map.cells[k]) && allowed.binary_search(&k).is_err()))
     }
 
     /// Indices of the lethal cells under the whole rectangle at `pose`, sorted.
     pub fn lethal_cells_under(&self, pose: &Pose2, map: &CostmapView<'_>) -> Vec<usize> {
-        let g = &map.geometry;
-        let (s, c) = pose.heading.sin_cos();
-        let inv = 1.0 / g.resolution_m;
-        let mut out = Vec::new();
-        for &(bx, by) in &self.area {
-            let (x, y) = (pose.x + c * bx - s * by, pose.y + s * bx + c * by);
-            let (col, row) = ((x - g.origin.0) * inv, (y - g.origin.1) * inv);
-            if col >= 0.0 && row >= 0.0 && col < g.cols as f64 && row < g.rows as f64 {
-                let k = row as usize * g.cols + col as usize;
-                if map.cells[k] >= cost::LETHAL && map.cells[k] != cost::UNKNOWN {
-                    out.push(k);
-                }
-            }
-        }
+        let mut out: Vec<usize> =
+            Self::cells(&self.area, pose, map).flatten().filter(|&k| is_lethal(map.cells[k])).collect();
         out.sort_unstable();
         out.dedup();
         out
     }
+}
+
+/// An obstacle to the footprint: lethal, and not unknown.
+fn is_lethal(v: u8) -> bool {
+    v >= cost::LETHAL && v != cost::UNKNOWN
 }

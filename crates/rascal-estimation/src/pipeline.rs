@@ -244,18 +244,19 @@ impl Localizer {
             self.pose = Some(PoseUkf::new(self.config.pose.clone(), 0.0, 0.0, h));
             self.report.started_at_s = Some(m.t_s);
         }
-        if let (Some((l0, r0)), Some(p)) = (self.last_ticks, self.pose.as_mut()) {
+        if let Some((l0, r0)) = self.last_ticks {
             let k = self.metres_per_tick;
             let (dl, dr) = ((m.left_ticks - l0) as f64 * k, (m.right_ticks - r0) as f64 * k);
-            if p.predict_encoders(dl, dr, self.roll, self.pitch).is_err() {
+            if let Some(p) = self.pose.as_mut()
+                && p.predict_encoders(dl, dr, self.roll, self.pitch).is_err()
+            {
                 self.report.rejected += 1;
             }
-        }
-        if let (Some((l0, r0)), Some(t0)) = (self.last_ticks, self.last_wheel_t)
-            && m.t_s > t0
-        {
-            let k = self.metres_per_tick;
-            self.wheel_speed = ((m.left_ticks - l0) + (m.right_ticks - r0)) as f64 * k / 2.0 / (m.t_s - t0);
+            if let Some(t0) = self.last_wheel_t
+                && m.t_s > t0
+            {
+                self.wheel_speed = (dl + dr) / 2.0 / (m.t_s - t0);
+            }
         }
         self.last_wheel_t = Some(m.t_s);
         self.last_ticks = Some((m.left_ticks, m.right_ticks));

@@ -11,12 +11,12 @@ use rascal_core::CostmapView;
 use rascal_core::costmap::cost;
 
 pub struct Obstacle<'a> {
-    pub footprint: Footprint,
+    pub footprint: &'a Footprint,
     /// Lethal cells under the (padded) footprint now, sorted: not obstacles to leaving.
     pub forgiven: Vec<usize>,
     /// The unpadded footprint, the costmap as it is, and the lethal cells
     /// under that footprint now.
-    pub unpadded: Option<(Footprint, &'a CostmapView<'a>, Vec<usize>)>,
+    pub unpadded: Option<(&'a Footprint, &'a CostmapView<'a>, Vec<usize>)>,
 }
 
 impl Obstacle<'_> {
