@@ -211,3 +211,49 @@ def test_backing_up_fast_enough_for_gps_course_keeps_the_heading():
         if est is not None and t > 10:
             worst = max(worst, abs(wrap(est[3] - s.rover()["yaw"])))
     assert math.degrees(worst) < 10.0, f"heading off by {math.degrees(worst):.0f} deg"
+
+
+def _relative_motion(poses: np.ndarray, lag: int) -> np.ndarray:
+    """Each pose's displacement `lag` samples later, in its own body frame (N - lag, 2)."""
+    dx, dy = poses[lag:, 0] - poses[:-lag, 0], poses[lag:, 1] - poses[:-lag, 1]
+    c, s = np.cos(poses[:-lag, 2]), np.sin(poses[:-lag, 2])
+    return np.column_stack([c * dx + s * dy, -s * dx + c * dy])
+
+
+def test_the_odometry_frame_never_jumps_and_holds_ten_seconds_better_than_the_filter():
+    # The mission drives by the odometry between sweeps: the filter's pose moves with
+    # every GPS fix, the odometry's only with the wheels and the gyro.
+    from rascal_nav import _core, sim
+
+    s = sim.Simulator("rockyard", seed=5)
+    world = s.world()
+    params = {p["key"]: p["value"] for p in sim.params("rockyard")}
+    loc = _core.Localizer(
+        world["datum"], params["rover.wheel_radius_m"], params["encoders.ticks_per_rev"]
+    )
+    truth, odom, filtered = [], [], []
+    for step in range(1800):
+        t = (step + 1) * 0.1
+        s.command(0.5, 0.15 * math.sin(t / 9.0))
+        b = s.run(t)
+        est = loc.feed(b["imu"], b["wheels"], b["gps"])
+        if est is not None and t > 20:
+            r = s.rover()
+            truth.append((r["x"], r["y"], r["yaw"]))
+            odom.append(loc.odometry)
+            filtered.append(est[1:4])
+    truth, odom, filtered = (np.array(a) for a in (truth, odom, filtered))
+    # No jumps: over a tick it moves as far as the rover does, to a few millimetres.
+    step_true = np.hypot(*np.diff(truth[:, :2], axis=0).T)
+    step_odom = np.hypot(*np.diff(odom[:, :2], axis=0).T)
+    step_filter = np.hypot(*np.diff(filtered[:, :2], axis=0).T)
+    assert np.abs(step_odom - step_true).max() < 0.005
+    assert np.abs(step_filter - step_true).max() > 0.02  # the filter's GPS corrections
+    # Over 10 s (5 m) the odometry's relative motion error is the wheels' slip only.
+    moved = _relative_motion(truth, 100)
+    err_odom = np.hypot(*(_relative_motion(odom, 100) - moved).T)
+    err_filter = np.hypot(*(_relative_motion(filtered, 100) - moved).T)
+    print(f"\n10 s relative error p95: odometry {np.percentile(err_odom, 95):.3f} m, "
+          f"filter {np.percentile(err_filter, 95):.3f} m")  # fmt: skip
+    assert np.percentile(err_odom, 95) < 0.6 * np.percentile(err_filter, 95)
+    assert err_odom.max() < 0.2

@@ -139,3 +139,27 @@ def test_rascal_evaluate_audits_each_mission_and_writes_the_table(tmp_path):
         assert x["audit"]["contacts"] == x["collisions"] == 0
     table = (tmp_path / "table.md").read_text().splitlines()
     assert table[0].startswith("| scenario |") and table[2].startswith("| moon | 2 | 0 / 0 |")
+
+
+def test_the_map_anchor_follows_the_filter_by_bounded_steps_about_the_rover():
+    import math
+
+    from rascal_nav.mission import MapAnchor, _carried
+
+    odom = (3.0, -2.0, 0.7)
+    anchor = MapAnchor.at((10.0, 5.0, -0.4), odom)
+    assert anchor.pose(odom) == pytest.approx((10.0, 5.0, -0.4))
+    # The filter 1 m east and 0.1 rad round: the map pose moves 0.05 m and 0.01 rad
+    # towards it, turning about the rover (not about the odometry's origin, 3.6 m away).
+    moved = anchor.towards((11.0, 5.0, -0.3), odom, 0.05, 0.01)
+    assert moved.pose(odom) == pytest.approx((10.05, 5.0, -0.39))
+    near = anchor.towards((10.01, 5.0, -0.395), odom, 0.05, 0.01)
+    assert near.pose(odom) == pytest.approx((10.01, 5.0, -0.395))
+    # Driving on, the map pose moves with the odometry only.
+    ahead = (odom[0] + 2 * math.cos(odom[2]), odom[1] + 2 * math.sin(odom[2]), odom[2])
+    x, y, h = anchor.pose(ahead)
+    assert math.hypot(x - 10.0, y - 5.0) == pytest.approx(2.0) and h == pytest.approx(-0.4)
+    # A point 2 m ahead of the rover in one frame is 2 m ahead of it in the other.
+    here_map, here_world = (0.0, 1.0, 2.0, math.pi / 2), (0.0, -4.0, 0.5, 0.0)
+    assert _carried((1.0, 4.0), here_map, here_world) == pytest.approx((-2.0, 0.5))
+    assert _carried((-2.0, 0.5), here_world, here_map) == pytest.approx((1.0, 4.0))

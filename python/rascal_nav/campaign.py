@@ -28,6 +28,7 @@ def one(scenario: str, seed: int, duration_s: float) -> dict:
     keep = (
         "rocks_seen", "rocks_collected", "points", "distance_driven_m", "collisions",
         "tip_overs", "moves_into_own_lethal_cells", "moves_into_own_lethal_cells_by_state",
+        "map_frame_error_m",
         "moves_into_own_lethal_cells_at", "plans_by_margin",
         "guard_stops_by_state", "time_in_states_s", "localization_error_m", "timings_ms",
         "wall_clock_s",

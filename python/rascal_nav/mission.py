@@ -10,6 +10,12 @@ Goals come from the tracker (the most valuable rock per metre away) or, with non
 sight, from exploration waypoints; operator goals come from the scenario's timed list.
 A rock within reach of the rover's centre when its goal is reached is collected (the
 simulator removes it and scores it).
+
+The mission keeps its map, plans and pose in a frame of its own (REP-105's odom: it
+moves with the wheel odometry and the gyro, never with a GPS fix), which follows the
+filter's pose by a few centimetres at each sweep (MapAnchor). The filter's pose wanders
+by 0.1-0.3 m in ten seconds with the GPS; a map placed with it and a rover steered by
+it disagree by as much next to a rock.
 """
 
 from __future__ import annotations
@@ -36,6 +42,8 @@ TICK_S = 0.1
 SENSOR_OVERRIDES = {"camera.rate_hz": 2.0, "imu.magnetometer": True}
 #: The magnetometer's heading: its standard deviation [rad] and how often it is fused [s].
 HEADING_SIGMA_RAD, HEADING_INTERVAL_S = 0.05, 1.0
+#: How far the map reaches past the world's edge [m].
+MAP_MARGIN_M = 4.0
 #: Reach of the collecting arm from the rover's centre [m].
 REACH_M = 0.9
 #: Exploration: waypoints on rings around the start [m].
@@ -44,8 +52,9 @@ EXPLORE_RINGS_M = (7.0, 13.0, 19.0)
 #: tilt once), not a full cycle: half the time standing still.
 HALF_SWEEPS = True
 #: The controller keeps this much more than the footprint on every side [m]: rocks sit
-#: in the map where the pose put them at their sweep, and the pose has moved since by
-#: up to about 0.2 m (GPS corrections). The guard and the audit keep the real footprint.
+#: in the map where the pose put them at their sweep (and older sweeps, by their own
+#: anchoring), and the odometry drifts from there with the wheels' slip (2-5% of the
+#: distance). The guard and the audit keep the real footprint.
 CONTROL_PADDING_M = 0.15
 #: The padded footprint's inscribed radius [m]: the costmap's inscribed cells (253).
 INSCRIBED_RADIUS_M = 0.3 + CONTROL_PADDING_M
@@ -69,7 +78,8 @@ class MissionResult:
     seed: int
     duration_s: float
     summary: dict
-    #: (N, 9): t, true x, y, yaw, estimated x, y, heading, true roll, pitch
+    #: (N, 12): t, true x, y, yaw, estimated x, y, heading (the pose filter), true roll,
+    #: pitch, then x, y, heading in the map frame (what the mission drove by)
     trajectory: np.ndarray
     transitions: list
     tracks: list
@@ -111,7 +121,9 @@ def run(
     start = (float(params["world.start_x_m"]), float(params["world.start_y_m"]))
     points = {c: int(params[f"world.points_{c}"]) for c in CLASS_RGB}
     tracker = Tracker(points=points)
-    rows, cols, origin = grid_around(np.array([[-half, -half], [half, half]]), 2.0, 0.1)
+    # The map frame drifts from the world's by up to a few metres (see MapAnchor): the
+    # map reaches that far past the world's edge.
+    rows, cols, origin = grid_around(np.array([[-half, -half], [half, half]]), MAP_MARGIN_M, 0.1)
     mapper = Mapper(
         rows, cols, 0.1, origin, mount=world["lidar_mount"],
         inscribed_radius_m=INSCRIBED_RADIUS_M, inflation_radius_m=INFLATION_RADIUS_M,
@@ -142,8 +154,10 @@ def run(
     waypoints = _explore_waypoints(start, half)
     pending_operator = sorted([*sim.operator_goals(scenario), *operator_goals])
     t, v, omega = 0.0, 0.0, 0.0
-    est = None
-    poses = []  # estimated (t, x, y, 0, roll, pitch, heading) for sweeps
+    filtered = None  # the pose filter's latest estimate (t, x, y, heading, roll, pitch)
+    anchor = None  # the map frame's pose in the odometry frame (see MapAnchor)
+    est = None  # the pose in the map frame, as the filter's tuple: what the mission uses
+    poses = []  # map-frame (t, x, y, 0, roll, pitch, heading) for sweeps
     scans = {"t": [], "tilt": [], "ranges": []}
     sweep_from = None
     motion = None  # (kind, target) for face / back_up / forward / turn
@@ -158,7 +172,10 @@ def run(
     last_detect = -1.0
     wall0 = time.perf_counter()
     response = Response.of(params)
-    travelled = 0.0
+    travelled = 0.0  # true distance driven (the summary's)
+    odometer = 0.0  # distance driven by the odometry (what the rover knows)
+    anchored_at = 0.0  # the odometer at the last anchoring
+    last_odom = None
     last_true = None
     entered_lethal = 0
     lethal_states = {}
@@ -168,11 +185,17 @@ def run(
     last_move = None  # (state, estimated pose, true pose, map, cells covered) at the command
 
     def give_goal(kind: str, x: float, y: float, source: str, track=None):
+        """A goal in the map frame (a rock's track) or, for operator goals and waypoints,
+        in the world: then placed where the filter says it is from the rover."""
         nonlocal next_id
         goal_ids[next_id] = (kind, track)
         rover = s.rover()
+        if kind == "rock":
+            wx, wy = _carried((x, y), est, filtered)
+        else:
+            (wx, wy), (x, y) = (x, y), _carried((x, y), filtered, est)
         goals[next_id] = {
-            "id": next_id, "kind": kind, "source": source, "x": x, "y": y, "t_given": t,
+            "id": next_id, "kind": kind, "source": source, "x": wx, "y": wy, "t_given": t,
             "slack_m": GOAL_SLACK_M[kind], "rover_true_xy": (rover["x"], rover["y"]),
             "outcome": "active",
         }  # fmt: skip
@@ -198,19 +221,40 @@ def run(
             elif kind == "sweep":
                 v, omega, motion = 0.0, 0.0, None
                 sweep_from = len(scans["t"])
+                reanchor()
             elif kind == "plan":
                 do_plan(current_goal((a["x"], a["y"])))
             elif kind == "follow":
                 motion = ("follow", None)
             elif kind in ("back_up", "forward"):
                 sign = -1.0 if kind == "back_up" else 1.0
-                motion = ("straight", (sign, a["distance_m"], travelled))
+                motion = ("straight", (sign, a["distance_m"], odometer))
             elif kind == "turn":
                 motion = ("turn", a["angle_rad"])
             elif kind == "goal_done":
                 finish_goal(a["id"], reached=True)
             elif kind == "goal_abandoned":
                 finish_goal(a["id"], reached=False, reason=a["reason"])
+
+    def reanchor():
+        """Before a sweep (the rover stands still) the map frame moves towards the
+        filter's pose, by at most a few centimetres (see ANCHOR_STEP_M): between sweeps
+        the mission's pose moves with the odometry only, so what the sweeps mapped stays
+        where it is relative to the rover while the filter's pose moves with each GPS
+        fix (by 0.1 m in 10 s, and 0.3 m at times); the map frame follows the filter
+        slowly, so that goals given in the world stay where they are."""
+        nonlocal anchor, est, anchored_at
+        odom, mine = localizer.odometry, (filtered[1], filtered[2], filtered[3])
+        if anchor is None or machine.state == "Initial":
+            anchor = MapAnchor.at(mine, odom)
+        else:
+            since = odometer - anchored_at
+            anchor = anchor.towards(mine, odom, ANCHOR_STEP_M + ANCHOR_STEP_PER_M * since,
+                                    ANCHOR_TURN_RAD + ANCHOR_TURN_PER_M * since)  # fmt: skip
+        anchored_at = odometer
+        est = (filtered[0], *anchor.pose(odom), filtered[4], filtered[5])
+        # The sweep's scans all come after this: poses from the new anchor only.
+        poses[:] = [(est[0], est[1], est[2], 0.0, est[4], est[5], est[3])]
 
     def current_goal(fallback):
         """A rock's goal moves with its track: nearer sightings place it better."""
@@ -310,13 +354,23 @@ def run(
         scans["tilt"].extend(batch["scan_tilt"].tolist())
         scans["ranges"].extend(list(batch["scan_ranges"]))
         estimate = localizer.feed(batch["imu"], batch["wheels"], batch["gps"])
+        odom = localizer.odometry
+        if last_odom is not None:
+            odometer += math.dist(last_odom[:2], odom[:2])
+        last_odom = odom
         if estimate is not None:
-            est = estimate
-            poses.append((est[0], est[1], est[2], 0.0, est[4], est[5], est[3]))
-        # The truth every tick (the audit checks all of it), the estimate once there is one.
-        mine = (est[1], est[2], est[3]) if est is not None else (math.nan,) * 3
+            filtered = estimate
+            if anchor is None or machine.state == "Initial":
+                reanchor()  # no map yet: the map frame follows the filter
+            else:
+                est = (filtered[0], *anchor.pose(odom), filtered[4], filtered[5])
+                poses.append((est[0], est[1], est[2], 0.0, est[4], est[5], est[3]))
+        # The truth every tick (the audit checks all of it), the estimates once there are.
+        nan3 = (math.nan,) * 3
+        mine = (filtered[1], filtered[2], filtered[3]) if filtered is not None else nan3
+        in_map = (est[1], est[2], est[3]) if est is not None else nan3
         trajectory.append(
-            (t, rover["x"], rover["y"], rover["yaw"], *mine, rover["roll"], rover["pitch"])
+            (t, rover["x"], rover["y"], rover["yaw"], *mine, rover["roll"], rover["pitch"], *in_map)
         )  # fmt: skip
         state = machine.state
         if est is not None:
@@ -413,7 +467,7 @@ def run(
             # Blind behind (the LIDAR sees 270 degrees ahead), but not to the map: stop
             # short of a cell it holds lethal.
             _, ahead = _footprint_cells(view["base"], origin, est, back_m=-0.15 * sign)
-            if travelled - from_travelled >= distance or np.setdiff1d(ahead, covered).size:
+            if odometer - from_travelled >= distance or np.setdiff1d(ahead, covered).size:
                 v, omega, motion = 0.0, 0.0, None
                 handle({"kind": "motion_done"})
             else:
@@ -448,8 +502,11 @@ def run(
                 del scans[k][:-200]
         if recorder is not None:
             recorder.log_cmd(t, v, omega)
-            if est is not None:
-                recorder.log_estimate(t, est[1], est[2], est[3])
+            if filtered is not None:
+                recorder.log_estimate(t, filtered[1], filtered[2], filtered[3])
+                # Where the mission's frame is in the world, by the filter's pose.
+                odom_in_map = MapAnchor.at(filtered[1:4], est[1:4])
+                recorder.log_odom(t, odom_in_map.x, odom_in_map.y, odom_in_map.heading)
         if progress:
             progress(step + 1, steps)
         if realtime:
@@ -457,9 +514,11 @@ def run(
             if ahead > 0:
                 time.sleep(ahead)
     wall = time.perf_counter() - wall0
-    traj = np.array(trajectory).reshape(-1, 9)
+    traj = np.array(trajectory).reshape(-1, 12)
     err = np.hypot(traj[:, 1] - traj[:, 4], traj[:, 2] - traj[:, 5])
     err = err[np.isfinite(err)]
+    map_err = np.hypot(traj[:, 1] - traj[:, 9], traj[:, 2] - traj[:, 10])
+    map_err = map_err[np.isfinite(map_err)]
     collisions = sum(1 for e in events if e.get("kind") == "collision")
     tipovers = sum(1 for e in events if e.get("kind") == "tip_over")
     summary = {
@@ -483,6 +542,10 @@ def run(
         "localization_error_m": {
             "rmse": float(np.sqrt((err**2).mean())) if len(err) else None,
             "max": float(err.max()) if len(err) else None,
+        },
+        "map_frame_error_m": {
+            "rmse": float(np.sqrt((map_err**2).mean())) if len(map_err) else None,
+            "max": float(map_err.max()) if len(map_err) else None,
         },
         "timings_ms": {
             k: {"median": float(np.median(v_)), "max": float(np.max(v_)), "count": len(v_)}
@@ -554,6 +617,48 @@ def _footprint_cells(base: np.ndarray, origin, est, back_m: float = 0.0, pad_m: 
     return cells, cells[base.ravel()[cells] == 254]
 
 
+#: How far the map frame may move towards the filter's pose at an anchoring: a floor
+#: and a part of the distance driven since the last [m, m/m; rad, rad/m]. It keeps up
+#: with the odometry's drift (wheel slip, 2-5% of the distance) and keeps successive
+#: sweeps within a few centimetres of each other where they overlap.
+ANCHOR_STEP_M, ANCHOR_STEP_PER_M = 0.02, 0.04
+ANCHOR_TURN_RAD, ANCHOR_TURN_PER_M = 0.003, 0.003
+
+
+@dataclass(frozen=True)
+class MapAnchor:
+    """Where the map frame sits in the odometry frame (a 2D rigid transform), as ROS's
+    map -> odom: the mission's pose is the odometry's, carried by it. Set from the
+    filter's pose at each sweep, so it jumps only then (with the rover still), never
+    with a GPS fix between sweeps."""
+
+    x: float
+    y: float
+    heading: float
+
+    @classmethod
+    def at(cls, pose, odom) -> MapAnchor:
+        """The anchor that puts the odometry pose `odom` at `pose` (x, y, heading)."""
+        h = _wrap(pose[2] - odom[2])
+        c, s_ = math.cos(h), math.sin(h)
+        return cls(pose[0] - (c * odom[0] - s_ * odom[1]),
+                   pose[1] - (s_ * odom[0] + c * odom[1]), h)  # fmt: skip
+
+    def towards(self, pose, odom, step_m: float, step_rad: float) -> MapAnchor:
+        """The anchor moved so that the rover's map pose goes towards `pose` by at most
+        `step_m` and `step_rad` (turning about the rover, not the odometry's origin)."""
+        x, y, h = self.pose(odom)
+        dx, dy = pose[0] - x, pose[1] - y
+        k = min(1.0, step_m / max(math.hypot(dx, dy), 1e-12))
+        dh = max(-step_rad, min(step_rad, _wrap(pose[2] - h)))
+        return MapAnchor.at((x + k * dx, y + k * dy, h + dh), odom)
+
+    def pose(self, odom) -> tuple[float, float, float]:
+        c, s_ = math.cos(self.heading), math.sin(self.heading)
+        return (self.x + c * odom[0] - s_ * odom[1], self.y + s_ * odom[0] + c * odom[1],
+                _wrap(self.heading + odom[2]))  # fmt: skip
+
+
 @dataclass
 class Response:
     """The rover's response to commands, as the simulator models it: first order with
@@ -585,9 +690,9 @@ class Response:
             self.omega += min(max((omega_cmd - self.omega) * k, -b), b)
 
 
-#: The guard's margin round the footprint [m]: the estimate moves by a few centimetres
-#: between ticks (GPS corrections), so a braking path found clear from one estimate is
-#: still clear from the next.
+#: The guard's margin round the footprint [m]: the pose moves against the map with the
+#: odometry's drift and at each anchoring, so a braking path found clear from one pose
+#: is still clear from the next.
 GUARD_MARGIN_M = 0.05
 #: How long the guard follows a command before braking [s], and the step of its path.
 GUARD_COMMAND_S = 0.1
@@ -640,6 +745,17 @@ def _moved_by(est, true_before: dict, true_after: dict):
     dyaw = _wrap(true_after["yaw"] - true_before["yaw"])
     ce, se = math.cos(est[3]), math.sin(est[3])
     return (None, est[1] + ce * fwd - se * left, est[2] + se * fwd + ce * left, est[3] + dyaw)
+
+
+def _carried(xy, frame_from, frame_to):
+    """A point where `frame_to` (a pose tuple, x, y, heading at [1:4]) has it, given
+    where `frame_from` has it: the rover's pose in two frames (the map's and the
+    filter's) carries a point between them."""
+    c, s_ = math.cos(frame_from[3]), math.sin(frame_from[3])
+    dx, dy = xy[0] - frame_from[1], xy[1] - frame_from[2]
+    fwd, left = c * dx + s_ * dy, -s_ * dx + c * dy
+    c, s_ = math.cos(frame_to[3]), math.sin(frame_to[3])
+    return frame_to[1] + c * fwd - s_ * left, frame_to[2] + s_ * fwd + c * left
 
 
 def _obstacle_within(base: np.ndarray, origin, est, radius: float) -> bool:

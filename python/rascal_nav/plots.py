@@ -216,8 +216,11 @@ def plot_sweep_points(out, points: np.ndarray, point_class: np.ndarray, sensor_x
 
 
 def plot_mission(out, costmap, resolution, origin, trajectory, world, collected, title=""):
-    """The mission's map: the global costmap, the true (black) and estimated (blue) paths,
-    target rocks (their colours; collected ones ringed) and grey obstacles."""
+    """The mission's map in its own frame (MissionResult.trajectory's last columns), with
+    the rover's path in it (blue) and, carried into it by the last true pose, the true
+    path (black), the target rocks (their colours; collected ones ringed). The true path
+    parts from the blue one where the odometry drifted from the truth between
+    anchorings of the map frame."""
     out = Path(out)
     rows, cols = costmap.shape
     fig, ax = plt.subplots(figsize=(9, 9 * rows / max(cols, 1) + 0.5), dpi=110)
@@ -226,21 +229,32 @@ def plot_mission(out, costmap, resolution, origin, trajectory, world, collected,
         costmap, cmap=costmap_colors(), vmin=0, vmax=255, origin="lower", extent=extent,
         interpolation="nearest",
     )  # fmt: skip
-    if len(trajectory):
-        ax.plot(trajectory[:, 1], trajectory[:, 2], color="black", linewidth=1.2, label="truth")
-        est_x, est_y = trajectory[:, 4], trajectory[:, 5]
-        ax.plot(est_x, est_y, color="tab:blue", linewidth=0.9, label="estimate")
+    known = trajectory[np.isfinite(trajectory[:, 9])] if len(trajectory) else trajectory
+
+    def to_map(x, y):
+        if not len(known):
+            return x, y
+        t, m = known[-1, 1:4], known[-1, 9:12]  # the last true and map-frame poses
+        c, s_ = np.cos(t[2]), np.sin(t[2])
+        fwd, left = c * (x - t[0]) + s_ * (y - t[1]), -s_ * (x - t[0]) + c * (y - t[1])
+        c, s_ = np.cos(m[2]), np.sin(m[2])
+        return m[0] + c * fwd - s_ * left, m[1] + s_ * fwd + c * left
+
+    if len(known):
+        ax.plot(*to_map(known[:, 1], known[:, 2]), color="black", linewidth=1.2, label="truth")
+        ax.plot(known[:, 9], known[:, 10], color="tab:blue", linewidth=0.9, label="mission pose")
     names = list(world["rock_columns"])
     ix, iy = names.index("x"), names.index("y")
     got = {c["rock"] for c in collected}
     for k, (row, colour) in enumerate(zip(world["rocks"], world["rock_colours"], strict=True)):
         if colour == "grey":
             continue
-        ax.plot(row[ix], row[iy], "o", color=ROCK_RGB[colour], markersize=7, markeredgecolor="k")
+        x, y = to_map(row[ix], row[iy])
+        ax.plot(x, y, "o", color=ROCK_RGB[colour], markersize=7, markeredgecolor="k")
         if k in got:
-            ax.plot(row[ix], row[iy], "o", markersize=14, fillstyle="none", color="lime")
-    ax.set_xlabel("x east [m]")
-    ax.set_ylabel("y north [m]")
+            ax.plot(x, y, "o", markersize=14, fillstyle="none", color="lime")
+    ax.set_xlabel("x [m], the mission's map frame")
+    ax.set_ylabel("y [m]")
     ax.set_title(title)
     ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()

@@ -179,12 +179,13 @@ def world_json(world: dict) -> dict:
     }
 
 
-def grid_message(t: float, cells: np.ndarray, resolution: float, origin) -> Grid:
-    """A costmap as a Foxglove Grid in the map frame (one uint8 field, `cost`)."""
+def grid_message(t: float, cells: np.ndarray, resolution: float, origin,
+                 frame_id: str = "map") -> Grid:  # fmt: skip
+    """A costmap as a Foxglove Grid (one uint8 field, `cost`)."""
     rows, cols = cells.shape
     return Grid(
         timestamp=_stamp(t),
-        frame_id="map",
+        frame_id=frame_id,
         pose=Pose(
             position=Vector3(x=origin[0], y=origin[1], z=0.0),
             orientation=Quaternion(x=0.0, y=0.0, z=0.0, w=1.0),
@@ -437,9 +438,20 @@ class Recorder:
         message = PoseInFrame(timestamp=_stamp(t), frame_id="map", pose=pose)
         self.estimate.log(message, log_time=_ns(t))
 
+    # The mission's map and plan are in its own frame, `odom` (REP-105: continuous, drifting
+    # from the world's); `log_odom` places it in the world as the mission believes.
+
+    def log_odom(self, t: float, x: float, y: float, heading: float) -> None:
+        """The transform map -> odom: where the odom frame's origin is in the world."""
+        transform = FrameTransform(
+            timestamp=_stamp(t), parent_frame_id="map", child_frame_id="odom",
+            translation=Vector3(x=x, y=y, z=0.0), rotation=_quaternion(0.0, 0.0, heading),
+        )  # fmt: skip
+        self.tf.log(FrameTransforms(transforms=[transform]), log_time=_ns(t))
+
     def log_costmap(self, t: float, cells: np.ndarray, resolution: float, origin) -> None:
         self._mission_channels()
-        self.costmap.log(grid_message(t, cells, resolution, origin), log_time=_ns(t))
+        self.costmap.log(grid_message(t, cells, resolution, origin, "odom"), log_time=_ns(t))
 
     def log_path(self, t: float, xy: np.ndarray) -> None:
         self._mission_channels()
@@ -448,7 +460,7 @@ class Recorder:
             for x, y in xy
         ]
         self.path.log(
-            PosesInFrame(timestamp=_stamp(t), frame_id="map", poses=poses), log_time=_ns(t)
+            PosesInFrame(timestamp=_stamp(t), frame_id="odom", poses=poses), log_time=_ns(t)
         )
 
     def log_state(self, t: float, record: dict) -> None:

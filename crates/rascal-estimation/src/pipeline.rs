@@ -8,8 +8,8 @@
 
 use crate::attitude::{AttitudeConfig, AttitudeUkf};
 use crate::merge::merge;
-use crate::pose::{GpsOutcome, PoseUkf, PoseUkfConfig};
-use rascal_core::rotation::wrap_angle;
+use crate::pose::{GpsOutcome, PoseUkf, PoseUkfConfig, encoder_step};
+use rascal_core::rotation::{mul_vec, rpy_to_matrix, wrap_angle};
 use rascal_core::{EnuFrame, FixStatus, GpsFix, Imu, WheelEncoders};
 
 /// Wheel geometry the odometry assumes.
@@ -143,6 +143,12 @@ pub struct Localizer {
     /// Forward speed over the last encoder interval [m/s] and that message's time.
     wheel_speed: f64,
     last_wheel_t: Option<f64>,
+    /// Dead reckoning in a continuous odometry frame (ROS's odom) [x, y, heading]: the
+    /// same yaw rate, less the pose filter's gyro bias, and the same encoder steps, but
+    /// never a GPS or heading correction, so it never jumps. A map placed with poses
+    /// anchored to it stays put relative to the rover between anchorings; the filter's
+    /// pose moves by tens of centimetres with the GPS.
+    odometry: [f64; 3],
     /// Counters and NIS so far (estimates are not kept here).
     pub report: RunReport,
 }
@@ -168,6 +174,7 @@ impl Localizer {
             metres_per_tick,
             wheel_speed: 0.0,
             last_wheel_t: None,
+            odometry: [0.0; 3],
             report: RunReport::default(),
         }
     }
@@ -175,6 +182,11 @@ impl Localizer {
     /// The current estimate, once the filter has started.
     pub fn estimate(&self, t_s: f64) -> Option<PoseEstimate> {
         self.pose.as_ref().map(|p| PoseEstimate::of(p, t_s, self.roll, self.pitch))
+    }
+
+    /// The odometry frame's pose [x, y, heading] (starts at zero with the first message).
+    pub fn odometry(&self) -> [f64; 3] {
+        self.odometry
     }
 
     /// The pose filter has started (calibration done).
@@ -214,6 +226,8 @@ impl Localizer {
             }
             [self.roll, self.pitch, _] = a.rpy();
             self.yaw_rate = a.yaw_rate();
+            let bias = self.pose.as_ref().map_or(0.0, PoseUkf::gyro_bias);
+            self.odometry[2] = wrap_angle(self.odometry[2] + (self.yaw_rate - bias) * dt);
             if let Some(p) = self.pose.as_mut()
                 && p.predict_yaw_rate(self.yaw_rate, dt).is_err()
             {
@@ -247,6 +261,10 @@ impl Localizer {
         if let Some((l0, r0)) = self.last_ticks {
             let k = self.metres_per_tick;
             let (dl, dr) = ((m.left_ticks - l0) as f64 * k, (m.right_ticks - r0) as f64 * k);
+            let body = encoder_step(dl, dr, self.config.pose.track_m);
+            let d = mul_vec(&rpy_to_matrix(self.roll, self.pitch, self.odometry[2]), body);
+            self.odometry[0] += d[0];
+            self.odometry[1] += d[1];
             if let Some(p) = self.pose.as_mut()
                 && p.predict_encoders(dl, dr, self.roll, self.pitch).is_err()
             {

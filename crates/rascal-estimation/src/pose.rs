@@ -188,10 +188,7 @@ impl PoseUkf {
                 .reject(FilterError::NonFinite { what: "encoder step", value: left_m + right_m + roll + pitch });
         }
         let distance = (left_m + right_m) / 2.0;
-        let turn = (right_m - left_m) / self.config.track_m;
-        // The arc's chord, in the body frame, leaves at half the turn.
-        let chord = if turn.abs() > 1e-9 { 2.0 * distance / turn * (turn / 2.0).sin() } else { distance };
-        let body = [chord * (turn / 2.0).cos(), chord * (turn / 2.0).sin(), 0.0];
+        let body = encoder_step(left_m, right_m, self.config.track_m);
         let var = (self.config.encoder_noise.powi(2) * distance.abs()).max(self.config.encoder_floor_m.powi(2));
         let q = Matrix::<N>::from_diagonal(&Vector::<N>::new(var, var, 0.0, 0.0));
         self.ukf.predict(
@@ -304,6 +301,15 @@ impl PoseUkf {
             Ok(GpsOutcome::Fused { nis, with_heading: false })
         }
     }
+}
+
+/// The body-frame displacement of one encoder step of a differential drive: the arc's
+/// chord, which leaves at half the turn.
+pub fn encoder_step(left_m: f64, right_m: f64, track_m: f64) -> [f64; 3] {
+    let distance = (left_m + right_m) / 2.0;
+    let turn = (right_m - left_m) / track_m;
+    let chord = if turn.abs() > 1e-9 { 2.0 * distance / turn * (turn / 2.0).sin() } else { distance };
+    [chord * (turn / 2.0).cos(), chord * (turn / 2.0).sin(), 0.0]
 }
 
 #[cfg(test)]

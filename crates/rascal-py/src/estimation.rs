@@ -403,6 +403,14 @@ impl PyLocalizer {
         Ok(self.last.map(|e| (e.t_s, e.x, e.y, e.heading, e.roll, e.pitch)))
     }
 
+    /// The odometry frame's pose (x, y, heading): dead reckoning that never jumps (see
+    /// the Rust `Localizer::odometry`).
+    #[getter]
+    fn odometry(&self) -> (f64, f64, f64) {
+        let [x, y, h] = self.inner.odometry();
+        (x, y, h)
+    }
+
     /// Started: the calibration is done.
     #[getter]
     fn started(&self) -> bool {
