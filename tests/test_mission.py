@@ -38,10 +38,24 @@ def test_rascal_run_hunts_rocks_without_collisions_and_records_everything(tmp_pa
     for name in ("map.png", "states.png"):
         assert (tmp_path / name).stat().st_size > 10_000
     from mcap.reader import make_reader
+    from mcap_protobuf.decoder import DecoderFactory
 
+    frames, odom_parents = {}, set()
     with (tmp_path / "log.mcap").open("rb") as f:
         reader = make_reader(f)
         topics = {c.topic for c in reader.get_summary().channels.values()}
+        decode = DecoderFactory()
+        wanted = ("/map/costmap", "/plan/path", "/tf")
+        for schema, channel, message in reader.iter_messages(topics=wanted):
+            m = decode.decoder_for(channel.message_encoding, schema)(message.data)
+            if channel.topic == "/tf":
+                odom_parents |= {
+                    x.parent_frame_id for x in m.transforms if x.child_frame_id == "odom"
+                }
+            else:
+                frames.setdefault(channel.topic, set()).add(m.frame_id)
+    # The mission's map and plans are in its own frame, placed in the world on /tf.
+    assert frames == {"/map/costmap": {"odom"}, "/plan/path": {"odom"}} and odom_parents == {"map"}
     expected = {"/imu", "/wheels", "/gps", "/lidar/scan", "/lidar/tilt", "/camera/image"}
     expected |= {"/ground_truth/pose", "/estimate/pose", "/map/costmap", "/plan/path"}
     expected |= {"/mission/state", "/mission/goal", "/cmd_vel"}
