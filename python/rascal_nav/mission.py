@@ -70,6 +70,10 @@ SAFE_COST = int(round(252 * math.exp(-COST_SCALING_PER_M * (SAFE_RADIUS_M - INSC
 #: How near a goal the plan may end when the goal itself cannot be entered [m]: a rock
 #: within the arm's reach, an exploration waypoint anywhere near.
 GOAL_SLACK_M = {"rock": 0.8, "operator": 1.0, "waypoint": 2.0}
+#: Following, the goal is reached this near it, wherever the plan ends [m]: a rock
+#: well inside the arm's reach (its track may be 0.3 m off the rock), an operator's goal
+#: or a waypoint within its slack.
+ARRIVED_M = {"rock": REACH_M - 0.3, "operator": 1.0, "waypoint": 2.0}
 
 
 @dataclass
@@ -174,7 +178,8 @@ def run(
     response = Response.of(params)
     travelled = 0.0  # true distance driven (the summary's)
     odometer = 0.0  # distance driven by the odometry (what the rover knows)
-    anchored_at = 0.0  # the odometer at the last anchoring
+    turn_odometer = 0.0  # and the angle turned [rad]
+    anchored_at = (0.0, 0.0)  # both at the last anchoring
     last_odom = None
     last_true = None
     entered_lethal = 0
@@ -238,7 +243,7 @@ def run(
 
     def reanchor():
         """Before a sweep (the rover stands still) the map frame moves towards the
-        filter's pose, by at most a few centimetres (see ANCHOR_STEP_M): between sweeps
+        filter's pose, by at most a few centimetres (see ANCHOR_STEP_PER_M): between sweeps
         the mission's pose moves with the odometry only, so what the sweeps mapped stays
         where it is relative to the rover while the filter's pose moves with each GPS
         fix (by 0.1 m in 10 s, and 0.3 m at times); the map frame follows the filter
@@ -248,10 +253,12 @@ def run(
         if anchor is None or machine.state == "Initial":
             anchor = MapAnchor.at(mine, odom)
         else:
-            since = odometer - anchored_at
-            anchor = anchor.towards(mine, odom, ANCHOR_STEP_M + ANCHOR_STEP_PER_M * since,
-                                    ANCHOR_TURN_RAD + ANCHOR_TURN_PER_M * since)  # fmt: skip
-        anchored_at = odometer
+            moved, turned = odometer - anchored_at[0], turn_odometer - anchored_at[1]
+            anchor = anchor.towards(
+                mine, odom, ANCHOR_STEP_PER_M * moved + ANCHOR_STEP_PER_RAD * turned,
+                ANCHOR_TURN_PER_M * moved + ANCHOR_TURN_PER_RAD * turned,
+            )  # fmt: skip
+        anchored_at = (odometer, turn_odometer)
         est = (filtered[0], *anchor.pose(odom), filtered[4], filtered[5])
         # The sweep's scans all come after this: poses from the new anchor only.
         poses[:] = [(est[0], est[1], est[2], 0.0, est[4], est[5], est[3])]
@@ -357,6 +364,7 @@ def run(
         odom = localizer.odometry
         if last_odom is not None:
             odometer += math.dist(last_odom[:2], odom[:2])
+            turn_odometer += abs(_wrap(odom[2] - last_odom[2]))
         last_odom = odom
         if estimate is not None:
             filtered = estimate
@@ -415,6 +423,7 @@ def run(
                 give_goal("waypoint", wx, wy, "classifier")
         # Cells under the footprint now (the estimate does not change before the guard).
         covered = _footprint_cells(view["base"], origin, est)[0] if est is not None else None
+        covered_for = (est, view["base"])
         # Do what the state asks.
         state = machine.state
         if motion and motion[0] == "face":
@@ -454,6 +463,13 @@ def run(
             end = (float(path[-1, 0]), float(path[-1, 1]), None)
             out = controller.compute(pose, (v, omega), path, end, cm)
             timings["control_ms"].append(1e3 * (time.perf_counter() - t0))
+            # The goal is reached within its slack of the goal itself, wherever the plan
+            # ends: the plan's end is only the nearest cell it could enter, and among
+            # rocks the padded footprint may never get there.
+            gid, gx, gy, _ = machine.goal
+            gx, gy = current_goal((gx, gy))
+            if math.dist((est[1], est[2]), (gx, gy)) <= ARRIVED_M[goals[gid]["kind"]]:
+                out = {"kind": "reached"}
             if out["kind"] == "drive":
                 v, omega = out["v"], out["omega"]
             elif out["kind"] == "reached":
@@ -495,6 +511,10 @@ def run(
                 elif was and was[0] == "straight":
                     handle({"kind": "motion_done"})
         # Measured whatever the command (a rover told to stop still coasts).
+        # (From the pose and map the tick ends with: an anchoring moves the pose, and a
+        # sweep the map, under a rover that has not moved.)
+        if est is not None and (est is not covered_for[0] or view["base"] is not covered_for[1]):
+            covered = _footprint_cells(view["base"], origin, est)[0]
         last_move = None if est is None else (machine.state, est, rover, view["base"], covered)
         # Drop scans no sweep will need (keep a full cycle).
         if sweep_from is None and len(scans["t"]) > 400:
@@ -617,12 +637,13 @@ def _footprint_cells(base: np.ndarray, origin, est, back_m: float = 0.0, pad_m: 
     return cells, cells[base.ravel()[cells] == 254]
 
 
-#: How far the map frame may move towards the filter's pose at an anchoring: a floor
-#: and a part of the distance driven since the last [m, m/m; rad, rad/m]. It keeps up
-#: with the odometry's drift (wheel slip, 2-5% of the distance) and keeps successive
-#: sweeps within a few centimetres of each other where they overlap.
-ANCHOR_STEP_M, ANCHOR_STEP_PER_M = 0.02, 0.04
-ANCHOR_TURN_RAD, ANCHOR_TURN_PER_M = 0.003, 0.003
+#: How far the map frame may move towards the filter's pose at an anchoring, in parts
+#: of the distance driven [m/m] and the angle turned [m/rad] since the last one; and
+#: how far it may turn [rad/m, rad/rad]. It keeps up with the odometry's drift (wheel
+#: slip, 2-5% of the distance) and keeps successive sweeps within a few centimetres of
+#: each other where they overlap; a rover standing still keeps its map where it is.
+ANCHOR_STEP_PER_M, ANCHOR_STEP_PER_RAD = 0.04, 0.02
+ANCHOR_TURN_PER_M, ANCHOR_TURN_PER_RAD = 0.003, 0.01
 
 
 @dataclass(frozen=True)
