@@ -189,18 +189,24 @@ def test_starting_at_heading_zero_converges_without_a_calibration_drive():
         localize_batch(batch, world, wheel_radius=0.15, initial_heading="north")
 
 
+def _streaming_rockyard(seed: int, scenario: str = "rockyard", **localizer):
+    """A simulator and a streaming localizer for its rover; and the scenario's values."""
+    from rascal_nav import _core, sim
+
+    s = sim.Simulator(scenario, seed=seed)
+    params = {p["key"]: p["value"] for p in sim.params(scenario)}
+    loc = _core.Localizer(
+        s.world()["datum"], params["rover.wheel_radius_m"], params["encoders.ticks_per_rev"],
+        **localizer,
+    )  # fmt: skip
+    return s, loc, params
+
+
 def test_backing_up_fast_enough_for_gps_course_keeps_the_heading():
     # Backing up, GPS course points opposite the heading: fused as it is, it turns the
     # heading round. Forward 30 s, back 30 s at 0.4 m/s (over the 0.3 m/s course
     # threshold), forward again.
-    from rascal_nav import _core, sim
-
-    s = sim.Simulator("rockyard", seed=4)
-    world = s.world()
-    params = {p["key"]: p["value"] for p in sim.params("rockyard")}
-    loc = _core.Localizer(
-        world["datum"], params["rover.wheel_radius_m"], params["encoders.ticks_per_rev"]
-    )
+    s, loc, _ = _streaming_rockyard(seed=4)
     worst = 0.0
     for step in range(900):
         t = (step + 1) * 0.1
@@ -223,14 +229,7 @@ def _relative_motion(poses: np.ndarray, lag: int) -> np.ndarray:
 def test_the_odometry_frame_never_jumps_and_holds_ten_seconds_better_than_the_filter():
     # The mission drives by the odometry between sweeps: the filter's pose moves with
     # every GPS fix, the odometry's only with the wheels and the gyro.
-    from rascal_nav import _core, sim
-
-    s = sim.Simulator("rockyard", seed=5)
-    world = s.world()
-    params = {p["key"]: p["value"] for p in sim.params("rockyard")}
-    loc = _core.Localizer(
-        world["datum"], params["rover.wheel_radius_m"], params["encoders.ticks_per_rev"]
-    )
+    s, loc, _ = _streaming_rockyard(seed=5)
     truth, odom, filtered = [], [], []
     for step in range(1800):
         t = (step + 1) * 0.1
@@ -257,3 +256,32 @@ def test_the_odometry_frame_never_jumps_and_holds_ten_seconds_better_than_the_fi
           f"filter {np.percentile(err_filter, 95):.3f} m")  # fmt: skip
     assert np.percentile(err_odom, 95) < 0.6 * np.percentile(err_filter, 95)
     assert err_odom.max() < 0.2
+
+
+def test_the_odometry_takes_off_the_rovers_slip_on_crater_walls():
+    # Uphill on the moon's crater walls the wheels slip 15-20%; the rover's own slip
+    # model (its calibration) takes that off the odometry.
+    from rascal_nav import _core
+
+    s, plain, params = _streaming_rockyard(seed=3, scenario="moon")
+    slip = (params["rover.slip_per_slope"], params["rover.slip_per_speed"])
+    _, modelled, _ = _streaming_rockyard(seed=3, scenario="moon", odometry_slip=slip)
+    truth, odom = [], {"plain": [], "modelled": []}
+    for step in range(2400):
+        t = (step + 1) * 0.1
+        s.command(0.5, 0.25 * math.sin(t / 11.0))
+        b = s.run(t)
+        for name, loc in (("plain", plain), ("modelled", modelled)):
+            loc.feed(b["imu"], b["wheels"], b["gps"])
+            odom[name].append(loc.odometry)
+        r = s.rover()
+        truth.append((r["x"], r["y"], r["yaw"]))
+    moved = _relative_motion(np.array(truth), 100)
+    p95 = {
+        k: np.percentile(np.hypot(*(_relative_motion(np.array(v), 100) - moved).T), 95)
+        for k, v in odom.items()
+    }
+    print(f"\n10 s relative error p95 on the moon: {p95}")
+    assert p95["modelled"] < 0.6 * p95["plain"]
+    with pytest.raises(errors.InvalidConfig, match="odometry_slip"):
+        _core.Localizer((0.0, 0.0, 0.0), 0.15, 1024, odometry_slip=(-1.0, 0.0))

@@ -149,6 +149,9 @@ pub struct Localizer {
     /// anchored to it stays put relative to the rover between anchorings; the filter's
     /// pose moves by tens of centimetres with the GPS.
     odometry: [f64; 3],
+    /// The rover's slip model for the odometry: slip = per_slope tan(uphill) + per_speed |v|
+    /// of the wheels' travel, as calibrated (zero: none).
+    odometry_slip: (f64, f64),
     /// Counters and NIS so far (estimates are not kept here).
     pub report: RunReport,
 }
@@ -175,6 +178,7 @@ impl Localizer {
             wheel_speed: 0.0,
             last_wheel_t: None,
             odometry: [0.0; 3],
+            odometry_slip: (0.0, 0.0),
             report: RunReport::default(),
         }
     }
@@ -182,6 +186,14 @@ impl Localizer {
     /// The current estimate, once the filter has started.
     pub fn estimate(&self, t_s: f64) -> Option<PoseEstimate> {
         self.pose.as_ref().map(|p| PoseEstimate::of(p, t_s, self.roll, self.pitch))
+    }
+
+    /// The odometry takes off the wheels' slip: `per_slope` tan(uphill pitch) +
+    /// `per_speed` |speed| of their travel (a rover's calibration of itself; a simulated
+    /// rover's own slip model). Uphill on a crater wall the wheels slip 15-20%: 0.3 m of
+    /// odometry drift between two scans 2 m apart.
+    pub fn set_odometry_slip(&mut self, per_slope: f64, per_speed: f64) {
+        self.odometry_slip = (per_slope, per_speed);
     }
 
     /// The odometry frame's pose [x, y, heading] (starts at zero with the first message).
@@ -261,7 +273,16 @@ impl Localizer {
         if let Some((l0, r0)) = self.last_ticks {
             let k = self.metres_per_tick;
             let (dl, dr) = ((m.left_ticks - l0) as f64 * k, (m.right_ticks - r0) as f64 * k);
-            let body = encoder_step(dl, dr, self.config.pose.track_m);
+            let mut body = encoder_step(dl, dr, self.config.pose.track_m);
+            let (per_slope, per_speed) = self.odometry_slip;
+            if per_slope != 0.0 || per_speed != 0.0 {
+                // Positive pitch is nose down: uphill is nose up driving forward.
+                let forward = dl + dr >= 0.0;
+                let uphill = if forward { -self.pitch.tan() } else { self.pitch.tan() };
+                let speed = self.last_wheel_t.filter(|t0| m.t_s > *t0).map_or(0.0, |t0| (dl + dr) / 2.0 / (m.t_s - t0));
+                let slip = (per_slope * uphill.max(0.0) + per_speed * speed.abs()).clamp(0.0, 0.9);
+                body = body.map(|b| b * (1.0 - slip));
+            }
             let d = mul_vec(&rpy_to_matrix(self.roll, self.pitch, self.odometry[2]), body);
             self.odometry[0] += d[0];
             self.odometry[1] += d[1];

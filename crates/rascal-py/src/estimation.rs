@@ -344,7 +344,8 @@ fn pipeline_config(
 }
 
 /// Localizer(datum, wheel_radius, ticks_per_rev, with_gps=True, attitude=None, pose=None,
-/// magnetometer=None, initial_heading="calibrate"): the pipeline for a running robot.
+/// magnetometer=None, initial_heading="calibrate", odometry_slip=(0, 0)): the pipeline
+/// for a running robot (`odometry_slip`: see `odometry`).
 /// `feed(imu, wheels, gps)` takes the messages since the last call (batch layout) in
 /// stamp order and returns the latest estimate (t, x, y, heading, roll, pitch) or None
 /// before the calibration is done.
@@ -358,7 +359,7 @@ pub struct PyLocalizer {
 #[pymethods]
 impl PyLocalizer {
     #[new]
-    #[pyo3(signature = (datum, wheel_radius, ticks_per_rev, with_gps = true, attitude = None, pose = None, magnetometer = None, initial_heading = "calibrate"))]
+    #[pyo3(signature = (datum, wheel_radius, ticks_per_rev, with_gps = true, attitude = None, pose = None, magnetometer = None, initial_heading = "calibrate", odometry_slip = (0.0, 0.0)))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         datum: (f64, f64, f64),
@@ -369,11 +370,19 @@ impl PyLocalizer {
         pose: Option<&Bound<'_, PyDict>>,
         magnetometer: Option<(f64, f64, f64, f64, f64)>,
         initial_heading: &str,
+        odometry_slip: (f64, f64),
     ) -> PyResult<Self> {
+        let (per_slope, per_speed) = odometry_slip;
+        if !(per_slope.is_finite() && per_speed.is_finite() && per_slope >= 0.0 && per_speed >= 0.0) {
+            return Err(crate::errors::InvalidConfig::new_err(format!(
+                "odometry_slip = {odometry_slip:?}: two finite numbers >= 0 (per unit of uphill slope, per m/s)"
+            )));
+        }
         let window = rascal_estimation::pipeline::REORDER_WINDOW_S;
         let config =
             pipeline_config(wheel_radius, ticks_per_rev, attitude, pose, window, magnetometer, initial_heading)?;
-        let inner = rascal_estimation::pipeline::Localizer::new(frame_at(datum), config, with_gps);
+        let mut inner = rascal_estimation::pipeline::Localizer::new(frame_at(datum), config, with_gps);
+        inner.set_odometry_slip(per_slope, per_speed);
         Ok(Self { inner, ticks_per_rev, last: None })
     }
 
