@@ -159,7 +159,7 @@ def run(
     pending_operator = sorted([*sim.operator_goals(scenario), *operator_goals])
     t, v, omega = 0.0, 0.0, 0.0
     filtered = None  # the pose filter's latest estimate (t, x, y, heading, roll, pitch)
-    anchor = None  # the map frame's pose in the odometry frame (see MapAnchor)
+    anchor = None  # the odometry frame's pose in the map frame (see MapAnchor)
     est = None  # the pose in the map frame, as the filter's tuple: what the mission uses
     poses = []  # map-frame (t, x, y, 0, roll, pitch, heading) for sweeps
     scans = {"t": [], "tilt": [], "ranges": []}
@@ -463,7 +463,7 @@ def run(
             end = (float(path[-1, 0]), float(path[-1, 1]), None)
             out = controller.compute(pose, (v, omega), path, end, cm)
             timings["control_ms"].append(1e3 * (time.perf_counter() - t0))
-            # The goal is reached within its slack of the goal itself, wherever the plan
+            # The goal is reached within ARRIVED_M of the goal itself, wherever the plan
             # ends: the plan's end is only the nearest cell it could enter, and among
             # rocks the padded footprint may never get there.
             gid, gx, gy, _ = machine.goal
@@ -648,8 +648,8 @@ ANCHOR_TURN_PER_M, ANCHOR_TURN_PER_RAD = 0.003, 0.01
 
 @dataclass(frozen=True)
 class MapAnchor:
-    """Where the map frame sits in the odometry frame (a 2D rigid transform), as ROS's
-    map -> odom: the mission's pose is the odometry's, carried by it. Set from the
+    """Where the odometry frame sits in the mission's map frame (a 2D rigid transform),
+    as ROS's map -> odom: the mission's pose is the odometry's, carried by it. Set from the
     filter's pose at each sweep, so it jumps only then (with the rover still), never
     with a GPS fix between sweeps."""
 
