@@ -189,7 +189,7 @@ def test_starting_at_heading_zero_converges_without_a_calibration_drive():
         localize_batch(batch, world, wheel_radius=0.15, initial_heading="north")
 
 
-def _streaming_rockyard(seed: int, scenario: str = "rockyard", **localizer):
+def _streaming_sim(seed: int, scenario: str = "rockyard", **localizer):
     """A simulator and a streaming localizer for its rover; and the scenario's values."""
     from rascal_nav import _core, sim
 
@@ -206,7 +206,7 @@ def test_backing_up_fast_enough_for_gps_course_keeps_the_heading():
     # Backing up, GPS course points opposite the heading: fused as it is, it turns the
     # heading round. Forward 30 s, back 30 s at 0.4 m/s (over the 0.3 m/s course
     # threshold), forward again.
-    s, loc, _ = _streaming_rockyard(seed=4)
+    s, loc, _ = _streaming_sim(seed=4)
     worst = 0.0
     for step in range(900):
         t = (step + 1) * 0.1
@@ -229,7 +229,7 @@ def _relative_motion(poses: np.ndarray, lag: int) -> np.ndarray:
 def test_the_odometry_frame_never_jumps_and_holds_ten_seconds_better_than_the_filter():
     # The mission drives by the odometry between sweeps: the filter's pose moves with
     # every GPS fix, the odometry's only with the wheels and the gyro.
-    s, loc, _ = _streaming_rockyard(seed=5)
+    s, loc, _ = _streaming_sim(seed=5)
     truth, odom, filtered = [], [], []
     for step in range(1800):
         t = (step + 1) * 0.1
@@ -263,9 +263,9 @@ def test_the_odometry_takes_off_the_rovers_slip_on_crater_walls():
     # model (its calibration) takes that off the odometry.
     from rascal_nav import _core
 
-    s, plain, params = _streaming_rockyard(seed=3, scenario="moon")
+    s, plain, params = _streaming_sim(seed=3, scenario="moon")
     slip = (params["rover.slip_per_slope"], params["rover.slip_per_speed"])
-    _, modelled, _ = _streaming_rockyard(seed=3, scenario="moon", odometry_slip=slip)
+    _, modelled, _ = _streaming_sim(seed=3, scenario="moon", odometry_slip=slip)
     truth, odom = [], {"plain": [], "modelled": []}
     for step in range(2400):
         t = (step + 1) * 0.1

@@ -161,7 +161,7 @@ def test_the_map_anchor_follows_the_filter_by_bounded_steps_about_the_rover():
     from rascal_nav.mission import MapAnchor, _carried
 
     odom = (3.0, -2.0, 0.7)
-    anchor = MapAnchor.at((10.0, 5.0, -0.4), odom)
+    anchor = MapAnchor.between((10.0, 5.0, -0.4), odom)
     assert anchor.pose(odom) == pytest.approx((10.0, 5.0, -0.4))
     # The filter 1 m east and 0.1 rad round: the map pose moves 0.05 m and 0.01 rad
     # towards it, turning about the rover (not about the odometry's origin, 3.6 m away).

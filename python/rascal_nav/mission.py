@@ -32,6 +32,7 @@ from rascal_nav.classifier import CLASS_RGB, Camera, Tracker, detect
 from rascal_nav.localization import magnetic_field_enu
 from rascal_nav.mapping import Mapper, grid_around, sweep_bounds
 from rascal_nav.planning import Costmap, plan
+from rascal_nav.rotations import Rigid2
 
 TICK_S = 0.1
 #: The mission's sensors differ from a scenario's defaults only here: the camera takes
@@ -251,7 +252,7 @@ def run(
         nonlocal anchor, est, anchored_at
         odom, mine = localizer.odometry, (filtered[1], filtered[2], filtered[3])
         if anchor is None or machine.state == "Initial":
-            anchor = MapAnchor.at(mine, odom)
+            anchor = MapAnchor.between(mine, odom)
         else:
             moved, turned = odometer - anchored_at[0], turn_odometer - anchored_at[1]
             anchor = anchor.towards(
@@ -525,7 +526,7 @@ def run(
             if filtered is not None:
                 recorder.log_estimate(t, filtered[1], filtered[2], filtered[3])
                 # Where the mission's frame is in the world, by the filter's pose.
-                odom_in_map = MapAnchor.at(filtered[1:4], est[1:4])
+                odom_in_map = Rigid2.between(filtered[1:4], est[1:4])
                 recorder.log_odom(t, odom_in_map.x, odom_in_map.y, odom_in_map.heading)
         if progress:
             progress(step + 1, steps)
@@ -647,23 +648,11 @@ ANCHOR_TURN_PER_M, ANCHOR_TURN_PER_RAD = 0.003, 0.01
 
 
 @dataclass(frozen=True)
-class MapAnchor:
-    """Where the odometry frame sits in the mission's map frame (a 2D rigid transform),
-    as ROS's map -> odom: the mission's pose is the odometry's, carried by it. Set from the
+class MapAnchor(Rigid2):
+    """Where the odometry frame sits in the mission's map frame, as ROS's map -> odom:
+    the mission's pose is the odometry's, carried by it (`pose(odom)`). Set from the
     filter's pose at each sweep, so it jumps only then (with the rover still), never
     with a GPS fix between sweeps."""
-
-    x: float
-    y: float
-    heading: float
-
-    @classmethod
-    def at(cls, pose, odom) -> MapAnchor:
-        """The anchor that puts the odometry pose `odom` at `pose` (x, y, heading)."""
-        h = _wrap(pose[2] - odom[2])
-        c, s_ = math.cos(h), math.sin(h)
-        return cls(pose[0] - (c * odom[0] - s_ * odom[1]),
-                   pose[1] - (s_ * odom[0] + c * odom[1]), h)  # fmt: skip
 
     def towards(self, pose, odom, step_m: float, step_rad: float) -> MapAnchor:
         """The anchor moved so that the rover's map pose goes towards `pose` by at most
@@ -672,12 +661,7 @@ class MapAnchor:
         dx, dy = pose[0] - x, pose[1] - y
         k = min(1.0, step_m / max(math.hypot(dx, dy), 1e-12))
         dh = max(-step_rad, min(step_rad, _wrap(pose[2] - h)))
-        return MapAnchor.at((x + k * dx, y + k * dy, h + dh), odom)
-
-    def pose(self, odom) -> tuple[float, float, float]:
-        c, s_ = math.cos(self.heading), math.sin(self.heading)
-        return (self.x + c * odom[0] - s_ * odom[1], self.y + s_ * odom[0] + c * odom[1],
-                _wrap(self.heading + odom[2]))  # fmt: skip
+        return MapAnchor.between((x + k * dx, y + k * dy, h + dh), odom)
 
 
 @dataclass
@@ -760,23 +744,15 @@ def _command_enters_lethal(base, origin, est, response, v, omega, covered, guard
 def _moved_by(est, true_before: dict, true_after: dict):
     """The estimated pose moved by the rover's true motion between two instants (in
     its body frame), as an estimate tuple (only x, y, heading are filled)."""
-    dx, dy = true_after["x"] - true_before["x"], true_after["y"] - true_before["y"]
-    c, s_ = math.cos(true_before["yaw"]), math.sin(true_before["yaw"])
-    fwd, left = c * dx + s_ * dy, -s_ * dx + c * dy
-    dyaw = _wrap(true_after["yaw"] - true_before["yaw"])
-    ce, se = math.cos(est[3]), math.sin(est[3])
-    return (None, est[1] + ce * fwd - se * left, est[2] + se * fwd + ce * left, est[3] + dyaw)
+    true = Rigid2.between(est[1:4], [true_before[k] for k in ("x", "y", "yaw")])
+    return (None, *true.pose([true_after[k] for k in ("x", "y", "yaw")]))
 
 
 def _carried(xy, frame_from, frame_to):
     """A point where `frame_to` (a pose tuple, x, y, heading at [1:4]) has it, given
     where `frame_from` has it: the rover's pose in two frames (the map's and the
     filter's) carries a point between them."""
-    c, s_ = math.cos(frame_from[3]), math.sin(frame_from[3])
-    dx, dy = xy[0] - frame_from[1], xy[1] - frame_from[2]
-    fwd, left = c * dx + s_ * dy, -s_ * dx + c * dy
-    c, s_ = math.cos(frame_to[3]), math.sin(frame_to[3])
-    return frame_to[1] + c * fwd - s_ * left, frame_to[2] + s_ * fwd + c * left
+    return Rigid2(*frame_to[1:4]).point(*Rigid2(*frame_from[1:4]).local(*xy))
 
 
 def _obstacle_within(base: np.ndarray, origin, est, radius: float) -> bool:

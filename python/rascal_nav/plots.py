@@ -12,6 +12,7 @@ import numpy as np  # noqa: E402
 from matplotlib.colors import ListedColormap  # noqa: E402
 
 from rascal_nav.classifier import CLASS_RGB  # noqa: E402
+from rascal_nav.rotations import Rigid2  # noqa: E402
 
 
 def costmap_colors() -> ListedColormap:
@@ -230,16 +231,9 @@ def plot_mission(out, costmap, resolution, origin, trajectory, world, collected,
         interpolation="nearest",
     )  # fmt: skip
     known = trajectory[np.isfinite(trajectory[:, 9])] if len(trajectory) else trajectory
-
-    def to_map(x, y):
-        if not len(known):
-            return x, y
-        t, m = known[-1, 1:4], known[-1, 9:12]  # the last true and map-frame poses
-        c, s_ = np.cos(t[2]), np.sin(t[2])
-        fwd, left = c * (x - t[0]) + s_ * (y - t[1]), -s_ * (x - t[0]) + c * (y - t[1])
-        c, s_ = np.cos(m[2]), np.sin(m[2])
-        return m[0] + c * fwd - s_ * left, m[1] + s_ * fwd + c * left
-
+    # The world into the mission's frame by the last true and map-frame poses.
+    identity = Rigid2(0.0, 0.0, 0.0)
+    to_map = (Rigid2.between(known[-1, 9:12], known[-1, 1:4]) if len(known) else identity).point
     if len(known):
         ax.plot(*to_map(known[:, 1], known[:, 2]), color="black", linewidth=1.2, label="truth")
         ax.plot(known[:, 9], known[:, 10], color="tab:blue", linewidth=0.9, label="mission pose")

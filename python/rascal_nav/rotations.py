@@ -1,6 +1,10 @@
-"""Roll-pitch-yaw (ZYX, REP-103) <-> unit quaternion (x, y, z, w), as rascal-core does."""
+"""Roll-pitch-yaw (ZYX, REP-103) <-> unit quaternion (x, y, z, w), as rascal-core does;
+2D rigid transforms between frames."""
+
+from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -35,3 +39,37 @@ def rotation_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
             [-sp, cp * sr, cp * cr],
         ]
     )
+
+
+@dataclass(frozen=True)
+class Rigid2:
+    """A 2D rigid transform: where one frame's origin and x axis are in another."""
+
+    x: float
+    y: float
+    heading: float
+
+    @classmethod
+    def between(cls, pose_to, pose_from) -> Rigid2:
+        """The transform that takes `pose_from` (x, y, heading) to `pose_to`: one body's
+        pose in two frames, so that it carries anything else between them too."""
+        h = math.atan2(math.sin(pose_to[2] - pose_from[2]), math.cos(pose_to[2] - pose_from[2]))
+        c, s = math.cos(h), math.sin(h)
+        return cls(pose_to[0] - (c * pose_from[0] - s * pose_from[1]),
+                   pose_to[1] - (s * pose_from[0] + c * pose_from[1]), h)  # fmt: skip
+
+    def local(self, x, y):
+        """A point (or arrays of them) in this frame's own axes: forward and left of it."""
+        c, s = math.cos(self.heading), math.sin(self.heading)
+        dx, dy = x - self.x, y - self.y
+        return c * dx + s * dy, -s * dx + c * dy
+
+    def point(self, x, y):
+        """A point (or arrays of them) carried by the transform."""
+        c, s = math.cos(self.heading), math.sin(self.heading)
+        return self.x + c * x - s * y, self.y + s * x + c * y
+
+    def pose(self, pose) -> tuple[float, float, float]:
+        """A pose (x, y, heading) carried by the transform, its heading wrapped."""
+        h = self.heading + pose[2]
+        return (*self.point(pose[0], pose[1]), math.atan2(math.sin(h), math.cos(h)))

@@ -273,14 +273,17 @@ impl Localizer {
         if let Some((l0, r0)) = self.last_ticks {
             let k = self.metres_per_tick;
             let (dl, dr) = ((m.left_ticks - l0) as f64 * k, (m.right_ticks - r0) as f64 * k);
+            if let Some(t0) = self.last_wheel_t
+                && m.t_s > t0
+            {
+                self.wheel_speed = (dl + dr) / 2.0 / (m.t_s - t0);
+            }
             let mut body = encoder_step(dl, dr, self.config.pose.track_m);
             let (per_slope, per_speed) = self.odometry_slip;
             if per_slope != 0.0 || per_speed != 0.0 {
                 // Positive pitch is nose down: uphill is nose up driving forward.
-                let forward = dl + dr >= 0.0;
-                let uphill = if forward { -self.pitch.tan() } else { self.pitch.tan() };
-                let speed = self.last_wheel_t.filter(|t0| m.t_s > *t0).map_or(0.0, |t0| (dl + dr) / 2.0 / (m.t_s - t0));
-                let slip = (per_slope * uphill.max(0.0) + per_speed * speed.abs()).clamp(0.0, 0.9);
+                let uphill = if dl + dr >= 0.0 { -self.pitch.tan() } else { self.pitch.tan() };
+                let slip = (per_slope * uphill.max(0.0) + per_speed * self.wheel_speed.abs()).clamp(0.0, 0.9);
                 body = body.map(|b| b * (1.0 - slip));
             }
             let d = mul_vec(&rpy_to_matrix(self.roll, self.pitch, self.odometry[2]), body);
@@ -290,11 +293,6 @@ impl Localizer {
                 && p.predict_encoders(dl, dr, self.roll, self.pitch).is_err()
             {
                 self.report.rejected += 1;
-            }
-            if let Some(t0) = self.last_wheel_t
-                && m.t_s > t0
-            {
-                self.wheel_speed = (dl + dr) / 2.0 / (m.t_s - t0);
             }
         }
         self.last_wheel_t = Some(m.t_s);
