@@ -10,6 +10,7 @@ re-exported here; catch ``RascalError`` for all of them.
     +-- BadMessage             a message or filter input that is NaN, infinite or out of order
     +-- MappingInputError      scans, poses or tilts that cannot be assembled
     +-- MissionTransitionError an event the mission's current state cannot take
+    +-- ControlError           controller inputs it cannot use (empty path, NaN pose)
     +-- EstimationError        Gated (failed a chi-square gate), SingularInnovation
     +-- PlanningError
         +-- OutOfBounds        StartOutOfBounds, GoalOutOfBounds
@@ -19,6 +20,7 @@ re-exported here; catch ``RascalError`` for all of them.
 
 from rascal_nav._core import (
     BadMessage,
+    ControlError,
     EstimationError,
     Gated,
     GoalOccupied,
@@ -46,6 +48,7 @@ class BadFile(RascalError):
 __all__ = [
     "BadFile",
     "BadMessage",
+    "ControlError",
     "EstimationError",
     "Gated",
     "GoalOccupied",

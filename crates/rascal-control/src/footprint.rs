@@ -100,6 +100,14 @@ impl Footprint {
             .any(|k| k.is_none_or(|k| is_lethal(map.cells[k]) && allowed.binary_search(&k).is_err()))
     }
 
+    /// Indices of every cell under the whole rectangle at `pose` (on the map), sorted.
+    pub fn cells_under(&self, pose: &Pose2, map: &CostmapView<'_>) -> Vec<usize> {
+        let mut out: Vec<usize> = Self::cells(&self.area, pose, map).flatten().collect();
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
     /// Indices of the lethal cells under the whole rectangle at `pose`, sorted.
     pub fn lethal_cells_under(&self, pose: &Pose2, map: &CostmapView<'_>) -> Vec<usize> {
         let mut out: Vec<usize> =

@@ -8,10 +8,12 @@
 pub mod config;
 pub mod critics;
 pub mod footprint;
+pub mod guard;
 pub mod pursuit;
 pub mod rollout;
 pub mod trajectory;
 
 pub use config::{PursuitConfig, RolloutConfig};
+pub use guard::{Guard, GuardConfig};
 pub use rollout::{Decision, Goal, RolloutController};
 pub use trajectory::{Pose2, Trajectory, Velocity};

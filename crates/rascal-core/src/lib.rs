@@ -10,9 +10,11 @@ pub mod error;
 pub mod geodesy;
 pub mod messages;
 pub mod params;
+pub mod robot;
 pub mod rotation;
 
 pub use costmap::{Cell, Costmap, CostmapView, GridGeometry, cost};
 pub use error::CoreError;
 pub use geodesy::{EnuFrame, Geodetic};
+pub use robot::RobotModel;
 pub use messages::{CmdVel, FixStatus, GpsFix, GroundTruth, Image, Imu, LaserScan, WheelEncoders};

@@ -16,28 +16,10 @@
 //! operator goal replaces an older one). Every transition is logged with its time and reason; an
 //! event the current state cannot take is an error and changes nothing.
 
-use rascal_core::params;
 use thiserror::Error;
 
-params! {
-    /// Timeouts, the re-scan distance and recovery.
-    pub struct MissionConfig {
-        /// Longest time in Scan before giving up the goal.
-        scan_timeout_s: f64 = 60.0, "s", 1.0, 1e6;
-        /// Longest time in Follow (since the last Scan) before giving up the goal.
-        follow_timeout_s: f64 = 180.0, "s", 1.0, 1e6;
-        /// Travel in Follow after which the robot scans again (the paper's 2 m).
-        rescan_distance_m: f64 = 2.0, "m", 0.1, 1000.0;
-        /// Distance BackUp reverses when recovering.
-        backup_distance_m: f64 = 0.6, "m", 0.05, 10.0;
-        /// Stuck: less progress than this ...
-        stuck_progress_m: f64 = 0.15, "m", 0.0, 100.0;
-        /// ... over this long in Follow.
-        stuck_window_s: f64 = 8.0, "s", 0.5, 1000.0;
-        /// Recoveries (back up, rescan, replan) for one goal before waiting.
-        max_recoveries: u32 = 3, "-", 0, 100;
-    }
-}
+pub mod config;
+pub use config::NavigatorConfig;
 
 /// Who sent a goal.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -193,7 +175,7 @@ pub struct MissionError {
 }
 
 pub struct Mission {
-    pub config: MissionConfig,
+    pub config: NavigatorConfig,
     state: State,
     goal: Option<GoalRequest>,
     queue: Vec<GoalRequest>,
@@ -212,7 +194,7 @@ pub struct Mission {
 }
 
 impl Mission {
-    pub fn new(config: MissionConfig) -> Self {
+    pub fn new(config: NavigatorConfig) -> Self {
         Self {
             config,
             state: State::Initial,

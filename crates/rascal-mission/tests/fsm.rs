@@ -1,6 +1,6 @@
 //! Every transition of the paper's state machine, each with its trigger.
 
-use rascal_mission::{Action, Event, GoalRequest, GoalSource, Mission, MissionConfig, ScanPhase, State};
+use rascal_mission::{Action, Event, GoalRequest, GoalSource, Mission, NavigatorConfig, ScanPhase, State};
 
 fn goal(id: u64, source: GoalSource) -> GoalRequest {
     GoalRequest { id, x: 5.0, y: id as f64, source }
@@ -12,7 +12,7 @@ fn tick(t_s: f64, x: f64) -> Event {
 
 /// A mission in Wait at t = 0.
 fn waiting() -> Mission {
-    let mut m = Mission::new(MissionConfig::default());
+    let mut m = Mission::new(NavigatorConfig::default());
     m.handle(tick(0.0, 0.0)).unwrap();
     m.handle(Event::PoseReady).unwrap();
     m
@@ -28,7 +28,7 @@ fn scan_to_follow(m: &mut Mission) {
 
 #[test]
 fn initial_waits_for_a_good_pose_and_keeps_goals_for_later() {
-    let mut m = Mission::new(MissionConfig::default());
+    let mut m = Mission::new(NavigatorConfig::default());
     assert_eq!(m.state(), State::Initial);
     // A goal does not pre-empt Initial: it is kept.
     assert!(m.handle(Event::Goal(goal(1, GoalSource::Operator))).unwrap().is_empty());
@@ -97,7 +97,7 @@ fn follow_scans_again_after_two_metres() {
 
 #[test]
 fn timeouts_in_scan_and_follow_end_in_wait() {
-    let config = MissionConfig { scan_timeout_s: 30.0, follow_timeout_s: 40.0, ..MissionConfig::default() };
+    let config = NavigatorConfig { scan_timeout_s: 30.0, follow_timeout_s: 40.0, ..NavigatorConfig::default() };
     let mut m = Mission::new(config);
     m.handle(Event::PoseReady).unwrap();
     m.handle(Event::Goal(goal(1, GoalSource::Operator))).unwrap();

@@ -5,6 +5,7 @@
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
+use rascal_control::rollout::ControlError as ControlFault;
 use rascal_core::CoreError;
 use rascal_core::params::ParamError;
 use rascal_estimation::FilterError;
@@ -51,6 +52,12 @@ create_exception!(
     RascalError,
     "An event the mission's current state cannot take (nothing changed)."
 );
+create_exception!(
+    rascal_nav.errors,
+    ControlError,
+    RascalError,
+    "Controller inputs it cannot work with (an empty path, a NaN pose or velocity)."
+);
 create_exception!(rascal_nav.errors, EstimationError, RascalError, "Base class of filter failures.");
 create_exception!(rascal_nav.errors, Gated, EstimationError, "A measurement failed its chi-square gate.");
 create_exception!(
@@ -77,6 +84,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("NoPath", py.get_type::<NoPath>())?;
     m.add("BadMessage", py.get_type::<BadMessage>())?;
     m.add("EstimationError", py.get_type::<EstimationError>())?;
+    m.add("ControlError", py.get_type::<ControlError>())?;
     m.add("Gated", py.get_type::<Gated>())?;
     m.add("SingularInnovation", py.get_type::<SingularInnovation>())?;
     Ok(())
@@ -161,5 +169,14 @@ impl From<MappingError> for Error {
 impl From<MissionError> for Error {
     fn from(e: MissionError) -> Self {
         Error(MissionTransitionError::new_err(e.to_string()))
+    }
+}
+
+impl From<ControlFault> for Error {
+    fn from(e: ControlFault) -> Self {
+        let message = e.to_string();
+        Error(match e {
+            ControlFault::EmptyPath | ControlFault::NonFinite { .. } => ControlError::new_err(message),
+        })
     }
 }

@@ -7,6 +7,7 @@ mod detach;
 mod errors;
 mod estimation;
 mod geodesy;
+mod guard;
 mod mapping;
 mod mission;
 mod params;
@@ -34,6 +35,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mapping::inflate, m)?)?;
     m.add_class::<mission::PyController>()?;
     m.add_class::<mission::PyMission>()?;
+    m.add_class::<guard::PyRobotModel>()?;
+    m.add_class::<guard::PyGuard>()?;
+    m.add_function(wrap_pyfunction!(guard::mapping_params, m)?)?;
+    m.add_function(wrap_pyfunction!(guard::navigator_params, m)?)?;
     errors::register(m)?;
     Ok(())
 }

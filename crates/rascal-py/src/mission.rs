@@ -5,7 +5,7 @@ use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rascal_control::{Decision, Goal, Pose2, RolloutConfig, RolloutController, Velocity};
-use rascal_mission::{Action, Event, GoalRequest, GoalSource, Mission, MissionConfig, ScanPhase, State};
+use rascal_mission::{Action, Event, GoalRequest, GoalSource, Mission, NavigatorConfig, ScanPhase, State};
 
 fn value_error(message: impl Into<String>) -> PyErr {
     pyo3::exceptions::PyValueError::new_err(message.into())
@@ -58,7 +58,7 @@ impl PyController {
         let velocity = Velocity { v: velocity.0, omega: velocity.1 };
         let goal = Goal { x: goal.0, y: goal.1, heading: goal.2 };
         let decision = costmap.with_view(py, |view| {
-            self.inner.compute(pose, velocity, &path, goal, &view).map_err(|e| value_error(e.to_string()))
+            self.inner.compute(pose, velocity, &path, goal, &view).map_err(|e| Error::from(e).into())
         })?;
         let out = PyDict::new(py);
         match decision {
@@ -176,13 +176,13 @@ impl PyMission {
     #[new]
     #[pyo3(signature = (config = None))]
     fn new(config: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
-        let config: MissionConfig = configure(config)?;
+        let config: NavigatorConfig = configure(config)?;
         Ok(Self { inner: Mission::new(config) })
     }
 
     #[staticmethod]
     fn params() -> Vec<crate::params::ParamRow> {
-        crate::params::param_rows::<MissionConfig>()
+        crate::params::param_rows::<NavigatorConfig>()
     }
 
     /// handle(event: dict) -> list of action dicts. Raises MissionTransitionError for an

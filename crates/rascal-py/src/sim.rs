@@ -1,10 +1,9 @@
 use crate::detach::detached;
 use crate::errors::Error;
-use crate::params::{configure, from_value};
+use crate::params::configure;
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use rascal_core::params::Params;
 use rascal_core::{CmdVel, FixStatus};
 use rascal_sim::rover::RoverEvent;
 use rascal_sim::{ScenarioConfig, SimMessage, Simulator};
@@ -25,19 +24,7 @@ pub fn scenario_params<'py>(py: Python<'py>, overrides: Option<&Bound<'py, PyDic
         Some(o) => config_from(o)?,
         None => ScenarioConfig::default(),
     };
-    let list = PyList::empty(py);
-    for p in config.params() {
-        let d = PyDict::new(py);
-        d.set_item("key", &p.key)?;
-        d.set_item("unit", p.unit)?;
-        d.set_item("doc", p.doc)?;
-        d.set_item("default", from_value(py, &p.default)?)?;
-        d.set_item("value", from_value(py, &config.get(&p.key).expect("listed key"))?)?;
-        d.set_item("min", p.min)?;
-        d.set_item("max", p.max)?;
-        list.append(d)?;
-    }
-    Ok(list)
+    crate::params::table(py, &config, "")
 }
 
 /// Messages of one `run` call, gathered per topic (columns become numpy arrays).

@@ -96,6 +96,8 @@ params! {
         tip_pitch_rad: f64 = 0.6, "rad", 0.05, 1.5;
         /// Tallest rock it drives over (taller ones are collisions).
         clearance_m: f64 = 0.15, "m", 0.0, 2.0;
+        /// Reach of the collecting arm past the footprint's front edge (0: no arm).
+        arm_reach_m: f64 = 0.45, "m", 0.0, 5.0;
         /// A command older than this is dropped and the rover stops.
         cmd_timeout_s: f64 = 1.0, "s", 0.01, 60.0;
     }
@@ -301,5 +303,23 @@ impl ScenarioConfig {
             }
         }
         Ok(())
+    }
+}
+
+impl RoverConfig {
+    /// The one robot model (footprint, clearance, limits, response) that every stage of
+    /// the navigator sizes itself by, as the simulator's rover moves by it.
+    pub fn model(&self) -> rascal_core::RobotModel {
+        rascal_core::RobotModel {
+            length_m: self.length_m,
+            width_m: self.width_m,
+            clearance_m: self.clearance_m,
+            arm_reach_m: self.arm_reach_m,
+            max_speed_mps: self.max_speed_mps,
+            max_yaw_rate_radps: self.max_yaw_rate_radps,
+            max_accel_mps2: self.max_accel_mps2,
+            max_yaw_accel_radps2: self.max_yaw_accel_radps2,
+            response_tau_s: self.response_tau_s,
+        }
     }
 }

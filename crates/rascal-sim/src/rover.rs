@@ -106,21 +106,11 @@ impl Rover {
         wheels: &EncoderConfig,
         rng: &mut R,
     ) -> Option<RoverEvent> {
-        let (v_target, w_target) = if self.tipped {
-            (0.0, 0.0)
-        } else {
-            (
-                cmd.v_mps.clamp(-config.max_speed_mps, config.max_speed_mps),
-                cmd.omega_radps.clamp(-config.max_yaw_rate_radps, config.max_yaw_rate_radps),
-            )
-        };
-        // First-order response, then the acceleration limits.
-        let k = dt_s / (config.response_tau_s + dt_s);
-        let dv = ((v_target - self.wheel_v) * k).clamp(-config.max_accel_mps2 * dt_s, config.max_accel_mps2 * dt_s);
-        let dw = ((w_target - self.wheel_omega) * k)
-            .clamp(-config.max_yaw_accel_radps2 * dt_s, config.max_yaw_accel_radps2 * dt_s);
-        self.wheel_v += dv;
-        self.wheel_omega += dw;
+        // The command's effect on the wheels: the one robot model's response (a tipped
+        // rover is commanded to stand).
+        let cmd = if self.tipped { CmdVel { v_mps: 0.0, omega_radps: 0.0 } } else { cmd };
+        (self.wheel_v, self.wheel_omega) =
+            config.model().respond(self.wheel_v, self.wheel_omega, cmd.v_mps, cmd.omega_radps, dt_s);
         let r = config.wheel_radius_m;
         let half_track = config.track_m / 2.0;
         self.wheel_rate =
