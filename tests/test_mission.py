@@ -158,7 +158,7 @@ def test_rascal_evaluate_audits_each_mission_and_writes_the_table(tmp_path):
 def test_the_map_anchor_follows_the_filter_by_bounded_steps_about_the_rover():
     import math
 
-    from rascal_nav.mission import MapAnchor, _carried
+    from rascal_nav.navigator import MapAnchor, _carried
 
     odom = (3.0, -2.0, 0.7)
     anchor = MapAnchor.between((10.0, 5.0, -0.4), odom)

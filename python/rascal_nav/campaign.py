@@ -16,12 +16,13 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 
-def one(scenario: str, seed: int, duration_s: float) -> dict:
+def one(scenario: str, seed: int, duration_s: float, overrides: dict | None = None) -> dict:
     """One mission and its audit, as plain data (it crosses a process boundary)."""
-    from rascal_nav import audit, mission, sim
+    from rascal_nav import audit, mission
 
-    params = {p["key"]: p["value"] for p in sim.params(scenario, mission.SENSOR_OVERRIDES)}
-    r = mission.run(scenario, seed, duration_s)
+    config = mission.mission_config(scenario, overrides)
+    r = mission.run(scenario, seed, duration_s, config=config)
+    params = config.values
     s = r.summary
     # r.world is the world as the mission found it, every rock in place.
     checked = audit.audit(r.world, params, r.trajectory, s["goals"])
@@ -31,7 +32,7 @@ def one(scenario: str, seed: int, duration_s: float) -> dict:
         "map_frame_error_m",
         "moves_into_own_lethal_cells_at", "plans_by_margin",
         "guard_stops_by_state", "time_in_states_s", "localization_error_m", "timings_ms",
-        "wall_clock_s",
+        "wall_clock_s", "robot", "latency_ms",
     )  # fmt: skip
     failed = [
         {k: g.get(k) for k in ("id", "kind", "x", "y", "t_given", "t_end", "reason")}
@@ -45,14 +46,18 @@ def one(scenario: str, seed: int, duration_s: float) -> dict:
     )
 
 
-def run(scenarios, seeds, duration_s: float, jobs: int | None = None, progress=True) -> list[dict]:
+def run(
+    scenarios, seeds, duration_s: float, jobs: int | None = None, progress=True, overrides=None
+) -> list[dict]:
     """Every (scenario, seed) mission, in parallel; results in (scenario, seed) order."""
     work = [(sc, seed) for sc in scenarios for seed in seeds]
     jobs = max(1, min(jobs or os.cpu_count() or 1, len(work)))
     out = []
     t0 = time.perf_counter()
     with ProcessPoolExecutor(jobs) as pool:
-        futures = {pool.submit(one, sc, seed, duration_s): (sc, seed) for sc, seed in work}
+        futures = {
+            pool.submit(one, sc, seed, duration_s, overrides): (sc, seed) for sc, seed in work
+        }
         for k, f in enumerate(as_completed(futures), 1):
             r = f.result()
             out.append(r)

@@ -161,20 +161,21 @@ def cmd_bench_movingai(args: argparse.Namespace) -> int:
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
+    from rascal_nav import config as configuration
     from rascal_nav import sim
     from rascal_nav.geodesy import enu_from_geodetic
     from rascal_nav.plots import plot_world, save_rgb
     from rascal_nav.progress import Progress
     from rascal_nav.recording import Recorder
 
-    if args.duration <= 0:
-        raise CliError(f"--duration must be > 0 s, got {args.duration}")
+    _check_duration(args.duration)
     pattern = sim.drive_pattern(args.drive)
-    simulator = sim.Simulator(args.scenario, seed=args.seed)
+    cfg = configuration.load(args.scenario, configuration.parse_sets(args.set))
+    simulator = sim.Simulator(args.scenario, seed=args.seed, overrides=cfg.sim_overrides)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     world = simulator.world()
-    recorder = Recorder(out / "log.mcap", world, sim.params(args.scenario))
+    recorder = Recorder(out / "log.mcap", world, cfg.rows, robot=cfg.robot.as_dict())
     progress = Progress(
         f"sim {args.scenario}", int(round(args.duration * 10)), enabled=not args.quiet
     )
@@ -323,18 +324,21 @@ def cmd_map(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     """The main job: a full autonomous mission, recorded."""
-    from rascal_nav import audit, mission, sim
+    from rascal_nav import audit, config, mission
     from rascal_nav.plots import plot_mission, plot_state_timeline
     from rascal_nav.progress import Progress
     from rascal_nav.recording import Recorder
+    from rascal_nav.robot import SimRobot
 
+    _check_duration(args.duration)
+    cfg = mission.mission_config(args.scenario, config.parse_sets(args.set))
     name = args.name or f"{Path(str(args.scenario)).stem}-seed{args.seed}"
     folder = Path(args.out) if args.out else Path("runs") / name
     folder.mkdir(parents=True, exist_ok=True)
-    params = sim.params(args.scenario, mission.SENSOR_OVERRIDES)
-    world = sim.Simulator(args.scenario, seed=args.seed).world()
-    recorder = Recorder(folder / "log.mcap", world, params)
-    steps = int(round(args.duration / mission.TICK_S))
+    robot = SimRobot(cfg, args.seed)
+    world = robot.world()
+    recorder = Recorder(folder / "log.mcap", world, cfg.rows, robot=cfg.robot.as_dict())
+    steps = int(round(args.duration / float(cfg["mission.tick_s"])))
     progress = Progress(f"mission {name}", steps, enabled=not args.quiet)
     try:
         result = mission.run(
@@ -345,6 +349,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             recorder=recorder,
             progress=progress,
             operator_goals=args.goal,
+            config=cfg,
+            robot=robot,
         )
     finally:
         recorder.close()
@@ -357,8 +363,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     )  # fmt: skip
     plot_state_timeline(folder / "states.png", result.transitions, args.duration)
     # Checked against the true world, not only the rover's own report.
-    values = {p["key"]: p["value"] for p in params}
-    checked = audit.audit(world, values, result.trajectory, result.summary["goals"])
+    checked = audit.audit(world, cfg.values, result.trajectory, result.summary["goals"])
     summary = result.summary | {
         "audit": checked, "collected": result.collected, "transitions": result.transitions,
     }  # fmt: skip
@@ -374,14 +379,26 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_duration(duration: float) -> None:
+    if not (math.isfinite(duration) and duration > 0):
+        raise CliError(f"--duration must be a positive number of seconds, got {duration}")
+
+
 def cmd_evaluate(args: argparse.Namespace) -> int:
     """Seeded missions per scenario, audited against the true world."""
-    from rascal_nav import campaign
+    from rascal_nav import campaign, config
 
+    _check_duration(args.duration)
+    if args.seeds < 1:
+        raise CliError(f"--seeds must be at least 1, got {args.seeds}")
+    overrides = config.parse_sets(args.set)
+    for scenario in args.scenarios:  # every key checked before any mission runs
+        config.load(scenario, overrides)
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     results = campaign.run(
-        args.scenarios, seeds, args.duration, jobs=args.jobs, progress=not args.quiet
-    )
+        args.scenarios, seeds, args.duration, jobs=args.jobs, progress=not args.quiet,
+        overrides=overrides,
+    )  # fmt: skip
     folder = Path(args.out)
     campaign.write(results, folder)
     print(campaign.table(results))
@@ -389,23 +406,13 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _number(text: str):
-    """A parameter's default as printed by Rust, back to a number where it is one."""
-    try:
-        value = float(text)
-    except ValueError:
-        return text
-    return int(value) if value.is_integer() and "." not in text else value
-
-
 def cmd_config(args: argparse.Namespace) -> int:
-    from rascal_nav import mapping, sim
+    from rascal_nav import config
 
-    rows = sim.params(args.scenario)
-    rows += [
-        {"key": f"mapping.{k}", "value": _number(d), "default": _number(d), "unit": u, "doc": doc}
-        for k, u, doc, d, _lo, _hi in mapping.params()
-    ]
+    overrides = config.parse_sets(args.set)
+    rows = config.load(
+        args.scenario or "rockyard", overrides, scenario_file=bool(args.scenario)
+    ).rows
     if args.json:
         print(json.dumps(rows, indent=1))
         return 0
@@ -718,6 +725,10 @@ def parser() -> argparse.ArgumentParser:
     )
     sm.add_argument("--out", required=True, help="output folder (log.mcap, world.png, camera.png)")
     sm.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    sm.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE",
+        help="override any parameter for this run (repeatable; see rascal config)",
+    )  # fmt: skip
     sm.set_defaults(run=cmd_sim)
 
     lz = sub.add_parser("localize", help="run the UKFs over a log (rascal sim MCAP or a ROS bag)")
@@ -786,6 +797,10 @@ def parser() -> argparse.ArgumentParser:
     rn.add_argument("--out", default=None, help="output folder (default runs/<name>)")
     rn.add_argument("--name", default=None, help="run name (default <scenario>-seed<N>)")
     rn.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    rn.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE",
+        help="override any parameter for this run (repeatable; see rascal config)",
+    )  # fmt: skip
     rn.set_defaults(run=cmd_run)
 
     ev = sub.add_parser("evaluate", help="seeded missions per scenario, audited against the truth")
@@ -796,6 +811,10 @@ def parser() -> argparse.ArgumentParser:
     ev.add_argument("--jobs", type=int, default=None, help="parallel missions (default: cores)")
     ev.add_argument("--out", default="runs/evaluation", help="folder for results.json, table.md")
     ev.add_argument("--quiet", action="store_true", help="no line per finished mission")
+    ev.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE",
+        help="override any parameter for this run (repeatable; see rascal config)",
+    )  # fmt: skip
     ev.set_defaults(run=cmd_evaluate)
 
     mp = sub.add_parser("map", help="replay a log's LIDAR into costmaps (figures 5-7)")
@@ -816,6 +835,10 @@ def parser() -> argparse.ArgumentParser:
         "--scenario", default=None, help="show a scenario's values (default: the defaults)"
     )
     cf.add_argument("--json", action="store_true")
+    cf.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE",
+        help="override any parameter for this run (repeatable; see rascal config)",
+    )  # fmt: skip
     cf.set_defaults(run=cmd_config)
     return p
 

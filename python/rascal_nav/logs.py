@@ -44,6 +44,9 @@ class Log:
     #: The site's magnetic field (strength [uT], dip [deg], declination [deg]) the
     #: simulator used; a real robot takes it from a world magnetic model.
     magnetic_field: tuple[float, float, float] | None = None
+    #: The recorded rover's footprint width and clearance [m] (the scenario's rover.*).
+    rover_width_m: float = 0.6
+    rover_clearance_m: float = 0.15
 
     def batch(self) -> dict:
         return {
@@ -139,6 +142,8 @@ def read_sim_mcap(path: str | Path, *, lidar: bool = False) -> Log:
         ticks_per_rev=int(ticks_per_rev or scenario.get("encoders.ticks_per_rev", 4096)),
         wheel_radius_m=float(scenario.get("rover.wheel_radius_m", 0.15)),
         track_m=float(scenario.get("rover.track_m", 0.55)),
+        rover_width_m=float(scenario.get("rover.width_m", 0.6)),
+        rover_clearance_m=float(scenario.get("rover.clearance_m", 0.15)),
         skipped=skipped,
         magnetic_field=tuple(
             float(scenario[k])

@@ -370,7 +370,7 @@ def estimated_poses(log) -> np.ndarray:
     return np.column_stack([t, x, y, np.zeros_like(t), roll, pitch, heading])
 
 
-def map_log(log, *, pose: str = "estimate", progress=None, **config) -> MapRun:
+def map_log(log, *, pose: str = "estimate", progress=None, **config_in) -> MapRun:
     """Replays a simulator log's LIDAR through a global map, one full tilt cycle per
     sweep, placed with the localization's poses (`pose="estimate"`) or the recorded
     truth (`pose="truth"`). `progress(done, total)` is called after each sweep."""
@@ -384,10 +384,12 @@ def map_log(log, *, pose: str = "estimate", progress=None, **config) -> MapRun:
         poses = estimated_poses(log)
     else:
         raise ValueError(f"pose = {pose!r}: use 'estimate' or 'truth'")
-    resolution = float(config.get("resolution_m", 0.1))
-    reach = float(config.get("max_range_m", 12.0)) + 1.0
+    resolution = float(config_in.get("resolution_m", 0.1))
+    reach = float(config_in.get("max_range_m", 12.0)) + 1.0
     rows, cols, origin = grid_around(poses[:, 1:3], reach, resolution)
-    config = {k: v for k, v in config.items() if k != "resolution_m"}
+    # The recorded rover's own footprint and clearance (its robot model).
+    config = {"inscribed_radius_m": log.rover_width_m / 2, "clearance_m": log.rover_clearance_m}
+    config |= {k: v for k, v in config_in.items() if k != "resolution_m"}
     mapper = Mapper(rows, cols, resolution, origin, mount=log.lidar_mount, **config)
     tilts = np.column_stack([log.scan_t, log.scan_tilt])
     inside = (log.scan_t >= poses[0, 0]) & (log.scan_t <= poses[-1, 0])

@@ -261,7 +261,9 @@ def copy_with_maps(src: str | Path, dst: str | Path, maps: list[tuple]) -> None:
 class Recorder:
     """Writes one run's messages to an MCAP file."""
 
-    def __init__(self, path: str | Path, world: dict, scenario_params: list[dict]):
+    def __init__(
+        self, path: str | Path, world: dict, scenario_params: list[dict], robot: dict | None = None
+    ):
         self.path = Path(path)
         self.writer = foxglove.open_mcap(str(self.path), allow_overwrite=True)
         self.imu = _json_channel("/imu", "rascal.Imu", IMU_SCHEMA)
@@ -283,6 +285,9 @@ class Recorder:
             "clock", {"epoch_ns": str(EPOCH_NS), "meaning": "log time of t = 0"}
         )
         self.writer.write_metadata("scenario", {p["key"]: str(p["value"]) for p in scenario_params})
+        if robot is not None:
+            # The one robot model the run was sized by (footprint, clearance, limits).
+            self.writer.write_metadata("robot", {k: repr(v) for k, v in robot.items()})
         self.writer.attach(
             log_time=EPOCH_NS,
             create_time=EPOCH_NS,

@@ -107,10 +107,18 @@ def operator_goals(scenario: str | Path) -> list[tuple[float, float, float]]:
     return sorted(out)
 
 
+def simulator_keys(flat: dict) -> dict:
+    """The simulator's keys of a flattened table (not the navigator's `mapping.*` and
+    `mission.*`, which `rascal_nav.config` checks)."""
+    from rascal_nav.config import is_navigator_key
+
+    return {k: v for k, v in flat.items() if not is_navigator_key(k)}
+
+
 def params(scenario: str | Path | None = None, overrides: dict | None = None) -> list[dict]:
-    """Every parameter (key, unit, doc, default, value, min, max) for a scenario."""
+    """Every simulator parameter (key, unit, doc, default, value, min, max) for a scenario."""
     merged = {**(load_scenario(scenario) if scenario else {}), **(overrides or {})}
-    return _core.scenario_params(merged)
+    return _core.scenario_params(simulator_keys(merged))
 
 
 class Simulator:
@@ -121,7 +129,7 @@ class Simulator:
     ):
         self.scenario = scenario
         self.seed = int(seed)
-        self.overrides = {**load_scenario(scenario), **(overrides or {})}
+        self.overrides = simulator_keys({**load_scenario(scenario), **(overrides or {})})
         try:
             self._core = _core.Simulator(self.overrides, self.seed)
         except InvalidConfig as e:

@@ -1,0 +1,765 @@
+"""The navigator: one component with one way in and one way out (docs/architecture.md).
+
+In: timestamped sensor frames (`robot.SensorFrame`: IMU, wheels, GNSS, tilting-LIDAR
+scans, images) and operator inputs (goal, cancel, takeover, teleop, release, stop,
+resume). Out, at each `step`: the command (v, omega), requests to the robot (collect a
+rock), and what it publishes (its pose in the world and in its map frame, the costmap,
+the plan, the state and why, goals, detections). It owns the localizer, the mapper,
+the rock tracker, the paper's state machine, the planner, the controller and the guard;
+it imports no simulator and reads no truth.
+
+Every tick: the localizer takes the IMU, encoder and GPS messages; camera frames (twice
+a second) feed the colour classifier and its tracker; the state machine (rascal-mission)
+takes the events and says what to do, and the navigator does it: the calibration drive
+(Initial), turning to face a goal and standing still through a tilt sweep into the
+global map (Scan), A* on the inflated map, the rollout controller along the plan
+(Follow), backing up (recovery). Goals come from the tracker (the most valuable rock
+per metre away) or, with none in sight, from exploration waypoints; operator goals
+pre-empt them. Events are queued and drained once per tick, so the state machine is
+never re-entered from its own actions.
+
+The map, plans and pose are in a frame of their own (REP-105's odom: it moves with the
+wheel odometry and the gyro, never with a GPS fix), which follows the filter's pose by
+a few centimetres at each sweep (MapAnchor). The filter's pose wanders by 0.1-0.3 m in
+ten seconds with the GPS; a map placed with it and a rover steered by it disagree by as
+much next to a rock.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rascal_nav import _core
+from rascal_nav.classifier import Tracker, detect
+from rascal_nav.errors import PlanningError
+from rascal_nav.localization import magnetic_field_enu
+from rascal_nav.mapping import Mapper, grid_around, sweep_bounds
+from rascal_nav.planning import Costmap, plan
+from rascal_nav.robot import CollectRequest, CollectResult, RobotDescription, SensorFrame
+from rascal_nav.rotations import Rigid2
+
+#: Scans kept for the next sweep while none is under way (a full tilt cycle and more).
+SCANS_KEPT, SCANS_MAX = 200, 400
+
+
+# Operator inputs.
+
+
+@dataclass(frozen=True)
+class Goal:
+    """Drive to (x, y) [m]: in the world frame (the GPS datum's ENU) or the map frame."""
+
+    x: float
+    y: float
+    frame: str = "world"
+
+
+@dataclass(frozen=True)
+class Cancel:
+    """Give up the current goal."""
+
+
+@dataclass(frozen=True)
+class Takeover:
+    """The operator drives: autonomy waits, teleop commands go to the wheels (guarded)."""
+
+
+@dataclass(frozen=True)
+class Teleop:
+    """A tele-operation command, used while taken over."""
+
+    v: float
+    omega: float
+
+
+@dataclass(frozen=True)
+class Release:
+    """Autonomy again: back to the goal with a fresh scan and plan, or to Wait."""
+
+
+@dataclass(frozen=True)
+class Stop:
+    """The e-stop: zero velocity until Resume, whatever else arrives."""
+
+
+@dataclass(frozen=True)
+class Resume:
+    """Release the e-stop."""
+
+
+OPERATOR_INPUTS = (Goal, Cancel, Takeover, Teleop, Release, Stop, Resume)
+
+
+@dataclass
+class Published:
+    """What the navigator publishes at one step (None or empty: nothing new)."""
+
+    t: float
+    #: The command sent to the wheels.
+    cmd: tuple[float, float]
+    #: Requests to the robot (CollectRequest).
+    requests: list
+    #: The state machine's state now.
+    state: str
+    #: The pose filter's latest estimate (t, x, y, heading, roll, pitch), world frame.
+    pose: tuple | None
+    #: The pose in the map frame (x, y, heading) after localization this step.
+    map_pose: tuple | None
+    #: The odometry (map) frame in the world, by the filter's pose (x, y, heading).
+    map_in_world: tuple | None
+    #: A new costmap (after a sweep), in the map frame.
+    costmap: np.ndarray | None = None
+    #: A new plan (N, 2) in the map frame.
+    plan: np.ndarray | None = None
+    #: Transitions since the last step: dicts of t, from, to, reason.
+    transitions: list = field(default_factory=list)
+    #: Goals given this step: dicts of id, x, y (map frame), source, t.
+    goals: list = field(default_factory=list)
+    #: Rock detections this step: (colour, x, y) in the map frame.
+    detections: list = field(default_factory=list)
+    #: Why the guard refused this step's command, if it did.
+    guard: str | None = None
+    #: Operator mode: "auto", "teleop" or "stopped".
+    mode: str = "auto"
+    #: Every cell under the footprint at the pose the step ends with (None in Initial):
+    #: the own-lethal rule is measured against them.
+    footprint_cells: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class MapAnchor(Rigid2):
+    """Where the odometry frame sits in the mission's map frame, as ROS's map -> odom:
+    the mission's pose is the odometry's, carried by it (`pose(odom)`). Set from the
+    filter's pose at each sweep, so it jumps only then (with the rover still), never
+    with a GPS fix between sweeps."""
+
+    def towards(self, pose, odom, step_m: float, step_rad: float) -> MapAnchor:
+        """The anchor moved so that the rover's map pose goes towards `pose` by at most
+        `step_m` and `step_rad` (turning about the rover, not the odometry's origin)."""
+        x, y, h = self.pose(odom)
+        dx, dy = pose[0] - x, pose[1] - y
+        k = min(1.0, step_m / max(math.hypot(dx, dy), 1e-12))
+        dh = max(-step_rad, min(step_rad, _wrap(pose[2] - h)))
+        return MapAnchor.between((x + k * dx, y + k * dy, h + dh), odom)
+
+
+class Navigator:
+    """The rover's navigator over one robot description and one configuration
+    (`rascal_nav.config.Config`: its `mission.*` and `mapping.*` groups)."""
+
+    def __init__(self, config, robot: RobotDescription):
+        self.config = config
+        self.robot = robot
+        m = self.m = config.group("mission")
+        self.model = robot.model
+        self.res = float(config["mapping.resolution_m"])
+        self.tick_s = float(m["tick_s"])
+        # Margins beyond the one robot model: the controller's padded footprint is the
+        # costmap's inscribed radius (its 253 cells), the plan keeps a margin more.
+        self.inscribed_m = self.model.inscribed_radius_m + m["control_padding_m"]
+        scaling = float(m["cost_scaling_per_m"])
+        self.safe_cost = int(round(252 * math.exp(-scaling * m["safe_margin_m"])))
+        reach = self.model.reach_from_centre_m
+        self.slack_m = {
+            "rock": reach - m["rock_slack_inside_reach_m"],
+            "operator": m["operator_slack_m"],
+            "waypoint": m["waypoint_slack_m"],
+        }
+        self.arrived_m = {
+            "rock": reach - m["rock_arrival_inside_reach_m"],
+            "operator": m["operator_arrival_m"],
+            "waypoint": m["waypoint_arrival_m"],
+        }
+        half = robot.site_half_size_m
+        # The map frame drifts from the world's by up to a few metres (see MapAnchor): the
+        # map reaches that far past the site's edge.
+        rows, cols, self.origin = grid_around(
+            np.array([[-half, -half], [half, half]]), m["map_margin_m"], self.res
+        )
+        mapping = {
+            k: v for k, v in config.group("mapping").items() if k not in ("resolution_m",)
+        } | {
+            "clearance_m": self.model.clearance_m,
+            "inscribed_radius_m": self.inscribed_m,
+            "inflation_radius_m": self.inscribed_m + m["inflation_extent_m"],
+            "cost_scaling_factor": scaling,
+        }
+        self.mapper = Mapper(rows, cols, self.res, self.origin, mount=robot.lidar_mount, **mapping)
+        self.tracker = Tracker(points=dict(robot.points))
+        magnetometer = None
+        if robot.magnetic_field is not None:
+            field_ = magnetic_field_enu(*robot.magnetic_field)
+            magnetometer = (*field_, m["heading_sigma_rad"], m["heading_interval_s"])
+        self.localizer = _core.Localizer(
+            robot.datum, robot.wheel_radius_m, robot.ticks_per_rev, magnetometer=magnetometer
+        )
+        self.machine = _core.MissionMachine(m)
+        self.controller = _core.Controller(
+            {
+                "footprint_padding_m": m["control_padding_m"],
+                "footprint_length_m": self.model.length_m,
+                "footprint_width_m": self.model.width_m,
+                "max_speed_mps": self.model.max_speed_mps,
+                "max_yaw_rate_radps": self.model.max_yaw_rate_radps,
+                "max_accel_mps2": self.model.max_accel_mps2,
+                "max_yaw_accel_radps2": self.model.max_yaw_accel_radps2,
+                "period_s": self.tick_s,
+            }
+        )
+        self.guard = _core.Guard(
+            self.model, m["guard_margin_m"], m["guard_command_s"], m["guard_step_s"]
+        )
+        self.waypoints = _explore_waypoints(robot.start_xy, half, m)
+        self._refresh_view()
+        self.t = 0.0
+        self.v = self.omega = 0.0
+        self.filtered = None  # the pose filter's latest estimate (t, x, y, heading, roll, pitch)
+        self.anchor = None  # the odometry frame's pose in the map frame (see MapAnchor)
+        self.est = None  # the pose in the map frame, as the filter's tuple: what drives
+        self.poses = []  # map-frame (t, x, y, 0, roll, pitch, heading) for sweeps
+        self.scans = {"t": [], "tilt": [], "ranges": []}
+        self.sweep_from = None
+        self.motion = None  # (kind, target) for face / straight / turn / follow
+        self.path = None
+        self.goal_ids = {}  # goal id -> (kind, track id or None)
+        self.goals = {}  # goal id -> its record: where, when, how it ended
+        self.next_id = 1
+        self.collected, self.abandoned = [], []
+        self.timings = {"plan_ms": [], "control_ms": [], "map_ms": []}
+        self.last_detect = -1.0
+        self.odometer = 0.0  # distance driven by the odometry [m]
+        self.turn_odometer = 0.0  # and the angle turned [rad]
+        self.anchored_at = (0.0, 0.0)  # both at the last anchoring
+        self.last_odom = None
+        self.guard_stops = {}
+        self.margins = {"safe": 0, "footprint": 0}  # plans by the margin they keep
+        self.covered = None  # cells under the footprint at the pose the step ends with
+        self._events = deque()
+        self._operator = deque()
+        self._out = None
+        self.mode = "auto"
+        self.teleop_cmd = (0.0, 0.0)
+        self._logged = 0
+
+    # The map's arrays, copied out of Rust once per sweep (the map changes only then).
+
+    def _refresh_view(self):
+        self.base = self.mapper.base
+        self.costmap = self.mapper.costmap
+        self.ground = self.mapper.ground_z
+        self.base_map = Costmap(self.base, resolution=self.res, origin=self.origin)
+        self.controller_map = Costmap(self.costmap, resolution=self.res, origin=self.origin)
+
+    @property
+    def state(self) -> str:
+        return self.machine.state
+
+    def operator(self, command) -> None:
+        """An operator input (Goal, Cancel, Takeover, Teleop, Release, Stop, Resume),
+        taken at the next step."""
+        if not isinstance(command, OPERATOR_INPUTS):
+            raise TypeError(f"not an operator input: {command!r}")
+        if isinstance(command, Goal) and not (
+            math.isfinite(command.x) and math.isfinite(command.y)
+        ):
+            raise ValueError(f"goal ({command.x}, {command.y}): not finite")
+        if isinstance(command, Teleop) and not (
+            math.isfinite(command.v) and math.isfinite(command.omega)
+        ):
+            raise ValueError(f"teleop ({command.v}, {command.omega}): not finite")
+        if isinstance(command, Stop | Resume | Teleop):
+            self._take_now(command)  # the e-stop and teleop never wait for Initial
+        else:
+            self._operator.append(command)
+
+    def collected_result(self, result: CollectResult) -> None:
+        """What the robot's arm did with a CollectRequest."""
+        request = result.request
+        track = self.tracker.tracks[request.track_id]
+        if result.collected:
+            track.state = "collected"
+            self.collected.append(
+                {
+                    "t": self.t,
+                    "rock": result.rock_id,
+                    "colour": track.colour,
+                    "points": result.points,
+                }
+            )
+        else:
+            track.state = "missed"
+            self.abandoned.append({"t": self.t, "track": request.track_id, "reason": result.reason})
+
+    # One step.
+
+    def step(self, frame: SensorFrame) -> Published:
+        """One tick: the sensors up to `frame.t` in, the command out."""
+        self.t = t = frame.t
+        m = self.m
+        out = self._out = Published(t, (0.0, 0.0), [], self.state, None, None, None)
+        self.scans["t"].extend(frame.scan_t.tolist())
+        self.scans["tilt"].extend(frame.scan_tilt.tolist())
+        self.scans["ranges"].extend(list(frame.scan_ranges))
+        self._localize(frame)
+        out.pose = self.filtered
+        out.map_pose = None if self.est is None else tuple(self.est[1:4])
+        if self.est is not None:
+            self._post(
+                {"kind": "tick", "t": t, "x": self.est[1], "y": self.est[2], "heading": self.est[3]}
+            )
+            self._drain()
+        if self.state == "Initial":
+            # The calibration drive, straight ahead until the pose is good.
+            if self.localizer.started and self.est is not None:
+                self._post({"kind": "pose_ready"})
+                self._drain()
+            else:
+                self.v, self.omega = m["calibration_speed_mps"], 0.0
+            return self._finish(out)
+        while self._operator:
+            self._take(self._operator.popleft())
+        self._drain()
+        if frame.images and t - self.last_detect >= m["camera_period_s"] and self.est is not None:
+            self.last_detect = t
+            self._classify(frame.images[-1][1], out)
+        if self.state == "Wait" and self.mode == "auto":
+            best = self.tracker.best(
+                (self.est[1], self.est[2]), min_sightings=m["rock_min_sightings"]
+            )
+            if best is not None:
+                best.state = "goal"
+                self._give_goal("rock", best.x, best.y, "classifier", track=best.id)
+            elif self.waypoints:
+                wx, wy = self.waypoints.pop(0)
+                self._give_goal("waypoint", wx, wy, "classifier")
+            self._drain()
+        # Cells under the footprint now (the estimate does not change before the guard).
+        self.covered = self.guard.cells_under(self._pose3(), self.base_map)
+        covered_for = (self.est, self.base)
+        if self.mode == "teleop":
+            self.v, self.omega = self.teleop_cmd
+        else:
+            self._act(out)
+        self._drain()
+        self._guard(out)
+        # From the pose and map the step ends with: an anchoring moves the pose, and a
+        # sweep the map, under a rover that has not moved.
+        if self.est is not covered_for[0] or self.base is not covered_for[1]:
+            self.covered = self.guard.cells_under(self._pose3(), self.base_map)
+        if self.sweep_from is None and len(self.scans["t"]) > SCANS_MAX:
+            for k in self.scans:
+                del self.scans[k][:-SCANS_KEPT]
+        out.footprint_cells = self.covered
+        return self._finish(out)
+
+    def _finish(self, out: Published) -> Published:
+        if self.mode == "stopped":
+            self.v, self.omega, self.motion = 0.0, 0.0, None
+        out.cmd = (self.v, self.omega)
+        out.state = self.state
+        out.mode = self.mode
+        if self.filtered is not None and self.est is not None:
+            # Where the mission's frame is in the world, by the filter's pose.
+            frame = Rigid2.between(self.filtered[1:4], self.est[1:4])
+            out.map_in_world = (frame.x, frame.y, frame.heading)
+        out.transitions = self.machine.log_since(self._logged)
+        self._logged += len(out.transitions)
+        self.guard.commanded(self.v, self.omega, self.tick_s)
+        return out
+
+    def _pose3(self):
+        return (self.est[1], self.est[2], self.est[3])
+
+    def _localize(self, frame: SensorFrame) -> None:
+        estimate = self.localizer.feed(frame.imu, frame.wheels, frame.gps)
+        odom = self.localizer.odometry
+        if self.last_odom is not None:
+            self.odometer += math.dist(self.last_odom[:2], odom[:2])
+            self.turn_odometer += abs(_wrap(odom[2] - self.last_odom[2]))
+        self.last_odom = odom
+        if estimate is not None:
+            self.filtered = estimate
+            if self.anchor is None or self.state == "Initial":
+                self._reanchor()  # no map yet: the map frame follows the filter
+            else:
+                est = self.est = (estimate[0], *self.anchor.pose(odom), estimate[4], estimate[5])
+                self.poses.append((est[0], est[1], est[2], 0.0, est[4], est[5], est[3]))
+
+    def _classify(self, image, out: Published) -> None:
+        est, res, origin = self.est, self.res, self.origin
+        pose5 = (est[1], est[2], est[3], est[4], est[5])
+        heights = self.ground
+
+        def ground(x, y):
+            r, c = int((y - origin[1]) // res), int((x - origin[0]) // res)
+            inside = 0 <= r < heights.shape[0] and 0 <= c < heights.shape[1]
+            return float(heights[r, c]) if inside else math.nan
+
+        under = ground(est[1], est[2])
+        rover_z = under + self.robot.wheel_radius_m if math.isfinite(under) else 0.0
+        camera = self.robot.camera
+        if camera is None:
+            return
+        for d in detect(image):
+            xy = camera.ground_point(d.u, d.v, pose5, ground, rover_z)
+            if xy is not None:
+                self.tracker.add(d.colour, xy, d.confidence, (est[1], est[2]))
+                out.detections.append((d.colour, float(xy[0]), float(xy[1])))
+
+    # Operator inputs.
+
+    def _take_now(self, command) -> None:
+        if isinstance(command, Stop):
+            self.mode, self.motion = "stopped", None
+        elif isinstance(command, Resume):
+            if self.mode == "stopped":
+                self.mode = "auto"
+                self._resume_goal()
+        elif isinstance(command, Teleop):
+            self.teleop_cmd = (float(command.v), float(command.omega))
+
+    def _take(self, command) -> None:
+        if isinstance(command, Goal):
+            if command.frame == "map":
+                self._give_goal("operator", command.x, command.y, "operator", frame="map")
+            else:
+                self._give_goal("operator", command.x, command.y, "operator")
+        elif isinstance(command, Cancel):
+            if self.machine.goal is not None:
+                self._post({"kind": "cancel"})
+        elif isinstance(command, Takeover):
+            if self.mode != "stopped":
+                self.mode, self.motion, self.teleop_cmd = "teleop", None, (0.0, 0.0)
+        elif isinstance(command, Release):
+            if self.mode == "teleop":
+                self.mode = "auto"
+                self._resume_goal()
+
+    def _resume_goal(self) -> None:
+        """Back from teleop or the e-stop: the current goal again, with a fresh scan and
+        plan from where the rover is now (the state machine takes a goal in any state)."""
+        goal = self.machine.goal
+        self.v, self.omega, self.motion = 0.0, 0.0, None
+        if goal is not None:
+            self._post(
+                {"kind": "goal", "id": goal[0], "x": goal[1], "y": goal[2], "source": goal[3]}
+            )
+
+    # The state machine's events and actions.
+
+    def _post(self, event: dict) -> None:
+        self._events.append(event)
+
+    def _drain(self) -> None:
+        """Every queued event to the state machine, and its actions done, in order."""
+        while self._events:
+            event = self._events.popleft()
+            for action in self.machine.handle(event):
+                self._do(action)
+
+    def _do(self, a: dict) -> None:
+        kind = a["kind"]
+        if kind == "stop":
+            self.v, self.omega, self.motion = 0.0, 0.0, None
+        elif kind == "face_goal":
+            self.motion = ("face", (a["x"], a["y"]))
+        elif kind == "sweep":
+            self.v, self.omega, self.motion = 0.0, 0.0, None
+            self.sweep_from = len(self.scans["t"])
+            self._reanchor()
+        elif kind == "plan":
+            self._plan(self._current_goal((a["x"], a["y"])))
+        elif kind == "follow":
+            self.motion = ("follow", None)
+        elif kind in ("back_up", "forward"):
+            sign = -1.0 if kind == "back_up" else 1.0
+            self.motion = ("straight", (sign, a["distance_m"], self.odometer))
+        elif kind == "turn":
+            self.motion = ("turn", a["angle_rad"])
+        elif kind == "goal_done":
+            self._finish_goal(a["id"], reached=True)
+        elif kind == "goal_abandoned":
+            self._finish_goal(a["id"], reached=False, reason=a["reason"])
+
+    def _give_goal(self, kind: str, x: float, y: float, source: str, track=None, frame="world"):
+        """A goal in the map frame (a rock's track, an operator's in "map") or in the
+        world (then placed where the filter says it is from the rover)."""
+        goal_id = self.next_id
+        self.next_id += 1
+        self.goal_ids[goal_id] = (kind, track)
+        if kind == "rock" or frame == "map":
+            wx, wy = _carried((x, y), self.est, self.filtered)
+        else:
+            (wx, wy), (x, y) = (x, y), _carried((x, y), self.filtered, self.est)
+        self.goals[goal_id] = {
+            "id": goal_id, "kind": kind, "source": source, "x": wx, "y": wy, "t_given": self.t,
+            "slack_m": self.slack_m[kind], "outcome": "active",
+        }  # fmt: skip
+        self._post({"kind": "goal", "id": goal_id, "x": x, "y": y, "source": source})
+        self._out.goals.append({"id": goal_id, "x": x, "y": y, "source": source, "t": self.t})
+
+    def _reanchor(self) -> None:
+        """Before a sweep (the rover stands still) the map frame moves towards the
+        filter's pose, by at most a few centimetres (mission.anchor_*): between sweeps
+        the mission's pose moves with the odometry only, so what the sweeps mapped stays
+        where it is relative to the rover while the filter's pose moves with each GPS
+        fix; the map frame follows the filter slowly, so that goals given in the world
+        stay where they are."""
+        m, filtered = self.m, self.filtered
+        odom, mine = self.localizer.odometry, (filtered[1], filtered[2], filtered[3])
+        if self.anchor is None or self.state == "Initial":
+            self.anchor = MapAnchor.between(mine, odom)
+        else:
+            moved = self.odometer - self.anchored_at[0]
+            turned = self.turn_odometer - self.anchored_at[1]
+            self.anchor = self.anchor.towards(
+                mine, odom, m["anchor_step_per_m"] * moved + m["anchor_step_per_rad"] * turned,
+                m["anchor_turn_per_m"] * moved + m["anchor_turn_per_rad"] * turned,
+            )  # fmt: skip
+        self.anchored_at = (self.odometer, self.turn_odometer)
+        est = self.est = (filtered[0], *self.anchor.pose(odom), filtered[4], filtered[5])
+        # The sweep's scans all come after this: poses from the new anchor only.
+        self.poses[:] = [(est[0], est[1], est[2], 0.0, est[4], est[5], est[3])]
+
+    def _current_goal(self, fallback):
+        """A rock's goal moves with its track: nearer sightings place it better."""
+        goal = self.machine.goal
+        if goal is not None and self.goal_ids.get(goal[0], ("", None))[0] == "rock":
+            track = self.tracker.tracks[self.goal_ids[goal[0]][1]]
+            return (track.x, track.y)
+        return fallback
+
+    def _finish_goal(self, goal_id: int, reached: bool, reason: str = "") -> None:
+        what = self.goal_ids.get(goal_id)
+        if what is None:
+            return
+        record = self.goals[goal_id]
+        record["t_end"] = self.t
+        if reached:
+            record["outcome"] = "reached"
+        else:
+            record["outcome"] = "replaced" if reason.startswith("replaced") else "abandoned"
+            record["reason"] = reason
+        kind, ref = what
+        if kind != "rock":
+            return
+        track = self.tracker.tracks[ref]
+        if reached:
+            # The arm is the robot's: the request goes out, its result comes back.
+            self._out.requests.append(CollectRequest(goal_id, ref, track.colour))
+            return
+        track.state = "abandoned"
+        self.abandoned.append({"t": self.t, "track": ref, "reason": reason})
+
+    def _plan(self, goal) -> None:
+        t0 = time.perf_counter()
+        cells, res, origin = self.costmap, self.res, self.origin
+
+        def to_cell(x, y):
+            return int((y - origin[1]) // res), int((x - origin[0]) // res)
+
+        active = self.goals.get(self.machine.goal[0]) if self.machine.goal is not None else None
+        slack = int(round((active["slack_m"] if active else 1.0) / res))
+        start_slack = int(round(self.m["start_slack_m"] / res))
+        try:
+            # The safe margin first; the footprint's own where the safe one finds nothing.
+            for k, lethal in enumerate((self.safe_cost, 253)):
+                target = _nearest_free(cells, to_cell(*goal), slack, lethal)
+                # Inside the margin already: plan from the nearest free cell (the
+                # controller checks the real footprint against lethal cells).
+                here = _nearest_free(cells, to_cell(self.est[1], self.est[2]), start_slack, lethal)
+                try:
+                    p = plan(cells, here, target, resolution=res, lethal=lethal)
+                    break
+                except PlanningError:
+                    if k == 1:
+                        raise
+            self.margins[("safe", "footprint")[k]] += 1
+            self.timings["plan_ms"].append(1e3 * (time.perf_counter() - t0))
+            xy = np.column_stack(
+                [origin[0] + (p.cells[:, 1] + 0.5) * res, origin[1] + (p.cells[:, 0] + 0.5) * res]
+            )
+            self.path = xy
+            self.controller.reset()  # a new plan: the oscillation critic starts afresh
+            self._out.plan = xy
+            self._post({"kind": "planned", "length_m": float(p.length_m)})
+        except PlanningError as e:  # every planning failure is the same event
+            self.timings["plan_ms"].append(1e3 * (time.perf_counter() - t0))
+            self._post({"kind": "plan_failed", "reason": str(e)})
+
+    def _act(self, out: Published) -> None:
+        """Do what the state asks."""
+        m, est, motion = self.m, self.est, self.motion
+        if motion and motion[0] == "face":
+            target = motion[1]
+            err = _wrap(math.atan2(target[1] - est[2], target[0] - est[1]) - est[3])
+            # Turning in place sweeps the footprint's corners round a circle: with an
+            # obstacle inside it, scan where it stands (the LIDAR sees 270 degrees).
+            near = self.guard.obstacle_in_turning_circle(
+                self._pose3(), self.base_map, m["turn_margin_m"]
+            )
+            if abs(err) < m["face_tolerance_rad"] or near:
+                self.v, self.omega, self.motion = 0.0, 0.0, None
+                self._post({"kind": "faced"})
+            else:
+                rate = m["face_max_rate_radps"]
+                self.v, self.omega = 0.0, max(-rate, min(rate, m["face_gain_per_s"] * err))
+        elif self.state == "Scan/sweeping" and self.sweep_from is not None:
+            self._sweep(out)
+        elif motion and motion[0] == "follow" and self.path is not None:
+            self._follow()
+        elif motion and motion[0] == "straight":
+            sign, distance, from_odometer = motion[1]
+            # Blind behind (the LIDAR sees 270 degrees ahead), but not to the map: stop
+            # short of a cell it holds lethal.
+            blocked = self.guard.enters_lethal_at(
+                self._pose3(), self.base_map, self.covered, back_m=-m["blind_margin_m"] * sign
+            )
+            if self.odometer - from_odometer >= distance or blocked:
+                self.v, self.omega, self.motion = 0.0, 0.0, None
+                self._post({"kind": "motion_done"})
+            else:
+                self.v, self.omega = m["straight_speed_mps"] * sign, 0.0
+        elif motion and motion[0] == "turn":
+            self.v, self.omega, self.motion = 0.0, 0.0, None
+            self._post({"kind": "motion_done"})
+
+    def _sweep(self, out: Published) -> None:
+        scans, sweep_from = self.scans, self.sweep_from
+        tilts = np.array(scans["tilt"][sweep_from:])
+        bounds = sweep_bounds(tilts, half=bool(self.m["half_sweeps"]))
+        if not bounds:
+            return
+        a, b = bounds[0]
+        a, b = a + sweep_from, b + sweep_from
+        t0 = time.perf_counter()
+        self.mapper.integrate(
+            np.array(scans["t"][a:b]),
+            np.array(scans["ranges"][a:b]),
+            self.robot.lidar_angles,
+            np.column_stack([scans["t"], scans["tilt"]]),
+            np.array(self.poses),
+        )
+        self.timings["map_ms"].append(1e3 * (time.perf_counter() - t0))
+        self._refresh_view()
+        out.costmap = self.costmap
+        self.sweep_from = None
+        self._post({"kind": "sweep_done"})
+
+    def _follow(self) -> None:
+        t0 = time.perf_counter()
+        est, path = self.est, self.path
+        # To the plan's end: the goal itself may be a rock, or inside its margin.
+        end = (float(path[-1, 0]), float(path[-1, 1]), None)
+        decision = self.controller.compute(
+            self._pose3(), (self.v, self.omega), path, end, self.controller_map
+        )
+        self.timings["control_ms"].append(1e3 * (time.perf_counter() - t0))
+        # The goal is reached within its arrival distance of the goal itself, wherever
+        # the plan ends: the plan's end is only the nearest cell it could enter, and
+        # among rocks the padded footprint may never get there.
+        gid, gx, gy, _ = self.machine.goal
+        gx, gy = self._current_goal((gx, gy))
+        if math.dist((est[1], est[2]), (gx, gy)) <= self.arrived_m[self.goals[gid]["kind"]]:
+            decision = {"kind": "reached"}
+        if decision["kind"] == "drive":
+            self.v, self.omega = decision["v"], decision["omega"]
+        elif decision["kind"] == "reached":
+            self.v, self.omega, self.motion = 0.0, 0.0, None
+            self._post({"kind": "goal_reached"})
+        else:
+            self.v, self.omega, self.motion = 0.0, 0.0, None
+            self._post({"kind": "blocked", "reason": decision["reason"]})
+
+    def _guard(self, out: Published) -> None:
+        """The guard (Nav2's collision monitor, on the rover's own map): no command, the
+        controller's, a recovery's or the operator's, that would take the footprint onto
+        a lethal cell it is not on already."""
+        if self.est is None or (self.v == 0.0 and self.omega == 0.0):
+            return
+        pose = self._pose3()
+        guarded = self.guard.cells_under(pose, self.base_map, grown=True)
+        if not self.guard.command_enters_lethal(
+            pose, (self.v, self.omega), self.base_map, self.covered, guarded
+        ):
+            return
+        state = self.state if self.mode == "auto" else "Teleop"
+        self.guard_stops[state] = self.guard_stops.get(state, 0) + 1
+        out.guard = "the guard: the command enters a lethal cell"
+        self.v, self.omega, was = 0.0, 0.0, self.motion
+        self.motion = None
+        if self.mode != "auto":
+            return
+        if was and was[0] == "follow":
+            self._post({"kind": "blocked", "reason": out.guard})
+        elif was and was[0] == "face":
+            self._post({"kind": "faced"})
+        elif was and was[0] == "straight":
+            self._post({"kind": "motion_done"})
+        self._drain()
+
+    def summary(self) -> dict:
+        """The navigator's own account of its mission (no truth in it)."""
+        return {
+            "rocks_seen": sum(1 for tr in self.tracker.tracks if tr.sightings >= 2),
+            "rocks_collected": len(self.collected),
+            "points": int(sum(c["points"] for c in self.collected)),
+            "guard_stops_by_state": self.guard_stops,
+            "plans_by_margin": self.margins,
+            "time_in_states_s": dict(self.machine.time_in_states),
+            "timings_ms": {
+                k: {"median": float(np.median(v)), "max": float(np.max(v)), "count": len(v)}
+                for k, v in self.timings.items()
+                if v
+            },
+            "goals_abandoned": self.abandoned,
+            "goals": list(self.goals.values()),
+        }
+
+
+def _explore_waypoints(start_xy, half_size: float, m: dict):
+    """Exploration waypoints on rings around the start, inside the site."""
+    out = []
+    rings = [
+        m["explore_first_ring_m"] + k * m["explore_ring_spacing_m"]
+        for k in range(m["explore_rings"])
+    ]
+    n = int(m["explore_per_ring"])
+    for ring in rings:
+        for k in range(n):
+            a = k * 2 * math.pi / n + ring * 0.1
+            x, y = start_xy[0] + ring * math.cos(a), start_xy[1] + ring * math.sin(a)
+            if abs(x) < half_size - 2 and abs(y) < half_size - 2:
+                out.append((x, y))
+    return out
+
+
+def _nearest_free(cells: np.ndarray, cell, slack: int, lethal: int):
+    """`cell`, or the nearest cell within `slack` cells that the planner may enter
+    (cost under `lethal`, or unknown)."""
+    r, c = cell
+    if not (0 <= r < cells.shape[0] and 0 <= c < cells.shape[1]) or cells[r, c] < lethal:
+        return cell
+    r0, c0 = max(r - slack, 0), max(c - slack, 0)
+    window = cells[r0 : r + slack + 1, c0 : c + slack + 1]
+    free = np.argwhere((window < lethal) | (window == 255))
+    if len(free) == 0:
+        return cell
+    k = np.argmin(((free - (r - r0, c - c0)) ** 2).sum(axis=1))
+    return int(free[k][0] + r0), int(free[k][1] + c0)
+
+
+def _carried(xy, frame_from, frame_to):
+    """A point where `frame_to` (a pose tuple, x, y, heading at [1:4]) has it, given
+    where `frame_from` has it: the rover's pose in two frames (the map's and the
+    filter's) carries a point between them."""
+    return Rigid2(*frame_to[1:4]).point(*Rigid2(*frame_from[1:4]).local(*xy))
+
+
+def _wrap(a: float) -> float:
+    return math.atan2(math.sin(a), math.cos(a))
