@@ -2,6 +2,7 @@
 controller."""
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -66,13 +67,17 @@ def test_the_state_machine_binding_rejects_impossible_events():
     m = _core.MissionMachine()
     assert m.state == "Initial"
     with pytest.raises(errors.MissionTransitionError, match="not possible in Initial"):
-        m.handle({"kind": "faced"})
-    assert m.handle({"kind": "pose_ready"}) == [{"kind": "stop"}]
-    actions = m.handle({"kind": "goal", "id": 1, "x": 2.0, "y": 0.0, "source": "operator"})
-    assert actions == [{"kind": "face_goal", "x": 2.0, "y": 0.0}] and m.state == "Scan/facing"
+        m.handle(_core.Event.Faced())
+    assert m.handle(_core.Event.PoseReady()) == [_core.Action.Stop()]
+    actions = m.handle(_core.Event.Goal(1, 2.0, 0.0, "operator"))
+    assert actions == [_core.Action.FaceGoal(2.0, 0.0)] and m.state == "Scan/facing"
+    assert isinstance(actions[0], _core.Action.FaceGoal) and actions[0].x == 2.0
+    assert (m.goal.id, m.goal.x, m.goal.source) == (1, 2.0, "operator")
     assert [t["to"] for t in m.log] == ["Wait", "Scan/facing"]
-    with pytest.raises(ValueError, match="unknown event kind"):
-        m.handle({"kind": "dance"})
+    with pytest.raises(ValueError, match="goal source"):
+        m.handle(_core.Event.Goal(2, 0.0, 0.0, "dance"))
+    with pytest.raises(TypeError):
+        m.handle({"kind": "faced"})  # events are typed, not dicts
 
 
 def test_the_controller_binding_drives_and_stops_at_a_wall():
@@ -80,13 +85,19 @@ def test_the_controller_binding_drives_and_stops_at_a_wall():
     cm = Costmap(cells, resolution=0.1, origin=(-5.0, -5.0))
     c = _core.Controller()
     path = np.column_stack([np.linspace(0, 4, 41), np.zeros(41)])
-    out = c.compute((0.0, 0.0, 0.0), (0.3, 0.0), path, (4.0, 0.0, None), cm)
-    assert out["kind"] == "drive" and out["v"] > 0.2 and out["trajectory"].shape[1] == 3
+    pose = _core.Pose2(0.0, 0.0, 0.0)
+    out = c.compute(pose, (0.3, 0.0), path, (4.0, 0.0, None), cm)
+    assert isinstance(out, _core.Decision.Drive) and out.v > 0.2 and out.valid > 0
     cells[:, 55:57] = 254
-    out = c.compute((4.75, 0.0, 0.0), (0.3, 0.0), path + [1.0, 0], (6.0, 0.0, None), cm)
-    assert out["kind"] == "blocked" and "no valid trajectory" in out["reason"]
+    out = c.compute(_core.Pose2(4.75, 0.0, 0.0), (0.3, 0.0), path + [1.0, 0], (6.0, 0.0, None), cm)
+    assert isinstance(out, _core.Decision.Blocked) and "no valid trajectory" in out.reason
     with pytest.raises(errors.InvalidConfig, match="horizon_s"):
         _core.Controller({"horizon_s": -1.0})
+    # Inputs it cannot use are its own error, not a ValueError.
+    with pytest.raises(errors.ControlError, match="not finite"):
+        c.compute(_core.Pose2(math.nan, 0.0, 0.0), (0.0, 0.0), path, (4.0, 0.0, None), cm)
+    with pytest.raises(errors.ControlError, match="empty"):
+        c.compute(pose, (0.0, 0.0), np.zeros((0, 2)), (4.0, 0.0, None), cm)
 
 
 def test_timed_operator_goals_come_from_the_scenario_file(tmp_path):

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rascal_nav import _core
+from rascal_nav._core import Pose2
 from rascal_nav import config as configuration
 from rascal_nav.errors import InvalidConfig
 from rascal_nav.navigator import Goal, MapAnchor, Navigator
@@ -104,7 +105,7 @@ def run(
         # it was, on the map it had then; did that take it onto a lethal cell?
         if last_move is not None:
             was_state, was_pose, was_true, was_map, was_covered = last_move
-            moved = _moved_by(was_pose, was_true, rover)
+            moved = Pose2(*_moved_by(was_pose, was_true, rover))
             if checker.enters_lethal_at(moved, was_map, was_covered):
                 entered_lethal += 1
                 lethal_states[was_state] = lethal_states.get(was_state, 0) + 1

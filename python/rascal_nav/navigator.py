@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rascal_nav import _core
+from rascal_nav._core import Action, Decision, Event, Pose2
 from rascal_nav.classifier import Tracker, detect
 from rascal_nav.errors import PlanningError
 from rascal_nav.localization import magnetic_field_enu
@@ -309,14 +310,12 @@ class Navigator:
         out.pose = self.filtered
         out.map_pose = None if self.est is None else tuple(self.est[1:4])
         if self.est is not None:
-            self._post(
-                {"kind": "tick", "t": t, "x": self.est[1], "y": self.est[2], "heading": self.est[3]}
-            )
+            self._post(Event.Tick(t, self.est[1], self.est[2], self.est[3]))
             self._drain()
         if self.state == "Initial":
             # The calibration drive, straight ahead until the pose is good.
             if self.localizer.started and self.est is not None:
-                self._post({"kind": "pose_ready"})
+                self._post(Event.PoseReady())
                 self._drain()
             else:
                 self.v, self.omega = m["calibration_speed_mps"], 0.0
@@ -372,8 +371,8 @@ class Navigator:
         self.guard.commanded(self.v, self.omega, self.tick_s)
         return out
 
-    def _pose3(self):
-        return (self.est[1], self.est[2], self.est[3])
+    def _pose3(self) -> Pose2:
+        return Pose2(self.est[1], self.est[2], self.est[3])
 
     def _localize(self, frame: SensorFrame) -> None:
         estimate = self.localizer.feed(frame.imu, frame.wheels, frame.gps)
@@ -431,7 +430,7 @@ class Navigator:
                 self._give_goal("operator", command.x, command.y, "operator")
         elif isinstance(command, Cancel):
             if self.machine.goal is not None:
-                self._post({"kind": "cancel"})
+                self._post(Event.Cancel())
         elif isinstance(command, Takeover):
             if self.mode != "stopped":
                 self.mode, self.motion, self.teleop_cmd = "teleop", None, (0.0, 0.0)
@@ -446,13 +445,11 @@ class Navigator:
         goal = self.machine.goal
         self.v, self.omega, self.motion = 0.0, 0.0, None
         if goal is not None:
-            self._post(
-                {"kind": "goal", "id": goal[0], "x": goal[1], "y": goal[2], "source": goal[3]}
-            )
+            self._post(Event.Goal(goal.id, goal.x, goal.y, goal.source))
 
     # The state machine's events and actions.
 
-    def _post(self, event: dict) -> None:
+    def _post(self, event: Event) -> None:
         self._events.append(event)
 
     def _drain(self) -> None:
@@ -462,29 +459,28 @@ class Navigator:
             for action in self.machine.handle(event):
                 self._do(action)
 
-    def _do(self, a: dict) -> None:
-        kind = a["kind"]
-        if kind == "stop":
+    def _do(self, a: Action) -> None:
+        if isinstance(a, Action.Stop):
             self.v, self.omega, self.motion = 0.0, 0.0, None
-        elif kind == "face_goal":
-            self.motion = ("face", (a["x"], a["y"]))
-        elif kind == "sweep":
+        elif isinstance(a, Action.FaceGoal):
+            self.motion = ("face", (a.x, a.y))
+        elif isinstance(a, Action.Sweep):
             self.v, self.omega, self.motion = 0.0, 0.0, None
             self.sweep_from = len(self.scans["t"])
             self._reanchor()
-        elif kind == "plan":
-            self._plan(self._current_goal((a["x"], a["y"])))
-        elif kind == "follow":
+        elif isinstance(a, Action.Plan):
+            self._plan(self._current_goal((a.x, a.y)))
+        elif isinstance(a, Action.FollowPlan):
             self.motion = ("follow", None)
-        elif kind in ("back_up", "forward"):
-            sign = -1.0 if kind == "back_up" else 1.0
-            self.motion = ("straight", (sign, a["distance_m"], self.odometer))
-        elif kind == "turn":
-            self.motion = ("turn", a["angle_rad"])
-        elif kind == "goal_done":
-            self._finish_goal(a["id"], reached=True)
-        elif kind == "goal_abandoned":
-            self._finish_goal(a["id"], reached=False, reason=a["reason"])
+        elif isinstance(a, Action.BackUp | Action.Forward):
+            sign = -1.0 if isinstance(a, Action.BackUp) else 1.0
+            self.motion = ("straight", (sign, a.distance_m, self.odometer))
+        elif isinstance(a, Action.Turn):
+            self.motion = ("turn", a.angle_rad)
+        elif isinstance(a, Action.GoalDone):
+            self._finish_goal(a.id, reached=True)
+        elif isinstance(a, Action.GoalAbandoned):
+            self._finish_goal(a.id, reached=False, reason=a.reason)
 
     def _give_goal(self, kind: str, x: float, y: float, source: str, track=None, frame="world"):
         """A goal in the map frame (a rock's track, an operator's in "map") or in the
@@ -500,7 +496,7 @@ class Navigator:
             "id": goal_id, "kind": kind, "source": source, "x": wx, "y": wy, "t_given": self.t,
             "slack_m": self.slack_m[kind], "outcome": "active",
         }  # fmt: skip
-        self._post({"kind": "goal", "id": goal_id, "x": x, "y": y, "source": source})
+        self._post(Event.Goal(goal_id, x, y, source))
         self._out.goals.append({"id": goal_id, "x": x, "y": y, "source": source, "t": self.t})
 
     def _reanchor(self) -> None:
@@ -529,8 +525,8 @@ class Navigator:
     def _current_goal(self, fallback):
         """A rock's goal moves with its track: nearer sightings place it better."""
         goal = self.machine.goal
-        if goal is not None and self.goal_ids.get(goal[0], ("", None))[0] == "rock":
-            track = self.tracker.tracks[self.goal_ids[goal[0]][1]]
+        if goal is not None and self.goal_ids.get(goal.id, ("", None))[0] == "rock":
+            track = self.tracker.tracks[self.goal_ids[goal.id][1]]
             return (track.x, track.y)
         return fallback
 
@@ -563,7 +559,7 @@ class Navigator:
         def to_cell(x, y):
             return int((y - origin[1]) // res), int((x - origin[0]) // res)
 
-        active = self.goals.get(self.machine.goal[0]) if self.machine.goal is not None else None
+        active = self.goals.get(self.machine.goal.id) if self.machine.goal is not None else None
         slack = int(round((active["slack_m"] if active else 1.0) / res))
         start_slack = int(round(self.m["start_slack_m"] / res))
         try:
@@ -587,10 +583,10 @@ class Navigator:
             self.path = xy
             self.controller.reset()  # a new plan: the oscillation critic starts afresh
             self._out.plan = xy
-            self._post({"kind": "planned", "length_m": float(p.length_m)})
+            self._post(Event.Planned(float(p.length_m)))
         except PlanningError as e:  # every planning failure is the same event
             self.timings["plan_ms"].append(1e3 * (time.perf_counter() - t0))
-            self._post({"kind": "plan_failed", "reason": str(e)})
+            self._post(Event.PlanFailed(str(e)))
 
     def _act(self, out: Published) -> None:
         """Do what the state asks."""
@@ -605,7 +601,7 @@ class Navigator:
             )
             if abs(err) < m["face_tolerance_rad"] or near:
                 self.v, self.omega, self.motion = 0.0, 0.0, None
-                self._post({"kind": "faced"})
+                self._post(Event.Faced())
             else:
                 rate = m["face_max_rate_radps"]
                 self.v, self.omega = 0.0, max(-rate, min(rate, m["face_gain_per_s"] * err))
@@ -622,12 +618,12 @@ class Navigator:
             )
             if self.odometer - from_odometer >= distance or blocked:
                 self.v, self.omega, self.motion = 0.0, 0.0, None
-                self._post({"kind": "motion_done"})
+                self._post(Event.MotionDone())
             else:
                 self.v, self.omega = m["straight_speed_mps"] * sign, 0.0
         elif motion and motion[0] == "turn":
             self.v, self.omega, self.motion = 0.0, 0.0, None
-            self._post({"kind": "motion_done"})
+            self._post(Event.MotionDone())
 
     def _sweep(self, out: Published) -> None:
         scans, sweep_from = self.scans, self.sweep_from
@@ -649,7 +645,7 @@ class Navigator:
         self._refresh_view()
         out.costmap = self.costmap
         self.sweep_from = None
-        self._post({"kind": "sweep_done"})
+        self._post(Event.SweepDone())
 
     def _follow(self) -> None:
         t0 = time.perf_counter()
@@ -663,18 +659,18 @@ class Navigator:
         # The goal is reached within its arrival distance of the goal itself, wherever
         # the plan ends: the plan's end is only the nearest cell it could enter, and
         # among rocks the padded footprint may never get there.
-        gid, gx, gy, _ = self.machine.goal
-        gx, gy = self._current_goal((gx, gy))
-        if math.dist((est[1], est[2]), (gx, gy)) <= self.arrived_m[self.goals[gid]["kind"]]:
-            decision = {"kind": "reached"}
-        if decision["kind"] == "drive":
-            self.v, self.omega = decision["v"], decision["omega"]
-        elif decision["kind"] == "reached":
+        goal = self.machine.goal
+        gx, gy = self._current_goal((goal.x, goal.y))
+        if math.dist((est[1], est[2]), (gx, gy)) <= self.arrived_m[self.goals[goal.id]["kind"]]:
+            decision = Decision.Reached()
+        if isinstance(decision, Decision.Drive):
+            self.v, self.omega = decision.v, decision.omega
+        elif isinstance(decision, Decision.Reached):
             self.v, self.omega, self.motion = 0.0, 0.0, None
-            self._post({"kind": "goal_reached"})
+            self._post(Event.GoalReached())
         else:
             self.v, self.omega, self.motion = 0.0, 0.0, None
-            self._post({"kind": "blocked", "reason": decision["reason"]})
+            self._post(Event.Blocked(decision.reason))
 
     def _guard(self, out: Published) -> None:
         """The guard (Nav2's collision monitor, on the rover's own map): no command, the
@@ -696,11 +692,11 @@ class Navigator:
         if self.mode != "auto":
             return
         if was and was[0] == "follow":
-            self._post({"kind": "blocked", "reason": out.guard})
+            self._post(Event.Blocked(out.guard))
         elif was and was[0] == "face":
-            self._post({"kind": "faced"})
+            self._post(Event.Faced())
         elif was and was[0] == "straight":
-            self._post({"kind": "motion_done"})
+            self._post(Event.MotionDone())
         self._drain()
 
     def summary(self) -> dict:

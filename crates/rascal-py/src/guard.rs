@@ -2,6 +2,7 @@
 //! and the parameter tables of the navigator's groups (`mapping.*`, `mission.*`).
 
 use crate::costmap::PyCostmap;
+use crate::mission::PyPose2;
 use crate::params::{configure_group, table};
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
@@ -111,17 +112,17 @@ impl PyRobotModel {
     }
 }
 
-fn pose(p: (f64, f64, f64)) -> Pose2 {
-    Pose2 { x: p.0, y: p.1, heading: p.2 }
+fn pose(p: PyRef<'_, PyPose2>) -> Pose2 {
+    (*p).into()
 }
 
 /// The pose moved `back_m` backwards along its heading.
-fn moved_back(p: (f64, f64, f64), back_m: f64) -> Pose2 {
-    Pose2 { x: p.0 - back_m * p.2.cos(), y: p.1 - back_m * p.2.sin(), heading: p.2 }
+fn moved_back(p: PyRef<'_, PyPose2>, back_m: f64) -> Pose2 {
+    Pose2 { x: p.x - back_m * p.heading.cos(), y: p.y - back_m * p.heading.sin(), heading: p.heading }
 }
 
 /// Guard(model, margin_m=0.05, command_s=0.1, step_s=0.05): the collision monitor on the
-/// rover's own map. Poses are (x, y, heading); cell sets are sorted flat indices.
+/// rover's own map. Poses are Pose2; cell sets are sorted flat indices.
 #[pyclass(name = "Guard", module = "rascal_nav")]
 pub struct PyGuard {
     inner: Guard,
@@ -157,7 +158,7 @@ impl PyGuard {
     fn cells_under<'py>(
         &mut self,
         py: Python<'py>,
-        pose: (f64, f64, f64),
+        pose: PyRef<'_, PyPose2>,
         costmap: &PyCostmap,
         grown: bool,
     ) -> PyResult<Bound<'py, PyArray1<i64>>> {
@@ -170,7 +171,7 @@ impl PyGuard {
     fn lethal_under<'py>(
         &mut self,
         py: Python<'py>,
-        pose: (f64, f64, f64),
+        pose: PyRef<'_, PyPose2>,
         costmap: &PyCostmap,
         back_m: f64,
     ) -> PyResult<Bound<'py, PyArray1<i64>>> {
@@ -183,7 +184,7 @@ impl PyGuard {
     fn enters_lethal_at(
         &mut self,
         py: Python<'_>,
-        pose: (f64, f64, f64),
+        pose: PyRef<'_, PyPose2>,
         costmap: &PyCostmap,
         covered: PyReadonlyArray1<'_, i64>,
         back_m: f64,
@@ -197,7 +198,7 @@ impl PyGuard {
     fn command_enters_lethal(
         &mut self,
         py: Python<'_>,
-        pose: (f64, f64, f64),
+        pose: PyRef<'_, PyPose2>,
         cmd: (f64, f64),
         costmap: &PyCostmap,
         covered: PyReadonlyArray1<'_, i64>,
@@ -211,7 +212,7 @@ impl PyGuard {
     }
 
     /// The poses (x, y, heading) of holding `cmd` one tick and braking, from the velocity it has.
-    fn braking_path(&self, pose: (f64, f64, f64), cmd: (f64, f64)) -> Vec<(f64, f64, f64)> {
+    fn braking_path(&self, pose: PyRef<'_, PyPose2>, cmd: (f64, f64)) -> Vec<(f64, f64, f64)> {
         let path = self.inner.braking_path(self::pose(pose), Velocity { v: cmd.0, omega: cmd.1 });
         path.into_iter().map(|p| (p.x, p.y, p.heading)).collect()
     }
@@ -220,7 +221,7 @@ impl PyGuard {
     fn obstacle_in_turning_circle(
         &self,
         py: Python<'_>,
-        pose: (f64, f64, f64),
+        pose: PyRef<'_, PyPose2>,
         costmap: &PyCostmap,
         margin_m: f64,
     ) -> PyResult<bool> {

@@ -35,6 +35,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mapping::inflate, m)?)?;
     m.add_class::<mission::PyController>()?;
     m.add_class::<mission::PyMission>()?;
+    m.add_class::<mission::PyPose2>()?;
+    m.add_class::<mission::PyEvent>()?;
+    m.add_class::<mission::PyAction>()?;
+    m.add_class::<mission::PyMissionGoal>()?;
+    m.add_class::<mission::PyDecision>()?;
     m.add_class::<guard::PyRobotModel>()?;
     m.add_class::<guard::PyGuard>()?;
     m.add_function(wrap_pyfunction!(guard::mapping_params, m)?)?;

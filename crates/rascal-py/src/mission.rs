@@ -1,7 +1,7 @@
 use crate::costmap::PyCostmap;
 use crate::errors::Error;
 use crate::params::configure;
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2};
+use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rascal_control::{Decision, Goal, Pose2, RolloutConfig, RolloutController, Velocity};
@@ -37,47 +37,34 @@ impl PyController {
         self.inner.reset();
     }
 
-    /// compute(pose (x, y, heading), velocity (v, omega), path (N, 2), goal (x, y,
-    /// heading or None), costmap) -> dict: kind "drive" (v, omega, trajectory (K, 3),
-    /// score, valid), "reached" or "blocked" (reason).
+    /// compute(pose: Pose2, velocity (v, omega), path (N, 2), goal (x, y, heading or
+    /// None), costmap) -> Decision. Raises ControlError for an empty path or a NaN input.
     fn compute<'py>(
         &mut self,
         py: Python<'py>,
-        pose: (f64, f64, f64),
+        pose: PyRef<'_, PyPose2>,
         velocity: (f64, f64),
         path: PyReadonlyArray2<'py, f64>,
         goal: (f64, f64, Option<f64>),
         costmap: &PyCostmap,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    ) -> PyResult<PyDecision> {
         let path = path.as_array();
         if path.ncols() < 2 {
             return Err(value_error("path needs (x, y) columns"));
         }
         let path: Vec<(f64, f64)> = path.rows().into_iter().map(|r| (r[0], r[1])).collect();
-        let pose = Pose2 { x: pose.0, y: pose.1, heading: pose.2 };
         let velocity = Velocity { v: velocity.0, omega: velocity.1 };
         let goal = Goal { x: goal.0, y: goal.1, heading: goal.2 };
         let decision = costmap.with_view(py, |view| {
-            self.inner.compute(pose, velocity, &path, goal, &view).map_err(|e| Error::from(e).into())
+            self.inner.compute((*pose).into(), velocity, &path, goal, &view).map_err(|e| Error::from(e).into())
         })?;
-        let out = PyDict::new(py);
-        match decision {
-            Decision::Drive { command, trajectory, score, valid } => {
-                out.set_item("kind", "drive")?;
-                out.set_item("v", command.v)?;
-                out.set_item("omega", command.omega)?;
-                out.set_item("score", score)?;
-                out.set_item("valid", valid)?;
-                let flat: Vec<f64> = trajectory.poses.iter().flat_map(|p| [p.x, p.y, p.heading]).collect();
-                out.set_item("trajectory", PyArray1::from_vec(py, flat).reshape([trajectory.poses.len(), 3])?)?;
+        Ok(match decision {
+            Decision::Drive { command, score, valid, .. } => {
+                PyDecision::Drive { v: command.v, omega: command.omega, score, valid }
             }
-            Decision::Reached => out.set_item("kind", "reached")?,
-            Decision::Blocked { reason } => {
-                out.set_item("kind", "blocked")?;
-                out.set_item("reason", reason)?;
-            }
-        }
-        Ok(out)
+            Decision::Reached => PyDecision::Reached {},
+            Decision::Blocked { reason } => PyDecision::Blocked { reason },
+        })
     }
 }
 
@@ -96,79 +83,142 @@ fn state_name(s: State) -> String {
     }
 }
 
-fn get<'py, T: FromPyObjectOwned<'py>>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<T> {
-    d.get_item(key)?.ok_or_else(|| value_error(format!("event needs {key:?}")))?.extract().map_err(Into::into)
+/// A planar pose (x, y [m], heading [rad]): what the controller and the guard take.
+#[pyclass(name = "Pose2", module = "rascal_nav", frozen, eq)]
+#[derive(Clone, Copy, PartialEq)]
+pub struct PyPose2 {
+    #[pyo3(get)]
+    pub x: f64,
+    #[pyo3(get)]
+    pub y: f64,
+    #[pyo3(get)]
+    pub heading: f64,
 }
 
-fn event_of(d: &Bound<'_, PyDict>) -> PyResult<Event> {
-    let kind: String = get(d, "kind")?;
-    let reason = || -> PyResult<String> { Ok(d.get_item("reason")?.map(|r| r.to_string()).unwrap_or_default()) };
-    Ok(match kind.as_str() {
-        "tick" => Event::Tick { t_s: get(d, "t")?, x: get(d, "x")?, y: get(d, "y")?, heading: get(d, "heading")? },
-        "pose_ready" => Event::PoseReady,
-        "goal" => {
-            let source: String = get(d, "source")?;
-            let source = match source.as_str() {
-                "operator" => GoalSource::Operator,
-                "classifier" => GoalSource::Classifier,
-                other => return Err(value_error(format!("goal source {other:?}: use operator or classifier"))),
-            };
-            Event::Goal(GoalRequest { id: get(d, "id")?, x: get(d, "x")?, y: get(d, "y")?, source })
-        }
-        "faced" => Event::Faced,
-        "sweep_done" => Event::SweepDone,
-        "planned" => Event::Planned { length_m: get(d, "length_m")? },
-        "plan_failed" => Event::PlanFailed { reason: reason()? },
-        "blocked" => Event::Blocked { reason: reason()? },
-        "goal_reached" => Event::GoalReached,
-        "forward" => Event::OperatorForward { distance_m: get(d, "distance_m")? },
-        "turn" => Event::OperatorTurn { angle_rad: get(d, "angle_rad")? },
-        "back_up" => Event::OperatorBackUp { distance_m: get(d, "distance_m")? },
-        "motion_done" => Event::MotionDone,
-        "cancel" => Event::Cancel,
-        other => return Err(value_error(format!("unknown event kind {other:?}"))),
+#[pymethods]
+impl PyPose2 {
+    #[new]
+    fn new(x: f64, y: f64, heading: f64) -> Self {
+        Self { x, y, heading }
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Pose2(x={}, y={}, heading={})", self.x, self.y, self.heading)
+    }
+}
+
+impl From<PyPose2> for Pose2 {
+    fn from(p: PyPose2) -> Self {
+        Pose2 { x: p.x, y: p.y, heading: p.heading }
+    }
+}
+
+/// An event for the state machine (rascal_mission::Event), one class per kind:
+/// `Event.Tick(t_s, x, y, heading)`, `Event.Goal(id, x, y, source)` ("operator" or
+/// "classifier"), `Event.Faced()`, ...
+#[pyclass(name = "Event", module = "rascal_nav", frozen)]
+#[derive(Clone)]
+pub enum PyEvent {
+    Tick { t_s: f64, x: f64, y: f64, heading: f64 },
+    PoseReady {},
+    Goal { id: u64, x: f64, y: f64, source: String },
+    Faced {},
+    SweepDone {},
+    Planned { length_m: f64 },
+    PlanFailed { reason: String },
+    Blocked { reason: String },
+    GoalReached {},
+    Forward { distance_m: f64 },
+    Turn { angle_rad: f64 },
+    BackUp { distance_m: f64 },
+    MotionDone {},
+    Cancel {},
+}
+
+fn source_of(name: &str) -> PyResult<GoalSource> {
+    match name {
+        "operator" => Ok(GoalSource::Operator),
+        "classifier" => Ok(GoalSource::Classifier),
+        other => Err(value_error(format!("goal source {other:?}: use operator or classifier"))),
+    }
+}
+
+fn source_name(s: GoalSource) -> &'static str {
+    if s == GoalSource::Operator { "operator" } else { "classifier" }
+}
+
+fn event_of(e: &PyEvent) -> PyResult<Event> {
+    Ok(match e.clone() {
+        PyEvent::Tick { t_s, x, y, heading } => Event::Tick { t_s, x, y, heading },
+        PyEvent::PoseReady {} => Event::PoseReady,
+        PyEvent::Goal { id, x, y, source } => Event::Goal(GoalRequest { id, x, y, source: source_of(&source)? }),
+        PyEvent::Faced {} => Event::Faced,
+        PyEvent::SweepDone {} => Event::SweepDone,
+        PyEvent::Planned { length_m } => Event::Planned { length_m },
+        PyEvent::PlanFailed { reason } => Event::PlanFailed { reason },
+        PyEvent::Blocked { reason } => Event::Blocked { reason },
+        PyEvent::GoalReached {} => Event::GoalReached,
+        PyEvent::Forward { distance_m } => Event::OperatorForward { distance_m },
+        PyEvent::Turn { angle_rad } => Event::OperatorTurn { angle_rad },
+        PyEvent::BackUp { distance_m } => Event::OperatorBackUp { distance_m },
+        PyEvent::MotionDone {} => Event::MotionDone,
+        PyEvent::Cancel {} => Event::Cancel,
     })
 }
 
-fn action_dict<'py>(py: Python<'py>, a: &Action) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    match a {
-        Action::Stop => d.set_item("kind", "stop")?,
-        Action::FaceGoal { x, y } => {
-            d.set_item("kind", "face_goal")?;
-            d.set_item("x", x)?;
-            d.set_item("y", y)?;
-        }
-        Action::Sweep => d.set_item("kind", "sweep")?,
-        Action::Plan { x, y } => {
-            d.set_item("kind", "plan")?;
-            d.set_item("x", x)?;
-            d.set_item("y", y)?;
-        }
-        Action::FollowPlan => d.set_item("kind", "follow")?,
-        Action::Forward { distance_m } => {
-            d.set_item("kind", "forward")?;
-            d.set_item("distance_m", distance_m)?;
-        }
-        Action::Turn { angle_rad } => {
-            d.set_item("kind", "turn")?;
-            d.set_item("angle_rad", angle_rad)?;
-        }
-        Action::BackUp { distance_m } => {
-            d.set_item("kind", "back_up")?;
-            d.set_item("distance_m", distance_m)?;
-        }
-        Action::GoalDone { id } => {
-            d.set_item("kind", "goal_done")?;
-            d.set_item("id", id)?;
-        }
-        Action::GoalAbandoned { id, reason } => {
-            d.set_item("kind", "goal_abandoned")?;
-            d.set_item("id", id)?;
-            d.set_item("reason", reason)?;
-        }
+/// What the state machine asks for (rascal_mission::Action), one class per kind.
+#[pyclass(name = "Action", module = "rascal_nav", frozen, eq)]
+#[derive(Clone, PartialEq)]
+pub enum PyAction {
+    Stop {},
+    FaceGoal { x: f64, y: f64 },
+    Sweep {},
+    Plan { x: f64, y: f64 },
+    FollowPlan {},
+    Forward { distance_m: f64 },
+    Turn { angle_rad: f64 },
+    BackUp { distance_m: f64 },
+    GoalDone { id: u64 },
+    GoalAbandoned { id: u64, reason: String },
+}
+
+fn action_of(a: &Action) -> PyAction {
+    match a.clone() {
+        Action::Stop => PyAction::Stop {},
+        Action::FaceGoal { x, y } => PyAction::FaceGoal { x, y },
+        Action::Sweep => PyAction::Sweep {},
+        Action::Plan { x, y } => PyAction::Plan { x, y },
+        Action::FollowPlan => PyAction::FollowPlan {},
+        Action::Forward { distance_m } => PyAction::Forward { distance_m },
+        Action::Turn { angle_rad } => PyAction::Turn { angle_rad },
+        Action::BackUp { distance_m } => PyAction::BackUp { distance_m },
+        Action::GoalDone { id } => PyAction::GoalDone { id },
+        Action::GoalAbandoned { id, reason } => PyAction::GoalAbandoned { id, reason },
     }
-    Ok(d)
+}
+
+/// The goal the state machine is after.
+#[pyclass(name = "MissionGoal", module = "rascal_nav", frozen)]
+pub struct PyMissionGoal {
+    #[pyo3(get)]
+    id: u64,
+    #[pyo3(get)]
+    x: f64,
+    #[pyo3(get)]
+    y: f64,
+    /// "operator" or "classifier".
+    #[pyo3(get)]
+    source: &'static str,
+}
+
+/// The controller's decision: `Decision.Drive(v, omega, score, valid)`,
+/// `Decision.Reached()` or `Decision.Blocked(reason)`.
+#[pyclass(name = "Decision", module = "rascal_nav", frozen)]
+#[derive(Clone)]
+pub enum PyDecision {
+    Drive { v: f64, omega: f64, score: f64, valid: usize },
+    Reached {},
+    Blocked { reason: String },
 }
 
 #[pymethods]
@@ -185,16 +235,11 @@ impl PyMission {
         crate::params::param_rows::<NavigatorConfig>()
     }
 
-    /// handle(event: dict) -> list of action dicts. Raises MissionTransitionError for an
+    /// handle(event: Event) -> list of Action. Raises MissionTransitionError for an
     /// event the current state cannot take (nothing changes).
-    fn handle<'py>(&mut self, py: Python<'py>, event: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyList>> {
-        let event = event_of(event)?;
-        let actions = self.inner.handle(event).map_err(Error::from)?;
-        let list = PyList::empty(py);
-        for a in &actions {
-            list.append(action_dict(py, a)?)?;
-        }
-        Ok(list)
+    fn handle(&mut self, event: &PyEvent) -> PyResult<Vec<PyAction>> {
+        let actions = self.inner.handle(event_of(event)?).map_err(Error::from)?;
+        Ok(actions.iter().map(action_of).collect())
     }
 
     /// "Initial", "Wait", "Scan/facing", "Scan/sweeping", "Scan/planning", "Follow", ...
@@ -203,12 +248,10 @@ impl PyMission {
         state_name(self.inner.state())
     }
 
-    /// The current goal (id, x, y, source) or None.
+    /// The current goal (MissionGoal: id, x, y, source) or None.
     #[getter]
-    fn goal(&self) -> Option<(u64, f64, f64, &'static str)> {
-        self.inner
-            .goal()
-            .map(|g| (g.id, g.x, g.y, if g.source == GoalSource::Operator { "operator" } else { "classifier" }))
+    fn goal(&self) -> Option<PyMissionGoal> {
+        self.inner.goal().map(|g| PyMissionGoal { id: g.id, x: g.x, y: g.y, source: source_name(g.source) })
     }
 
     /// Every transition: dicts of t, from, to, reason.
