@@ -28,7 +28,7 @@ NAVIGATOR_GROUPS = ("mapping", "mission")
 #: Mapping keys that are the robot model's: what they are derived from.
 DERIVED = {
     "mapping.clearance_m": "rover.clearance_m",
-    "mapping.inscribed_radius_m": "rover.width_m and mission.control_padding_m",
+    "mapping.inscribed_radius_m": "rover.width_m (the navigator adds mission.control_padding_m)",
 }
 
 
@@ -111,7 +111,7 @@ def load(scenario: str | Path = "rockyard", overrides: dict | None = None, *, sc
         if key not in known:
             raise InvalidConfig(f"unknown key '{key}'")
     config = Config(scenario, flat, rows)
-    robot = config.robot
+    robot, default = config.robot, _core.RobotModel()
     derived = {
         "mapping.clearance_m": robot.clearance_m,
         "mapping.inscribed_radius_m": robot.inscribed_radius_m,
@@ -119,5 +119,10 @@ def load(scenario: str | Path = "rockyard", overrides: dict | None = None, *, sc
     for r in rows:
         if r["key"] in derived:
             r["value"] = derived[r["key"]]
-            r["doc"] = f"{r['doc']} (the robot model's: from {DERIVED[r['key']]})"
+            r["doc"] = f"{r['doc']} (from {DERIVED[r['key']]})"
+        elif r["key"] == "mapping.inflation_radius_m" and r["key"] not in flat:
+            # Unless set, it reaches as far past this rover's corners as the default
+            # does past the default rover's.
+            grown = robot.circumscribed_radius_m - default.circumscribed_radius_m
+            r["value"] = r["default"] + grown
     return config

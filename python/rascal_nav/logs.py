@@ -47,6 +47,8 @@ class Log:
     #: The recorded rover's footprint width and clearance [m] (the scenario's rover.*).
     rover_width_m: float = 0.6
     rover_clearance_m: float = 0.15
+    #: The mapping keys the run was configured with (`mapping.*` without the prefix).
+    mapping: dict = field(default_factory=dict)
 
     def batch(self) -> dict:
         return {
@@ -144,6 +146,7 @@ def read_sim_mcap(path: str | Path, *, lidar: bool = False) -> Log:
         track_m=float(scenario.get("rover.track_m", 0.55)),
         rover_width_m=float(scenario.get("rover.width_m", 0.6)),
         rover_clearance_m=float(scenario.get("rover.clearance_m", 0.15)),
+        mapping=_mapping_keys(scenario),
         skipped=skipped,
         magnetic_field=tuple(
             float(scenario[k])
@@ -153,6 +156,18 @@ def read_sim_mcap(path: str | Path, *, lidar: bool = False) -> Log:
         and "imu.mag_declination_deg" in scenario
         else None,
     )
+
+
+def _mapping_keys(scenario: dict) -> dict:
+    """The `mapping.*` numbers of a log's scenario metadata (older logs have none)."""
+    out = {}
+    for key, value in scenario.items():
+        if key.startswith("mapping.") and key != "mapping.resolution_m":
+            try:
+                out[key[len("mapping.") :]] = float(value)
+            except ValueError:
+                continue
+    return out
 
 
 def read_world(path: str | Path) -> dict | None:

@@ -387,9 +387,13 @@ def map_log(log, *, pose: str = "estimate", progress=None, **config_in) -> MapRu
     resolution = float(config_in.get("resolution_m", 0.1))
     reach = float(config_in.get("max_range_m", 12.0)) + 1.0
     rows, cols, origin = grid_around(poses[:, 1:3], reach, resolution)
-    # The recorded rover's own footprint and clearance (its robot model).
-    config = {"inscribed_radius_m": log.rover_width_m / 2, "clearance_m": log.rover_clearance_m}
+    # The run's own mapping keys, the recorded rover's footprint and clearance (its
+    # robot model), then the caller's.
+    config = dict(log.mapping)
+    config |= {"inscribed_radius_m": log.rover_width_m / 2, "clearance_m": log.rover_clearance_m}
     config |= {k: v for k, v in config_in.items() if k != "resolution_m"}
+    if "clear_ray_stride" in config:
+        config["clear_ray_stride"] = int(config["clear_ray_stride"])
     mapper = Mapper(rows, cols, resolution, origin, mount=log.lidar_mount, **config)
     tilts = np.column_stack([log.scan_t, log.scan_tilt])
     inside = (log.scan_t >= poses[0, 0]) & (log.scan_t <= poses[-1, 0])

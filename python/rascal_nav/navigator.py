@@ -182,7 +182,8 @@ class Navigator:
         rows, cols, self.origin = grid_around(
             np.array([[-half, -half], [half, half]]), m["map_margin_m"], self.res
         )
-        mapping = {
+        # What the mapper and the controller are built with (sized by the robot model).
+        self.mapper_config = {
             k: v for k, v in config.group("mapping").items() if k not in ("resolution_m",)
         } | {
             "clearance_m": self.model.clearance_m,
@@ -190,7 +191,9 @@ class Navigator:
             "inflation_radius_m": self.inscribed_m + m["inflation_extent_m"],
             "cost_scaling_factor": scaling,
         }
-        self.mapper = Mapper(rows, cols, self.res, self.origin, mount=robot.lidar_mount, **mapping)
+        self.mapper = Mapper(
+            rows, cols, self.res, self.origin, mount=robot.lidar_mount, **self.mapper_config
+        )
         self.tracker = Tracker(points=dict(robot.points))
         magnetometer = None
         if robot.magnetic_field is not None:
@@ -200,18 +203,17 @@ class Navigator:
             robot.datum, robot.wheel_radius_m, robot.ticks_per_rev, magnetometer=magnetometer
         )
         self.machine = _core.MissionMachine(m)
-        self.controller = _core.Controller(
-            {
-                "footprint_padding_m": m["control_padding_m"],
-                "footprint_length_m": self.model.length_m,
-                "footprint_width_m": self.model.width_m,
-                "max_speed_mps": self.model.max_speed_mps,
-                "max_yaw_rate_radps": self.model.max_yaw_rate_radps,
-                "max_accel_mps2": self.model.max_accel_mps2,
-                "max_yaw_accel_radps2": self.model.max_yaw_accel_radps2,
-                "period_s": self.tick_s,
-            }
-        )
+        self.controller_config = {
+            "footprint_padding_m": m["control_padding_m"],
+            "footprint_length_m": self.model.length_m,
+            "footprint_width_m": self.model.width_m,
+            "max_speed_mps": self.model.max_speed_mps,
+            "max_yaw_rate_radps": self.model.max_yaw_rate_radps,
+            "max_accel_mps2": self.model.max_accel_mps2,
+            "max_yaw_accel_radps2": self.model.max_yaw_accel_radps2,
+            "period_s": self.tick_s,
+        }
+        self.controller = _core.Controller(self.controller_config)
         self.guard = _core.Guard(
             self.model, m["guard_margin_m"], m["guard_command_s"], m["guard_step_s"]
         )

@@ -27,9 +27,9 @@ params! {
         plane_window_m: f64 = 0.5, "m", 0.1, 10.0;
         /// Trace every n-th ray of a scan to clear space it passed through.
         clear_ray_stride: u32 = 4, "rays", 1, 1000;
-        /// Robot footprint: the inscribed radius (half the 0.6 m width).
+        /// Robot footprint: the inscribed radius (half the rover's width).
         inscribed_radius_m: f64 = 0.3, "m", 0.0, 10.0;
-        /// Inflation reaches this far from a lethal cell (beyond the 0.54 m circumscribed radius).
+        /// Inflation reaches this far from a lethal cell (past the footprint's circumscribed radius).
         inflation_radius_m: f64 = 0.75, "m", 0.0, 50.0;
         /// Nav2's exponential decay of the inflated cost.
         cost_scaling_factor: f64 = 10.0, "1/m", 0.0, 1000.0;

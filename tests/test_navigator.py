@@ -1,0 +1,230 @@
+"""The navigator as a component: one configuration, one robot model that every stage
+sizes itself by, the Robot seam (SimRobot, the arm as a capability), operator inputs,
+and the same mission from the API and the CLI."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from conftest import rascal
+
+from rascal_nav import _core, config, errors, mission
+from rascal_nav.navigator import Goal, Navigator, Release, Resume, Stop, Takeover, Teleop
+from rascal_nav.robot import CollectRequest, SimRobot
+
+BIG = {"rover.length_m": 1.3, "rover.width_m": 1.2}
+BIG_SETS = ["--set", "rover.length_m=1.3", "--set", "rover.width_m=1.2"]
+
+
+def test_set_values_are_read_as_toml_and_checked_like_the_file():
+    assert config.parse_set("rover.width_m=1.2") == ("rover.width_m", 1.2)
+    assert config.parse_set("mission.half_sweeps=false") == ("mission.half_sweeps", False)
+    assert config.parse_set("world.kind=moon") == ("world.kind", "moon")
+    assert config.parse_set("mission.explore_rings = 2") == ("mission.explore_rings", 2)
+    for bad in ("rover.width_m", "=3", "rover.width_m=", "rover.width_m=nan"):
+        with pytest.raises(errors.InvalidConfig):
+            config.parse_set(bad)
+    with pytest.raises(errors.InvalidConfig, match="unknown key 'mission.nope'"):
+        config.load("rockyard", {"mission.nope": 1})
+    with pytest.raises(errors.InvalidConfig, match=r"mission.tick_s = -1: must be in"):
+        config.load("rockyard", {"mission.tick_s": -1})
+    with pytest.raises(errors.InvalidConfig, match="mapping.max_range_m: expected a number"):
+        config.load("rockyard", {"mapping.max_range_m": "far"})
+    with pytest.raises(errors.InvalidConfig, match="the robot model's; set rover.width_m"):
+        config.load("rockyard", {"mapping.inscribed_radius_m": 0.5})
+
+
+def test_a_scenario_file_sets_mission_and_mapping_keys(tmp_path):
+    path = tmp_path / "yard.toml"
+    path.write_text(
+        '[world]\nkind = "rockyard"\n[mission]\nsafe_margin_m = 0.3\n[mapping]\nmax_range_m = 9.0\n'
+    )
+    c = config.load(path)
+    assert c["mission.safe_margin_m"] == 0.3 and c["mapping.max_range_m"] == 9.0
+    assert c.sim_overrides == {"world.kind": "rockyard"}
+    path.write_text("[mission]\nsafe_margn_m = 0.3\n")
+    r = rascal("run", "--scenario", path, "--duration", "1", "--out", tmp_path / "r", "--quiet")
+    assert r.returncode != 0 and "mission.safe_margn_m" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_rascal_config_lists_every_group_with_set_overrides():
+    r = rascal("config", "--json", *BIG_SETS, "--set", "mission.control_padding_m=0.2")
+    assert r.returncode == 0, r.stderr
+    rows = {row["key"]: row for row in json.loads(r.stdout)}
+    assert rows["mission.control_padding_m"]["value"] == 0.2
+    assert rows["mission.control_padding_m"]["default"] == 0.15
+    assert {"mission.scan_timeout_s", "mission.tick_s", "mapping.resolution_m"} <= set(rows)
+    # The mapping's footprint is the robot's.
+    assert rows["mapping.inscribed_radius_m"]["value"] == 0.6
+    r = rascal("config", "--set", "rover.width_m=9")
+    assert r.returncode != 0 and "rover.width_m = 9: must be in" in r.stderr
+
+
+def test_no_key_keeps_the_old_rovers_size():
+    """The keys that size the footprint outside rover.* follow the rover, and no key's
+    meaning quotes the old rover's size."""
+    old, new = config.load("rockyard"), config.load("rockyard", BIG)
+    assert new["mapping.inscribed_radius_m"] == 0.6 != old["mapping.inscribed_radius_m"]
+    grown = (
+        _core.RobotModel(new.values).circumscribed_radius_m
+        - _core.RobotModel().circumscribed_radius_m
+    )
+    assert new["mapping.inflation_radius_m"] == pytest.approx(
+        old["mapping.inflation_radius_m"] + grown
+    )
+    assert new["mapping.clearance_m"] == new["rover.clearance_m"]
+    taller = config.load("rockyard", {"rover.clearance_m": 0.25})
+    assert taller["mapping.clearance_m"] == 0.25
+    for row in old.rows:
+        if not row["key"].startswith("rover."):
+            assert not any(m in row["doc"] for m in ("0.6 m", "0.9 m", "0.54 m", "0.3 m")), row
+
+
+def test_every_stage_is_sized_by_the_one_robot_model():
+    cfg = mission.mission_config("rockyard", BIG)
+    robot = SimRobot(cfg, seed=1)
+    nav = Navigator(cfg, robot.describe())
+    model = nav.model
+    assert (model.length_m, model.width_m) == (1.3, 1.2)
+    pad = cfg["mission.control_padding_m"]
+    assert nav.controller_config["footprint_length_m"] == 1.3
+    assert nav.controller_config["footprint_width_m"] == 1.2
+    assert nav.mapper_config["inscribed_radius_m"] == pytest.approx(0.6 + pad)
+    assert nav.mapper_config["clearance_m"] == cfg["rover.clearance_m"]
+    assert nav.arrived_m["rock"] == pytest.approx(0.65 + 0.45 - 0.3)
+    # The guard's footprint is the big one: more cells under it than the small rover's.
+    small = _core.Guard(_core.RobotModel())
+    pose = _core.Pose2(0.0, 0.0, 0.0)
+    assert len(nav.guard.cells_under(pose, nav.base_map)) > 2.5 * len(
+        small.cells_under(pose, nav.base_map)
+    )
+    # The simulator's rover is the same size: its response is the model's.
+    assert model.respond(0.0, 0.0, 1.0, 0.0, 0.1) == _core.RobotModel(cfg.values).respond(
+        0.0, 0.0, 1.0, 0.0, 0.1
+    )
+
+
+def test_a_robot_without_an_arm_answers_no_arm_and_the_mission_goes_on(tmp_path):
+    cfg = mission.mission_config("rockyard")
+    robot = SimRobot(cfg, seed=1, arm=False)
+    result = robot.collect(CollectRequest(1, 0, "red"))
+    assert not result.collected and result.reason == "no arm"
+    r = mission.run("rockyard", 1, 300.0, config=cfg, robot=robot)
+    assert r.summary["rocks_collected"] == 0
+    reasons = [g["reason"] for g in r.summary["goals_abandoned"]]
+    assert "no arm" in reasons, reasons
+    first = min(g["t"] for g in r.summary["goals_abandoned"] if g["reason"] == "no arm")
+    assert any(g["t_given"] > first for g in r.summary["goals"])  # the mission went on
+
+
+def _drive(nav, robot, until_s, t0=0.0, inputs=()):
+    """Steps the navigator on the robot from t0 to until_s; inputs: (t, operator input)."""
+    pending = sorted(inputs, key=lambda p: p[0])
+    outs = []
+    t, v, omega = t0, 0.0, 0.0
+    while t < until_s - 1e-9:
+        t = round(t + nav.tick_s, 9)
+        robot.command(v, omega)
+        frame = robot.sense(t)
+        while pending and pending[0][0] <= t:
+            nav.operator(pending.pop(0)[1])
+        out = nav.step(frame)
+        for request in out.requests:
+            nav.collected_result(robot.collect(request))
+        v, omega = out.cmd
+        outs.append(out)
+    return outs
+
+
+def test_operator_stop_takeover_teleop_and_release():
+    cfg = mission.mission_config("rockyard")
+    robot = SimRobot(cfg, seed=1)
+    nav = Navigator(cfg, robot.describe())
+    outs = _drive(nav, robot, 40.0)
+    assert nav.state != "Initial"
+    # The e-stop holds whatever the state machine wants, until resume.
+    outs = _drive(nav, robot, 45.0, 40.0, [(40.1, Stop()), (41.0, Goal(5.0, 5.0))])
+    assert all(o.cmd == (0.0, 0.0) and o.mode == "stopped" for o in outs)
+    at_rest = robot.truth()
+    outs = _drive(nav, robot, 50.0, 45.0)
+    assert all(o.cmd == (0.0, 0.0) for o in outs)
+    assert math.dist((at_rest["x"], at_rest["y"]), (robot.truth()["x"], robot.truth()["y"])) < 1e-3
+    outs = _drive(nav, robot, 60.0, 50.0, [(50.1, Resume())])
+    assert outs[-1].mode == "auto" and any(o.cmd != (0.0, 0.0) for o in outs)
+    # Taken over, the operator drives (guarded), autonomy waits.
+    outs = _drive(nav, robot, 66.0, 60.0, [(60.1, Takeover()), (60.2, Teleop(0.0, 0.4))])
+    assert outs[-1].mode == "teleop"
+    assert all(o.cmd in ((0.0, 0.4), (0.0, 0.0)) for o in outs)
+    assert sum(o.cmd == (0.0, 0.4) for o in outs) > 30 or any(o.guard for o in outs)
+    outs = _drive(nav, robot, 75.0, 66.0, [(66.1, Release())])
+    assert outs[-1].mode == "auto"
+    with pytest.raises(ValueError, match="not finite"):
+        nav.operator(Teleop(math.nan, 0.0))
+    with pytest.raises(TypeError):
+        nav.operator("stop")
+
+
+def test_the_guard_vetoes_teleop_into_a_lethal_cell():
+    cfg = mission.mission_config("rockyard")
+    robot = SimRobot(cfg, seed=1)
+    nav = Navigator(cfg, robot.describe())
+    _drive(nav, robot, 40.0)
+    # A wall of lethal cells just ahead of the rover, in its own map.
+    x, y, h = nav.est[1], nav.est[2], nav.est[3]
+    base = nav.base.copy()
+    for d in np.linspace(0.55, 0.9, 8):
+        for s in np.linspace(-0.6, 0.6, 13):
+            px, py = x + d * math.cos(h) - s * math.sin(h), y + d * math.sin(h) + s * math.cos(h)
+            r, c = int((py - nav.origin[1]) // nav.res), int((px - nav.origin[0]) // nav.res)
+            base[r, c] = 254
+    nav.base = base
+    nav.base_map = _core.Costmap(base, resolution=nav.res, origin=nav.origin)
+    frame = robot.sense(40.1)
+    nav.operator(Takeover())
+    nav.step(frame)
+    nav.operator(Teleop(0.5, 0.0))
+    out = nav.step(robot.sense(40.2))
+    assert out.cmd == (0.0, 0.0) and out.guard and "lethal" in out.guard
+    assert nav.guard_stops.get("Teleop") == 1
+
+
+def test_the_api_and_the_cli_give_the_same_mission(tmp_path):
+    a = mission.run("mars", 2, 60.0).summary
+    b = mission.run("mars", 2, 60.0).summary
+    r = rascal(
+        "run", "--scenario", "mars", "--seed", "2", "--duration", "60", "--out", tmp_path, "--quiet"
+    )
+    assert r.returncode == 0, r.stderr
+    c = json.loads((tmp_path / "summary.json").read_text())
+    assert a["true_trajectory_sha256"] == b["true_trajectory_sha256"] == c["true_trajectory_sha256"]
+    assert c["latency_ms"]["p50"] > 0 and c["latency_ms"]["p99"] >= c["latency_ms"]["p50"]
+
+
+def test_a_big_rover_keeps_its_own_clearance_from_rocks(tmp_path):
+    """A 1.3 x 1.2 m rover set from the command line: the log and the summary state it,
+    and on 3 seeds per scenario it keeps 0.3 m from every rock it cannot drive over."""
+    from mcap.reader import make_reader
+
+    r = rascal(
+        "run", "--scenario", "rockyard", "--duration", "30", *BIG_SETS, "--out", tmp_path, "--quiet"
+    )
+    assert r.returncode == 0, r.stderr
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["robot"]["length_m"] == 1.3 and summary["robot"]["width_m"] == 1.2
+    with open(tmp_path / "log.mcap", "rb") as f:
+        metadata = {m.name: m.metadata for m in make_reader(f).iter_metadata()}
+    assert float(metadata["robot"]["width_m"]) == 1.2
+    assert float(metadata["scenario"]["mapping.inscribed_radius_m"]) == 0.6
+
+    from rascal_nav import campaign
+
+    results = campaign.run(
+        ["rockyard", "mars", "moon"], range(1, 4), 240.0, jobs=2, progress=False, overrides=BIG
+    )
+    for res in results:
+        a = res["audit"]
+        where = f"{res['scenario']} seed {res['seed']}"
+        assert a["contacts"] == 0 and a["tip_overs"] == 0, where
+        assert a["min_clearance_m"] is None or a["min_clearance_m"] >= 0.3, (where, a)
+        assert res["robot"]["width_m"] == 1.2
