@@ -15,7 +15,6 @@ d9a8f50, the mission loop with its guard in numpy): the ratio is quoted, not a u
 from __future__ import annotations
 
 import argparse
-
 import time
 
 from rascal_nav import campaign, mission

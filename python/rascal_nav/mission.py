@@ -19,8 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rascal_nav import _core
-from rascal_nav._core import Pose2
 from rascal_nav import config as configuration
+from rascal_nav._core import Pose2
 from rascal_nav.errors import InvalidConfig
 from rascal_nav.navigator import Goal, MapAnchor, Navigator
 from rascal_nav.robot import SENSOR_OVERRIDES, SimRobot
