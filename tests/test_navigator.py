@@ -87,7 +87,8 @@ def test_every_stage_is_sized_by_the_one_robot_model():
     nav = Navigator(cfg, robot.describe())
     model = nav.model
     assert (model.length_m, model.width_m) == (1.3, 1.2)
-    pad = cfg["mission.control_padding_m"]
+    pad = max(cfg["mission.control_padding_m"], cfg["mission.control_padding_per_width"] * 1.2)
+    assert nav.padding_m == pytest.approx(0.3) and nav.controller_config["footprint_padding_m"] == pad
     assert nav.controller_config["footprint_length_m"] == 1.3
     assert nav.controller_config["footprint_width_m"] == 1.2
     assert nav.mapper_config["inscribed_radius_m"] == pytest.approx(0.6 + pad)

@@ -162,7 +162,10 @@ class Navigator:
         self.tick_s = float(m["tick_s"])
         # Margins beyond the one robot model: the controller's padded footprint is the
         # costmap's inscribed radius (its 253 cells), the plan keeps a margin more.
-        self.inscribed_m = self.model.inscribed_radius_m + m["control_padding_m"]
+        self.padding_m = max(
+            m["control_padding_m"], m["control_padding_per_width"] * self.model.width_m
+        )
+        self.inscribed_m = self.model.inscribed_radius_m + self.padding_m
         scaling = float(m["cost_scaling_per_m"])
         self.safe_cost = int(round(252 * math.exp(-scaling * m["safe_margin_m"])))
         reach = self.model.reach_from_centre_m
@@ -204,7 +207,7 @@ class Navigator:
         )
         self.machine = _core.MissionMachine(m)
         self.controller_config = {
-            "footprint_padding_m": m["control_padding_m"],
+            "footprint_padding_m": self.padding_m,
             "footprint_length_m": self.model.length_m,
             "footprint_width_m": self.model.width_m,
             "max_speed_mps": self.model.max_speed_mps,

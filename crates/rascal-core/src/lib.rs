@@ -16,5 +16,5 @@ pub mod rotation;
 pub use costmap::{Cell, Costmap, CostmapView, GridGeometry, cost};
 pub use error::CoreError;
 pub use geodesy::{EnuFrame, Geodetic};
-pub use robot::RobotModel;
 pub use messages::{CmdVel, FixStatus, GpsFix, GroundTruth, Image, Imu, LaserScan, WheelEncoders};
+pub use robot::RobotModel;

@@ -53,6 +53,10 @@ params! {
         /// The controller keeps this much more than the footprint on every side (rocks sit
         /// where the pose was at their sweep; the odometry drifts 2-5% of the distance since).
         control_padding_m: f64 = 0.15, "m", 0.0, 2.0;
+        /// ... and at least this part of the rover's width: the errors that grow with its
+        /// size (a heading error moves the footprint's edges by their distance from the
+        /// centre, and the LIDAR on the centreline sees beside a wider rover from farther).
+        control_padding_per_width: f64 = 0.25, "m/m", 0.0, 2.0;
         /// The plan keeps this much beyond the padded footprint's inscribed radius where it
         /// can (the localization's error); where no path keeps it, the inscribed radius only.
         safe_margin_m: f64 = 0.2, "m", 0.0, 5.0;
