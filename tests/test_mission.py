@@ -149,6 +149,9 @@ def test_realtime_paces_the_mission_to_the_wall_clock(tmp_path):
     assert r.returncode == 0, r.stderr
     # A lower bound only (the mission may not run faster than the clock it keeps).
     assert time.perf_counter() - t0 >= 3.0
+    latency = json.loads((tmp_path / "summary.json").read_text())["latency_ms"]
+    assert 0 < latency["p50"] <= latency["p99"] <= latency["max"]
+    assert isinstance(latency["missed_deadlines"], int)
 
 
 def test_rascal_evaluate_audits_each_mission_and_writes_the_table(tmp_path):

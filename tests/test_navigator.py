@@ -10,7 +10,16 @@ import pytest
 from conftest import rascal
 
 from rascal_nav import _core, config, errors, mission
-from rascal_nav.navigator import Goal, Navigator, Release, Resume, Stop, Takeover, Teleop
+from rascal_nav.navigator import (
+    Cancel,
+    Goal,
+    Navigator,
+    Release,
+    Resume,
+    Stop,
+    Takeover,
+    Teleop,
+)
 from rascal_nav.robot import CollectRequest, SimRobot
 
 BIG = {"rover.length_m": 1.3, "rover.width_m": 1.2}
@@ -88,7 +97,9 @@ def test_every_stage_is_sized_by_the_one_robot_model():
     model = nav.model
     assert (model.length_m, model.width_m) == (1.3, 1.2)
     pad = max(cfg["mission.control_padding_m"], cfg["mission.control_padding_per_width"] * 1.2)
-    assert nav.padding_m == pytest.approx(0.3) and nav.controller_config["footprint_padding_m"] == pad
+    assert (
+        nav.padding_m == pytest.approx(0.3) and nav.controller_config["footprint_padding_m"] == pad
+    )
     assert nav.controller_config["footprint_length_m"] == 1.3
     assert nav.controller_config["footprint_width_m"] == 1.2
     assert nav.mapper_config["inscribed_radius_m"] == pytest.approx(0.6 + pad)
@@ -160,6 +171,10 @@ def test_operator_stop_takeover_teleop_and_release():
     assert sum(o.cmd == (0.0, 0.4) for o in outs) > 30 or any(o.guard for o in outs)
     outs = _drive(nav, robot, 75.0, 66.0, [(66.1, Release())])
     assert outs[-1].mode == "auto"
+    # Cancel gives the goal up; a cancel with nothing to cancel is refused, not a crash.
+    _drive(nav, robot, 76.0, 75.0, [(75.1, Goal(3.0, 3.0))])
+    outs = _drive(nav, robot, 77.0, 76.0, [(76.1, Cancel())])
+    assert any("cancelled by the operator" in tr["reason"] for o in outs for tr in o.transitions)
     with pytest.raises(ValueError, match="not finite"):
         nav.operator(Teleop(math.nan, 0.0))
     with pytest.raises(TypeError):

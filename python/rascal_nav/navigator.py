@@ -37,7 +37,7 @@ import numpy as np
 from rascal_nav import _core
 from rascal_nav._core import Action, Decision, Event, Pose2
 from rascal_nav.classifier import Tracker, detect
-from rascal_nav.errors import PlanningError
+from rascal_nav.errors import MissionTransitionError, PlanningError
 from rascal_nav.localization import magnetic_field_enu
 from rascal_nav.mapping import Mapper, grid_around, sweep_bounds
 from rascal_nav.planning import Costmap, plan
@@ -251,6 +251,7 @@ class Navigator:
         self.mode = "auto"
         self.teleop_cmd = (0.0, 0.0)
         self._logged = 0
+        self.refused = []  # operator inputs the state machine could not take, and why
 
     # The map's arrays, copied out of Rust once per sweep (the map changes only then).
 
@@ -434,8 +435,7 @@ class Navigator:
             else:
                 self._give_goal("operator", command.x, command.y, "operator")
         elif isinstance(command, Cancel):
-            if self.machine.goal is not None:
-                self._post(Event.Cancel())
+            self._post(Event.Cancel(), operator=True)
         elif isinstance(command, Takeover):
             if self.mode != "stopped":
                 self.mode, self.motion, self.teleop_cmd = "teleop", None, (0.0, 0.0)
@@ -454,14 +454,23 @@ class Navigator:
 
     # The state machine's events and actions.
 
-    def _post(self, event: Event) -> None:
-        self._events.append(event)
+    def _post(self, event: Event, operator: bool = False) -> None:
+        self._events.append((event, operator))
 
     def _drain(self) -> None:
-        """Every queued event to the state machine, and its actions done, in order."""
+        """Every queued event to the state machine, and its actions done, in order. An
+        operator's event the state cannot take is refused and kept in `refused`; one of
+        the navigator's own is a bug and raises."""
         while self._events:
-            event = self._events.popleft()
-            for action in self.machine.handle(event):
+            event, operator = self._events.popleft()
+            try:
+                actions = self.machine.handle(event)
+            except MissionTransitionError as e:
+                if not operator:
+                    raise
+                self.refused.append({"t": self.t, "input": repr(event), "reason": str(e)})
+                continue
+            for action in actions:
                 self._do(action)
 
     def _do(self, a: Action) -> None:
@@ -719,6 +728,7 @@ class Navigator:
                 if v
             },
             "goals_abandoned": self.abandoned,
+            "operator_inputs_refused": self.refused,
             "goals": list(self.goals.values()),
         }
 
