@@ -28,7 +28,9 @@ NAVIGATOR_GROUPS = ("mapping", "mission")
 #: Mapping keys that are the robot model's: what they are derived from.
 DERIVED = {
     "mapping.clearance_m": "rover.clearance_m",
-    "mapping.inscribed_radius_m": "rover.width_m (the navigator adds its padding, mission.control_padding_*)",
+    "mapping.inscribed_radius_m": (
+        "rover.width_m (the navigator adds its padding, mission.control_padding_*)"
+    ),
 }
 
 
