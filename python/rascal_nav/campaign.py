@@ -9,11 +9,15 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import statistics
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
+
+from rascal_nav.errors import BadFile
+from rascal_nav.outputs import write_text
 
 
 def one(scenario: str, seed: int, duration_s: float, overrides: dict | None = None) -> dict:
@@ -41,26 +45,76 @@ def one(scenario: str, seed: int, duration_s: float, overrides: dict | None = No
     ]
     return (
         {"scenario": scenario, "seed": seed, "duration_s": duration_s}
+        | {"overrides": dict(overrides or {})}
         | {k: s[k] for k in keep}
         | {"audit": checked, "reachable_goals_missed": failed}
     )
 
 
+def _key(r: dict) -> tuple:
+    """What makes two missions the same one."""
+    return (
+        r["scenario"],
+        r["seed"],
+        r["duration_s"],
+        json.dumps(r.get("overrides") or {}, sort_keys=True),
+    )
+
+
+def _quiet_worker() -> None:
+    # Ctrl-C is the parent's to handle: it stops the queue and ends the workers.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def run(
-    scenarios, seeds, duration_s: float, jobs: int | None = None, progress=True, overrides=None
+    scenarios,
+    seeds,
+    duration_s: float,
+    jobs: int | None = None,
+    progress=True,
+    overrides=None,
+    folder: Path | None = None,
 ) -> list[dict]:
-    """Every (scenario, seed) mission, in parallel; results in (scenario, seed) order."""
+    """Every (scenario, seed) mission, in parallel; results in (scenario, seed) order.
+    With `folder`, results.json there is kept up to date as each mission ends, and the
+    missions it already holds (same scenario, seed, duration and overrides) are not run
+    again: an interrupted campaign resumes. Ctrl-C stops the queue, ends the running
+    missions and keeps the finished ones."""  # fmt: skip
+    overrides = dict(overrides or {})
     work = [(sc, seed) for sc in scenarios for seed in seeds]
-    jobs = max(1, min(jobs or os.cpu_count() or 1, len(work)))
-    out = []
+    wanted = {
+        _key({"scenario": sc, "seed": seed, "duration_s": duration_s, "overrides": overrides}): (
+            sc,
+            seed,
+        )
+        for sc, seed in work
+    }
+    done = {}
+    if folder is not None and (folder / "results.json").exists():
+        try:
+            for r in json.loads((folder / "results.json").read_text()):
+                done[_key(r)] = r
+        except (ValueError, KeyError, TypeError) as e:
+            raise BadFile(
+                f"{folder / 'results.json'}: not a campaign's results ({e}); choose another --out"
+            ) from None
+    out = [r for k, r in done.items() if k in wanted]
+    todo = [(sc, seed) for k, (sc, seed) in wanted.items() if k not in done]
+    if out and progress:
+        print(f"resuming {folder}: {len(out)} of {len(work)} missions done", file=sys.stderr)
+    kept = [r for k, r in done.items() if k not in wanted]  # other campaigns' rows stay
+    jobs = max(1, min(jobs or os.cpu_count() or 1, len(todo) or 1))
     t0 = time.perf_counter()
-    with ProcessPoolExecutor(jobs) as pool:
+    pool = ProcessPoolExecutor(jobs, initializer=_quiet_worker)
+    try:
         futures = {
-            pool.submit(one, sc, seed, duration_s, overrides): (sc, seed) for sc, seed in work
+            pool.submit(one, sc, seed, duration_s, overrides): (sc, seed) for sc, seed in todo
         }
-        for k, f in enumerate(as_completed(futures), 1):
+        for k, f in enumerate(as_completed(futures), len(out) + 1):
             r = f.result()
             out.append(r)
+            if folder is not None:
+                write_results(kept + out, folder)
             if progress:
                 a = r["audit"]
                 print(
@@ -71,6 +125,13 @@ def run(
                     file=sys.stderr,
                     flush=True,
                 )
+    except BaseException:
+        # Interrupted: nothing queued starts, the running missions end now.
+        pool.shutdown(wait=False, cancel_futures=True)
+        for process in list(getattr(pool, "_processes", {}).values()):
+            process.terminate()
+        raise
+    pool.shutdown()
     order = {key: k for k, key in enumerate(work)}
     return sorted(out, key=lambda r: order[(r["scenario"], r["seed"])])
 
@@ -113,7 +174,11 @@ def _timings(rows: list[dict], key: str, what: str) -> list[float]:
     return [r["timings_ms"][key][what] for r in rows if key in r["timings_ms"]] or [0.0]
 
 
+def write_results(results: list[dict], folder: Path) -> None:
+    write_text(folder / "results.json", json.dumps(results, indent=1) + "\n")
+
+
 def write(results: list[dict], folder: Path) -> None:
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / "results.json").write_text(json.dumps(results, indent=1) + "\n")
-    (folder / "table.md").write_text(table(results) + "\n")
+    write_results(results, folder)
+    write_text(folder / "table.md", table(results) + "\n")

@@ -11,11 +11,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import signal
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
 
+from rascal_nav import outputs
 from rascal_nav.errors import BadFile, RascalError
 
 EXIT_USAGE = 2
@@ -27,35 +30,73 @@ class CliError(Exception):
 
 
 def _two(convert, what: str):
-    """An argparse type for two comma-separated numbers."""
+    """An argparse type for two comma-separated finite numbers."""
 
     def parse(text: str):
         try:
             a, b = (convert(v) for v in text.split(","))
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        if not (math.isfinite(a) and math.isfinite(b)):
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
         return a, b
 
     return parse
 
 
 def _numbers(count: int, what: str):
-    """An argparse type for `count` comma-separated numbers."""
+    """An argparse type for `count` comma-separated finite numbers."""
 
     def parse(text: str) -> tuple[float, ...]:
         try:
             values = tuple(float(v) for v in text.split(","))
         except ValueError:
             values = ()
-        if len(values) != count:
+        if len(values) != count or not all(math.isfinite(v) for v in values):
             raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
         return values
 
     return parse
 
 
+def _number(kind, low=None, high=None, *, open_low=False, what="a number"):
+    """An argparse type: a finite `kind` (int or float) within [low, high] (or (low, ...
+    with `open_low`), checked the way the TOML keys are."""
+
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        bad = not math.isfinite(value)
+        bad |= low is not None and (value <= low if open_low else value < low)
+        bad |= high is not None and value > high
+        if bad:
+            lo = "" if low is None else f"{'>' if open_low else '>='} {low}"
+            hi = "" if high is None else f"<= {high}"
+            limits = " and ".join(x for x in (lo, hi) if x) or "finite"
+            raise argparse.ArgumentTypeError(f"{text!r} must be {what} {limits}")
+        return value
+
+    return parse
+
+
+_positive = _number(float, 0.0, open_low=True, what="a positive number")
+_non_negative = _number(float, 0.0, what="a number")
+_seed = _number(int, 0, 2**63 - 1, what="a seed (an integer)")
+_count = _number(int, 1, what="an integer")
+_limit = _number(int, 0, what="an integer")
+
+
 _three = _numbers(3, "YAW,PITCH,ROLL (three numbers)")
-_goal = _numbers(3, "T,X,Y (three numbers)")
+_goal_numbers = _numbers(3, "T,X,Y (three finite numbers)")
+
+
+def _goal(text: str) -> tuple[float, ...]:
+    goal = _goal_numbers(text)
+    if goal[0] < 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: the mission clock T starts at 0")
+    return goal
 
 
 _cell = _two(int, "ROW,COL (two integers)")
@@ -76,6 +117,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from rascal_nav.costmap_io import load_costmap
     from rascal_nav.plots import plot_costmap_path
 
+    out = _output(args, args.map, Path(args.map).with_suffix(".json"))
     costmap = load_costmap(args.map, resolution=args.resolution, origin=args.origin)
     plan = rascal_nav.plan(
         costmap,
@@ -89,8 +131,6 @@ def cmd_plan(args: argparse.Namespace) -> int:
         bidirectional=args.search == "both" if args.search != "auto" else None,
         shorten=args.shorten,
     )
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     result = {
         "map": str(args.map),
         "shape": list(costmap.shape),
@@ -110,7 +150,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
             "waypoints": plan.shortened_waypoints.tolist(),
             "cost": plan.shortened_cost,
         }
-    (out / "plan.json").write_text(json.dumps(result, indent=1) + "\n")
+    outputs.write_text(out / "plan.json", json.dumps(result, indent=1) + "\n")
     rows_down = Path(args.map).suffix.lower() == ".map"
     plot_costmap_path(
         out / "plan.png",
@@ -171,9 +211,8 @@ def cmd_sim(args: argparse.Namespace) -> int:
     _check_duration(args.duration)
     pattern = sim.drive_pattern(args.drive)
     cfg = configuration.load(args.scenario, configuration.parse_sets(args.set))
+    out = _output(args, *_files(args.scenario, args.drive))
     simulator = sim.Simulator(args.scenario, seed=args.seed, overrides=cfg.sim_overrides)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     world = simulator.world()
     recorder = Recorder(out / "log.mcap", world, cfg.rows, robot=cfg.robot.as_dict())
     progress = Progress(
@@ -219,7 +258,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
         "messages": {"gps": int(len(fixes))},
         "log": str(out / "log.mcap"),
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    outputs.write_text(out / "summary.json", json.dumps(summary, indent=1) + "\n")
     print(
         f"simulated {args.duration:g} s, drove {simulator.odometer:.1f} m, {len(events)} events "
         f"-> {out / 'log.mcap'}, {out / 'world.png'}"
@@ -238,9 +277,8 @@ def cmd_map(args: argparse.Namespace) -> int:
     from rascal_nav.progress import Progress
     from rascal_nav.recording import copy_with_maps
 
+    folder = _output(args, args.log)
     log = read_sim_mcap(args.log, lidar=True)
-    folder = Path(args.out)
-    folder.mkdir(parents=True, exist_ok=True)
     progress = Progress("mapping", 1, enabled=not args.quiet)
     try:
         run = mapping.map_log(log, pose=args.pose, progress=progress)
@@ -314,7 +352,7 @@ def cmd_map(args: argparse.Namespace) -> int:
     rows_out = [(s.t, None, res, origin, s.points) for s in run.sweeps]
     rows_out.append((run.sweeps[-1].t, m.costmap, res, origin, None))
     copy_with_maps(args.log, folder / "log.mcap", rows_out)
-    (folder / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    outputs.write_text(folder / "summary.json", json.dumps(summary, indent=1) + "\n")
     print(
         f"{len(run.sweeps)} sweeps, {summary['ms_per_sweep']['median']:.1f} ms each -> "
         + ", ".join(str(folder / n) for n in ("points.png", "costmap.png", "inflated.png"))
@@ -332,9 +370,10 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     _check_duration(args.duration)
     cfg = mission.mission_config(args.scenario, config.parse_sets(args.set))
-    name = args.name or f"{Path(str(args.scenario)).stem}-seed{args.seed}"
-    folder = Path(args.out) if args.out else Path("runs") / name
-    folder.mkdir(parents=True, exist_ok=True)
+    name = outputs.check_name(args.name or f"{Path(str(args.scenario)).stem}-seed{args.seed}")
+    if args.out is None:
+        args.out = Path("runs") / name
+    folder = _output(args, *_files(args.scenario))
     robot = SimRobot(cfg, args.seed)
     world = robot.world()
     recorder = Recorder(folder / "log.mcap", world, cfg.rows, robot=cfg.robot.as_dict())
@@ -367,7 +406,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     summary = result.summary | {
         "audit": checked, "collected": result.collected, "transitions": result.transitions,
     }  # fmt: skip
-    (folder / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    outputs.write_text(folder / "summary.json", json.dumps(summary, indent=1) + "\n")
     s = result.summary
     print(
         f"{s['rocks_collected']} rocks ({s['points']} points), {s['distance_driven_m']:.0f} m, "
@@ -377,6 +416,31 @@ def cmd_run(args: argparse.Namespace) -> int:
         f"-> {folder}/log.mcap, summary.json, map.png, states.png"
     )
     return 0
+
+
+#: What each command writes into its output folder.
+WRITES = {
+    "plan": ("plan.json", "plan.png"),
+    "sim": ("log.mcap", "world.png", "camera.png", "summary.json"),
+    "map": (
+        "log.mcap", "summary.json", "points.png", "costmap.png", "inflated.png",
+        "costmap.npy", "costmap.json",
+    ),
+    "run": ("log.mcap", "summary.json", "map.png", "states.png"),
+    "localize": ("trajectory.tum", "metrics.json", "trajectory.png"),
+}  # fmt: skip
+
+
+def _output(args: argparse.Namespace, *inputs) -> Path:
+    """The command's output folder, checked before any work (rascal_nav.outputs)."""
+    return outputs.prepare(
+        args.out, inputs=[i for i in inputs if i], writes=WRITES[args.command], force=args.force
+    )
+
+
+def _files(*names) -> list:
+    """Those of `names` that are files on disk (a scenario may be a built-in name)."""
+    return [n for n in names if n and Path(str(n)).is_file()]
 
 
 def _check_duration(duration: float) -> None:
@@ -394,12 +458,14 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     overrides = config.parse_sets(args.set)
     for scenario in args.scenarios:  # every key checked before any mission runs
         config.load(scenario, overrides)
+    # The folder checked first (an unwritable one found after the missions loses them);
+    # an existing one is resumed.
+    folder = outputs.prepare(args.out, resume=True)
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     results = campaign.run(
         args.scenarios, seeds, args.duration, jobs=args.jobs, progress=not args.quiet,
-        overrides=overrides,
+        overrides=overrides, folder=folder,
     )  # fmt: skip
-    folder = Path(args.out)
     campaign.write(results, folder)
     print(campaign.table(results))
     print(f"-> {folder}/results.json, table.md")
@@ -446,9 +512,9 @@ def _trajectory_folder(args: argparse.Namespace, est: np.ndarray, why: str) -> P
 
     if len(est) == 0:
         raise CliError(f"{args.log}: the filter never started ({why})")
-    folder = Path(args.out)
-    folder.mkdir(parents=True, exist_ok=True)
-    ev.write_tum(folder / "trajectory.tum", est)
+    folder = args.folder
+    with outputs.atomic(folder / "trajectory.tum") as tmp:
+        ev.write_tum(tmp, est)
     return folder
 
 
@@ -511,7 +577,7 @@ def localize_bag(args: argparse.Namespace, fuse: tuple) -> int:
         )
         if out["heading_offset"] is not None:
             metrics["imu_yaw_offset_deg"] = math.degrees(out["heading_offset"])
-    (folder / "metrics.json").write_text(json.dumps(metrics, indent=1) + "\n")
+    outputs.write_text(folder / "metrics.json", json.dumps(metrics, indent=1) + "\n")
     plot_trajectories(
         folder / "trajectory.png",
         ukf=est,
@@ -566,7 +632,7 @@ def localize_gnss(args: argparse.Namespace, fuse: tuple) -> int:
         "gps": {k: out[k] for k in ("gps_fused", "gps_gated", "gps_resets")},
         "nis": {"gps": ev.nis_stats(out["gps_nis"])},
     }
-    (folder / "metrics.json").write_text(json.dumps(metrics, indent=1) + "\n")
+    outputs.write_text(folder / "metrics.json", json.dumps(metrics, indent=1) + "\n")
     plot_trajectories(folder / "trajectory.png", ukf=est, gps_enu=enu, title=log.path.name)
     print(f"{len(est)} poses -> {folder}")
     return 0
@@ -580,6 +646,7 @@ def cmd_localize(args: argparse.Namespace) -> int:
     from rascal_nav.plots import plot_trajectories
 
     fuse = tuple(sorted(s.strip() for s in args.fuse.split(",") if s.strip()))
+    args.folder = _output(args, args.log)
     if Path(args.log).suffix in (".bag", ".db3") or Path(args.log).is_dir():
         return localize_bag(args, fuse)
     if Path(args.log).suffix in GNSS_SUFFIXES:
@@ -647,7 +714,7 @@ def cmd_localize(args: argparse.Namespace) -> int:
             metrics["dead_reckoning_ate_m"] = ev.ate(dr, log.truth)
     elif log.truth is not None and field is not None:
         metrics["heading_rmse_deg"] = ev.heading_rmse_deg(est, log.truth)
-    (folder / "metrics.json").write_text(json.dumps(metrics, indent=1) + "\n")
+    outputs.write_text(folder / "metrics.json", json.dumps(metrics, indent=1) + "\n")
     plot_trajectories(
         folder / "trajectory.png",
         ukf=est,
@@ -666,9 +733,16 @@ def cmd_localize(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors on one line (`rascal: error: ...`) and exit 2."""
+
+    def error(self, message: str):
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="rascal", description="rascal-nav: rover navigation")
-    sub = p.add_subparsers(dest="command", required=True)
+    p = _Parser(prog="rascal", description="rascal-nav: rover navigation")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     pl = sub.add_parser("plan", help="plan a least-cost path on a costmap file")
     pl.add_argument("map", help="costmap: MovingAI .map, uint8 .npy, or 8-bit grayscale .png")
@@ -676,13 +750,18 @@ def parser() -> argparse.ArgumentParser:
     pl.add_argument("--goal", type=_cell, required=True, help="goal cell ROW,COL")
     pl.add_argument("--out", required=True, help="output folder (plan.png, plan.json)")
     pl.add_argument(
-        "--resolution", type=float, help="metres per cell (default: sidecar .json, else 1)"
+        "--resolution", type=_positive, help="metres per cell (default: sidecar .json, else 1)"
     )
     pl.add_argument("--origin", type=_pair, help="world X,Y of cell (0,0)'s corner [m]")
     pl.add_argument(
-        "--cost-weight", type=float, default=1.0, help="weight of cell cost vs distance"
+        "--cost-weight", type=_non_negative, default=1.0, help="weight of cell cost vs distance"
     )
-    pl.add_argument("--lethal", type=int, default=253, help="cells with cost >= this are blocked")
+    pl.add_argument(
+        "--lethal",
+        type=_number(int, 1, 255, what="a cost"),
+        default=253,
+        help="cells with cost >= this are blocked",
+    )
     pl.add_argument(
         "--unknown-cost",
         type=_unknown_cost,
@@ -702,6 +781,10 @@ def parser() -> argparse.ArgumentParser:
     pl.add_argument(
         "--shorten", action="store_true", help="also write a line-of-sight shortened path"
     )
+    pl.add_argument(
+        "--force", action="store_true",
+        help="write into an existing output folder (default: a new numbered one beside it)",
+    )  # fmt: skip
     pl.set_defaults(run=cmd_plan)
 
     bench = sub.add_parser("bench", help="benchmarks")
@@ -710,14 +793,14 @@ def parser() -> argparse.ArgumentParser:
     mai.add_argument("map", help=".map file")
     mai.add_argument("scen", help=".map.scen file")
     mai.add_argument("--json", action="store_true", help="print one JSON object")
-    mai.add_argument("--limit", type=int, default=0, help="only the first N scenarios")
+    mai.add_argument("--limit", type=_limit, default=0, help="only the first N scenarios")
     mai.add_argument("--quiet", action="store_true", help="no progress on stderr")
     mai.set_defaults(run=cmd_bench_movingai)
 
     sm = sub.add_parser("sim", help="drive the simulated rover and record its sensors (MCAP)")
     sm.add_argument("--scenario", default="rockyard", help="rockyard, mars, moon or a .toml file")
-    sm.add_argument("--duration", type=float, default=120.0, help="simulated seconds")
-    sm.add_argument("--seed", type=int, default=1)
+    sm.add_argument("--duration", type=_positive, default=120.0, help="simulated seconds")
+    sm.add_argument("--seed", type=_seed, default=1)
     sm.add_argument(
         "--drive",
         default="lawnmower",
@@ -728,6 +811,10 @@ def parser() -> argparse.ArgumentParser:
     sm.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE",
         help="override any parameter for this run (repeatable; see rascal config)",
+    )  # fmt: skip
+    sm.add_argument(
+        "--force", action="store_true",
+        help="write into an existing output folder (default: a new numbered one beside it)",
     )  # fmt: skip
     sm.set_defaults(run=cmd_sim)
 
@@ -747,19 +834,19 @@ def parser() -> argparse.ArgumentParser:
     )
     lz.add_argument(
         "--heading-sigma",
-        type=float,
+        type=_positive,
         default=None,
         help="IMU yaw noise [rad] (bags; default 0.01, or 0.1 with gps)",
     )
     lz.add_argument(
         "--heading-interval",
-        type=float,
+        type=_non_negative,
         default=None,
         help="fuse the IMU yaw at most this often [s] (bags; default every sample, 1 with gps)",
     )
     lz.add_argument(
         "--odom-yaw-noise",
-        type=float,
+        type=_positive,
         default=0.05,
         help="odometry yaw-rate noise density [rad/sqrt(s)] (bags)",
     )
@@ -772,7 +859,7 @@ def parser() -> argparse.ArgumentParser:
     )
     lz.add_argument(
         "--gps-noise-scale",
-        type=float,
+        type=_positive,
         default=None,
         help="GPS sigma over the receiver's reported accuracy (default: the pose UKF's "
         "1.7 on simulator logs, 1 on bags, whose NavSatFix covariance is used as it is)",
@@ -780,12 +867,16 @@ def parser() -> argparse.ArgumentParser:
     lz.add_argument(
         "--out", required=True, help="output folder (trajectory.tum/.png, metrics.json)"
     )
+    lz.add_argument(
+        "--force", action="store_true",
+        help="write into an existing output folder (default: a new numbered one beside it)",
+    )  # fmt: skip
     lz.set_defaults(run=cmd_localize)
 
     rn = sub.add_parser("run", help="the main job: a full autonomous mission, recorded")
     rn.add_argument("--scenario", default="rockyard", help="rockyard, mars, moon or a .toml")
-    rn.add_argument("--seed", type=int, default=1)
-    rn.add_argument("--duration", type=float, default=600.0, help="mission clock [s]")
+    rn.add_argument("--seed", type=_seed, default=1)
+    rn.add_argument("--duration", type=_positive, default=600.0, help="mission clock [s]")
     rn.add_argument("--realtime", action="store_true", help="pace to the wall clock")
     rn.add_argument(
         "--goal",
@@ -801,14 +892,18 @@ def parser() -> argparse.ArgumentParser:
         "--set", action="append", default=[], metavar="KEY=VALUE",
         help="override any parameter for this run (repeatable; see rascal config)",
     )  # fmt: skip
+    rn.add_argument(
+        "--force", action="store_true",
+        help="write into an existing output folder (default: a new numbered one beside it)",
+    )  # fmt: skip
     rn.set_defaults(run=cmd_run)
 
     ev = sub.add_parser("evaluate", help="seeded missions per scenario, audited against the truth")
     ev.add_argument("--scenarios", nargs="+", default=["rockyard", "mars", "moon"])
-    ev.add_argument("--seeds", type=int, default=20, help="missions per scenario")
-    ev.add_argument("--first-seed", type=int, default=1)
-    ev.add_argument("--duration", type=float, default=600.0, help="mission clock [s]")
-    ev.add_argument("--jobs", type=int, default=None, help="parallel missions (default: cores)")
+    ev.add_argument("--seeds", type=_count, default=20, help="missions per scenario")
+    ev.add_argument("--first-seed", type=_seed, default=1)
+    ev.add_argument("--duration", type=_positive, default=600.0, help="mission clock [s]")
+    ev.add_argument("--jobs", type=_count, default=None, help="parallel missions (default: cores)")
     ev.add_argument("--out", default="runs/evaluation", help="folder for results.json, table.md")
     ev.add_argument("--quiet", action="store_true", help="no line per finished mission")
     ev.add_argument(
@@ -828,6 +923,10 @@ def parser() -> argparse.ArgumentParser:
         help="place sweeps with the localization (default) or the recorded truth",
     )
     mp.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    mp.add_argument(
+        "--force", action="store_true",
+        help="write into an existing output folder (default: a new numbered one beside it)",
+    )  # fmt: skip
     mp.set_defaults(run=cmd_map)
 
     cf = sub.add_parser("config", help="print every parameter with its value, unit and meaning")
@@ -843,8 +942,19 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+def _terminate(signum, frame):
+    # SIGTERM ends a command as Ctrl-C does: its outputs finalized, its exit 143.
+    raise Terminated
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, taken as an interrupt."""
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _terminate)
     try:
         return args.run(args)
     except (RascalError, BadFile, CliError) as e:
@@ -853,9 +963,10 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, TypeError, OSError) as e:
         print(f"rascal: error: {e}", file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:
-        print("rascal: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as e:
+        what = "terminated" if isinstance(e, Terminated) else "interrupted"
+        print(f"rascal: {what}; the outputs written so far are finalized", file=sys.stderr)
+        return 143 if isinstance(e, Terminated) else 130
 
 
 if __name__ == "__main__":

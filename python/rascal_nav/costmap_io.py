@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from rascal_nav.errors import BadFile
+from rascal_nav.outputs import atomic, write_text
 from rascal_nav.planning import Costmap
 
 SUFFIXES = (".map", ".npy", ".png")
@@ -79,12 +80,13 @@ def save_costmap(costmap: Costmap, path: str | Path, frame: str = "map") -> None
     path = Path(path)
     if path.suffix not in (".npy", ".png"):
         raise ValueError(f"cannot save a costmap as {path.suffix!r}; use .npy or .png")
-    if path.suffix == ".npy":
-        np.save(path, costmap.cells)
-    else:
-        from PIL import Image
+    with atomic(path) as tmp:
+        if path.suffix == ".npy":
+            np.save(tmp, costmap.cells)
+        else:
+            from PIL import Image
 
-        Image.fromarray(np.ascontiguousarray(costmap.cells[::-1]), mode="L").save(path)
+            Image.fromarray(np.ascontiguousarray(costmap.cells[::-1]), mode="L").save(tmp)
     info = {
         "resolution": costmap.resolution,
         "origin": list(costmap.origin),
@@ -93,4 +95,4 @@ def save_costmap(costmap: Costmap, path: str | Path, frame: str = "map") -> None
         "convention": "nav2: 0 free, 1-252 graded, 253 inscribed, 254 lethal, 255 unknown; "
         "cells[row, col], rows along +y, columns along +x, origin = corner of cell (0, 0)",
     }
-    path.with_suffix(".json").write_text(json.dumps(info, indent=2) + "\n")
+    write_text(path.with_suffix(".json"), json.dumps(info, indent=2) + "\n")

@@ -56,12 +56,13 @@ def numbered(folder: Path) -> Path:
     raise OutputError(f"{folder}: no free numbered sibling up to {folder.name}-9999")
 
 
-def prepare(folder, *, inputs=(), force: bool = False, resume: bool = False) -> Path:
+def prepare(folder, *, inputs=(), writes=None, force: bool = False, resume: bool = False) -> Path:
     """The folder to write into, made and checked before any work starts.
 
-    `inputs`: files the command reads; none of them may be inside the folder (it would
-    be written over). `force`: write into an existing folder, each file replaced whole.
-    `resume`: an existing folder is the one to carry on in (rascal evaluate)."""
+    `inputs`: files the command reads; `writes`: the names it writes there (None: any
+    name). An input that one of them would replace is refused. `force`: write into an
+    existing folder, each file replaced whole. `resume`: an existing folder is the one
+    to carry on in (rascal evaluate)."""
     folder = Path(folder)
     link = _symlink_on(folder.absolute())
     if link is not None:
@@ -79,11 +80,14 @@ def prepare(folder, *, inputs=(), force: bool = False, resume: bool = False) -> 
                 raise OutputError(f"{entry}: a symlink in the output folder; never followed")
     resolved = folder.resolve()
     for source in inputs:
+        if not Path(source).exists():
+            continue  # its reader says so
         source = Path(source).resolve()
-        if source == resolved or resolved in source.parents:
+        inside = source == resolved or source.parent == resolved
+        if inside and (writes is None or source.name in writes or source == resolved):
             raise OutputError(
-                f"{folder}: holds the input {source}; choose another --out "
-                "(an output never writes over an input)"
+                f"{folder}: writing there would replace the input {source}; choose another "
+                "--out (an output never writes over an input)"
             )
     try:
         folder.mkdir(parents=True, exist_ok=True)

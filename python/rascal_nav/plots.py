@@ -12,7 +12,14 @@ import numpy as np  # noqa: E402
 from matplotlib.colors import ListedColormap  # noqa: E402
 
 from rascal_nav.classifier import CLASS_RGB  # noqa: E402
+from rascal_nav.outputs import atomic  # noqa: E402
 from rascal_nav.rotations import Rigid2  # noqa: E402
+
+
+def _save(fig, out) -> None:
+    """The figure to `out`, whole or not at all (rascal_nav.outputs.atomic)."""
+    with atomic(out) as tmp:
+        fig.savefig(tmp)
 
 
 def costmap_colors() -> ListedColormap:
@@ -94,7 +101,7 @@ def plot_costmap_path(
     if ax.get_legend_handles_labels()[0]:
         ax.legend(loc="best", fontsize=8, framealpha=0.8)
     fig.tight_layout()
-    fig.savefig(out)
+    _save(fig, out)
     plt.close(fig)
     return out
 
@@ -149,7 +156,7 @@ def plot_world(out, world: dict, *, path_xy=None, gps_xy=None, title: str = "") 
     if ax.get_legend_handles_labels()[0]:
         ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
-    fig.savefig(out)
+    _save(fig, out)
     plt.close(fig)
     return out
 
@@ -158,7 +165,8 @@ def save_rgb(out, image: np.ndarray) -> Path:
     from PIL import Image
 
     out = Path(out)
-    Image.fromarray(np.ascontiguousarray(image), mode="RGB").save(out)
+    with atomic(out) as tmp:
+        Image.fromarray(np.ascontiguousarray(image), mode="RGB").save(tmp)
     return out
 
 
@@ -186,7 +194,7 @@ def plot_trajectories(
     ax.set_title(title)
     ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
-    fig.savefig(out)
+    _save(fig, out)
     plt.close(fig)
     return Path(out)
 
@@ -211,7 +219,7 @@ def plot_sweep_points(out, points: np.ndarray, point_class: np.ndarray, sensor_x
     top.set_ylabel("y north [m]")
     top.set_title("from above: ground blue, lethal red")
     fig.tight_layout()
-    fig.savefig(out)
+    _save(fig, out)
     plt.close(fig)
     return out
 
@@ -252,7 +260,7 @@ def plot_mission(out, costmap, resolution, origin, trajectory, world, collected,
     ax.set_title(title)
     ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
-    fig.savefig(out)
+    _save(fig, out)
     plt.close(fig)
     return out
 
@@ -277,6 +285,6 @@ def plot_state_timeline(out, transitions, duration_s: float, title=""):
     ax.set_title(title or "state machine")
     ax.invert_yaxis()
     fig.tight_layout()
-    fig.savefig(out)
+    _save(fig, out)
     plt.close(fig)
     return out

@@ -24,6 +24,8 @@ from __future__ import annotations
 import io
 import json
 import math
+import os
+import shutil
 from pathlib import Path
 
 import foxglove
@@ -58,6 +60,7 @@ from foxglove.messages import (
     Vector3,
 )
 
+from rascal_nav.outputs import OutputError, atomic
 from rascal_nav.rotations import quaternion_from_rpy
 
 #: Log time of simulated t = 0: 2026-01-01T00:00:00Z [ns].
@@ -221,6 +224,14 @@ def copy_with_maps(src: str | Path, dst: str | Path, maps: list[tuple]) -> None:
     """Writes `dst`: every message, metadata record and attachment of `src` (schemas and
     channels as they are), plus /map/costmap (Grid) and /map/points (PointCloud) from
     `maps` rows (t, cells or None, resolution, origin, points or None)."""
+
+    if Path(dst).resolve() == Path(src).resolve():
+        raise OutputError(f"{dst}: is the input log; an output never writes over an input")
+    with atomic(dst) as tmp:
+        _copy_with_maps(src, tmp, maps)
+
+
+def _copy_with_maps(src, dst, maps) -> None:
     from mcap.reader import make_reader
 
     writer = foxglove.open_mcap(str(dst), allow_overwrite=True)
@@ -258,14 +269,35 @@ def copy_with_maps(src: str | Path, dst: str | Path, maps: list[tuple]) -> None:
     writer.close()
 
 
+#: A recorder checks the disk's free space every this many batches, and stops the run
+#: with one clear message below DISK_RESERVE_BYTES (the MCAP writer itself only logs
+#: each failed write and carries on).
+DISK_CHECK_EVERY, DISK_RESERVE_BYTES = 20, 32 * 2**20
+
+
+def check_disk(path: Path) -> None:
+    free = shutil.disk_usage(path.parent).free
+    if free < DISK_RESERVE_BYTES:
+        raise OutputError(
+            f"{path.parent}: the disk is full ({free / 2**20:.1f} MB free); the run stopped, "
+            "and the log keeps what was written"
+        )
+
+
 class Recorder:
     """Writes one run's messages to an MCAP file."""
 
     def __init__(
         self, path: str | Path, world: dict, scenario_params: list[dict], robot: dict | None = None
     ):
-        self.path = Path(path)
-        self.writer = foxglove.open_mcap(str(self.path), allow_overwrite=True)
+        self.destination = Path(path)
+        if self.destination.is_symlink():
+            raise OutputError(f"{self.destination}: is a symlink; outputs never follow one")
+        # Written under a temporary name, renamed into place when closed (finalized):
+        # what a crash leaves is the .part file, never a half log under the real name.
+        self.part = self.destination.with_name(f".{self.destination.name}.part")
+        self.writer = foxglove.open_mcap(str(self.part), allow_overwrite=True)
+        self.batches = 0
         self.imu = _json_channel("/imu", "rascal.Imu", IMU_SCHEMA)
         self.wheels = _json_channel("/wheels", "rascal.WheelEncoders", WHEELS_SCHEMA)
         self.gps = LocationFixChannel("/gps")
@@ -315,6 +347,9 @@ class Recorder:
         self.angles = world["lidar_angles"]
 
     def write(self, batch: dict) -> None:
+        self.batches += 1
+        if self.batches % DISK_CHECK_EVERY == 0:
+            check_disk(self.part)
         for row in batch["truth"]:
             t, x, y, z, roll, pitch, yaw = row[:7]
             pose = Pose(position=Vector3(x=x, y=y, z=z), orientation=_quaternion(roll, pitch, yaw))
@@ -481,4 +516,6 @@ class Recorder:
         self.cmd.log({"t": t, "v": v, "omega": omega}, log_time=_ns(t))
 
     def close(self) -> None:
+        """Finalizes the file (its summary and index) and puts it in place."""
         self.writer.close()
+        os.replace(self.part, self.destination)
