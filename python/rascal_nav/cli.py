@@ -698,6 +698,7 @@ def cmd_localize(args: argparse.Namespace) -> int:
         },
         "rejected": out["rejected"],
         "skipped_messages": log.skipped,
+        "file_recovery": log.recovery,
         "nis": {"gps": ev.nis_stats(out["gps_nis"])},
     }
     if log.truth is not None and "gps" in fuse:

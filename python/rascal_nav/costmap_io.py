@@ -19,6 +19,8 @@ from rascal_nav.outputs import atomic, write_text
 from rascal_nav.planning import Costmap
 
 SUFFIXES = (".map", ".npy", ".png")
+#: The first eight bytes of every PNG file.
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
 def load_costmap(path: str | Path, resolution: float | None = None, origin=None) -> Costmap:
@@ -60,6 +62,15 @@ def load_costmap(path: str | Path, resolution: float | None = None, origin=None)
     if suffix == ".png":
         from PIL import Image, UnidentifiedImageError
 
+        with path.open("rb") as f:
+            magic = f.read(8)
+        if magic != PNG_SIGNATURE:
+            what = "a JPEG" if magic[:3] == b"\xff\xd8\xff" else "not a PNG"
+            raise BadFile(
+                f"{path}: {what} by its content, named .png; a costmap must be lossless "
+                "(lossy compression turns a 254 wall into 252, and a path crosses it): "
+                "save it as PNG or .npy"
+            )
         try:
             with Image.open(path) as image:
                 if image.mode not in ("L", "P", "1"):

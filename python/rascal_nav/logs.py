@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -49,6 +50,8 @@ class Log:
     rover_clearance_m: float = 0.15
     #: The mapping keys the run was configured with (`mapping.*` without the prefix).
     mapping: dict = field(default_factory=dict)
+    #: What reading a damaged file lost (rascal_nav.mcap_io.Recovery.as_dict).
+    recovery: dict = field(default_factory=dict)
 
     def batch(self) -> dict:
         return {
@@ -62,8 +65,10 @@ class Log:
 def read_sim_mcap(path: str | Path, *, lidar: bool = False) -> Log:
     """Reads a `rascal sim` (or `rascal run`) log; with `lidar`, its scans and tilts too."""
     from mcap.exceptions import McapError
-    from mcap.reader import make_reader
+    from google.protobuf.message import DecodeError
     from mcap_protobuf.decoder import DecoderFactory
+
+    from rascal_nav import mcap_io
 
     path = Path(path)
     if not path.exists():
@@ -72,60 +77,57 @@ def read_sim_mcap(path: str | Path, *, lidar: bool = False) -> Log:
     scans, tilts, scan_angles = [], {}, None
     skipped: dict[str, int] = {}
     ticks_per_rev = None
+    topics = ["/imu", "/wheels", "/gps/pvt", "/ground_truth/pose"]
+    if lidar:
+        topics += ["/lidar/scan", "/lidar/tilt"]
+    contents = mcap_io.read(path, topics=topics)
+    metadata = contents.metadata
+    recovery = contents.recovery
     try:
-        with path.open("rb") as f:
-            reader = make_reader(f)
-            metadata = {m.name: m.metadata for m in reader.iter_metadata()}
-            epoch_ns = int(metadata.get("clock", {}).get("epoch_ns", 0))
-            factory, decoders = DecoderFactory(), {}
-            topics = ["/imu", "/wheels", "/gps/pvt", "/ground_truth/pose"]
-            if lidar:
-                topics += ["/lidar/scan", "/lidar/tilt"]
-            for schema, channel, message in reader.iter_messages(topics=topics):
-                topic = channel.topic
-                try:
-                    if topic == "/lidar/scan":
-                        if channel.id not in decoders:
-                            decoders[channel.id] = factory.decoder_for(
-                                channel.message_encoding, schema
-                            )
-                        scan = decoders[channel.id](message.data)
-                        ranges = np.asarray(scan.ranges, np.float32)
-                        stamp = scan.timestamp.seconds * 10**9 + scan.timestamp.nanos
-                        step = (scan.end_angle - scan.start_angle) / max(1, len(ranges) - 1)
-                        scan_angles = (scan.start_angle, step)
-                        scans.append(((stamp - epoch_ns) * 1e-9, ranges))
-                        continue
-                    if topic == "/lidar/tilt":
-                        d = json.loads(message.data)
-                        tilts[round(d["t"], 9)] = float(d["tilt_rad"])
-                        continue
-                    if topic == "/ground_truth/pose":
-                        if channel.id not in decoders:
-                            decoders[channel.id] = factory.decoder_for(
-                                channel.message_encoding, schema
-                            )
-                        pose = decoders[channel.id](message.data).pose
-                        t = (message.log_time - epoch_ns) * 1e-9
-                        p = pose.position
-                        o = pose.orientation
-                        truth.append((t, p.x, p.y, p.z, *rpy_from_quaternion(o.x, o.y, o.z, o.w)))
-                        continue
+        epoch_ns = int(metadata.get("clock", {}).get("epoch_ns", 0))
+        factory, decoders = DecoderFactory(), {}
+        for schema, channel, message in contents.messages:
+            topic = channel.topic
+            try:
+                if topic == "/lidar/scan":
+                    if channel.id not in decoders:
+                        decoders[channel.id] = factory.decoder_for(channel.message_encoding, schema)
+                    scan = decoders[channel.id](message.data)
+                    ranges = np.asarray(scan.ranges, np.float32)
+                    stamp = scan.timestamp.seconds * 10**9 + scan.timestamp.nanos
+                    step = (scan.end_angle - scan.start_angle) / max(1, len(ranges) - 1)
+                    scan_angles = (scan.start_angle, step)
+                    scans.append(((stamp - epoch_ns) * 1e-9, ranges))
+                    continue
+                if topic == "/lidar/tilt":
                     d = json.loads(message.data)
-                    if topic == "/imu":
-                        mag = d.get("mag") or [math.nan] * 3
-                        imu.append((d["t"], *d["gyro"], *d["accel"], *mag))
-                    elif topic == "/wheels":
-                        wheels.append((d["t"], d["left_ticks"], d["right_ticks"]))
-                        ticks_per_rev = d["ticks_per_rev"]
-                    else:
-                        gps.append(
-                            tuple(math.nan if d.get(k) is None else d[k] for k in PVT_FIELDS)
-                        )
-                except (KeyError, TypeError, ValueError, AttributeError):
-                    skipped[topic] = skipped.get(topic, 0) + 1
+                    tilts[round(d["t"], 9)] = float(d["tilt_rad"])
+                    continue
+                if topic == "/ground_truth/pose":
+                    if channel.id not in decoders:
+                        decoders[channel.id] = factory.decoder_for(channel.message_encoding, schema)
+                    pose = decoders[channel.id](message.data).pose
+                    t = (message.log_time - epoch_ns) * 1e-9
+                    p = pose.position
+                    o = pose.orientation
+                    truth.append((t, p.x, p.y, p.z, *rpy_from_quaternion(o.x, o.y, o.z, o.w)))
+                    continue
+                d = json.loads(message.data)
+                if topic == "/imu":
+                    mag = d.get("mag") or [math.nan] * 3
+                    imu.append((d["t"], *d["gyro"], *d["accel"], *mag))
+                elif topic == "/wheels":
+                    wheels.append((d["t"], d["left_ticks"], d["right_ticks"]))
+                    ticks_per_rev = d["ticks_per_rev"]
+                else:
+                    gps.append(tuple(math.nan if d.get(k) is None else d[k] for k in PVT_FIELDS))
+            except (KeyError, TypeError, ValueError, AttributeError, DecodeError):
+                skipped[topic] = skipped.get(topic, 0) + 1
     except (McapError, OSError, ValueError) as e:
         raise BadFile(f"{path}: not a readable MCAP file: {e}") from None
+    if recovery.damaged:
+        print(f"rascal: warning: {recovery.describe()}; every complete message kept",
+              file=sys.stderr)  # fmt: skip
     if "datum" not in metadata:
         raise BadFile(f"{path}: no 'datum' metadata record (not a rascal sim log?)")
     datum = tuple(float(metadata["datum"][k]) for k in ("lat", "lon", "alt"))
@@ -136,10 +138,11 @@ def read_sim_mcap(path: str | Path, *, lidar: bool = False) -> Log:
     return Log(
         **lidar_fields,
         path=path,
-        imu=np.array(imu, float).reshape(-1, 10),
-        wheels=np.array(wheels, float).reshape(-1, 3),
-        gps=np.array(gps, float).reshape(-1, 10),
-        truth=np.array(truth, float).reshape(-1, 7) if truth else None,
+        imu=_by_time(np.array(imu, float).reshape(-1, 10)),
+        wheels=_by_time(np.array(wheels, float).reshape(-1, 3)),
+        gps=_by_time(np.array(gps, float).reshape(-1, 10)),
+        truth=_by_time(np.array(truth, float).reshape(-1, 7)) if truth else None,
+        recovery=recovery.as_dict(),
         datum=datum,
         ticks_per_rev=int(ticks_per_rev or scenario.get("encoders.ticks_per_rev", 4096)),
         wheel_radius_m=float(scenario.get("rover.wheel_radius_m", 0.15)),
@@ -156,6 +159,11 @@ def read_sim_mcap(path: str | Path, *, lidar: bool = False) -> Log:
         and "imu.mag_declination_deg" in scenario
         else None,
     )
+
+
+def _by_time(rows: np.ndarray) -> np.ndarray:
+    """Rows in stamp order (a damaged file is read in its own order, chunk by chunk)."""
+    return rows[np.argsort(rows[:, 0], kind="stable")] if len(rows) else rows
 
 
 def _mapping_keys(scenario: dict) -> dict:
@@ -175,13 +183,12 @@ def read_world(path: str | Path) -> dict | None:
     the layout of `Simulator.world()` (None when the log has none, as a robot's)."""
     import io
 
-    from mcap.reader import make_reader
+    from rascal_nav import mcap_io
 
     found = {}
-    with Path(path).open("rb") as f:
-        for attachment in make_reader(f).iter_attachments():
-            if attachment.name in ("world.json", "world.npz"):
-                found[attachment.name] = attachment.data
+    for attachment in mcap_io.read(path, topics=[], attachments=True).attachments:
+        if attachment.name in ("world.json", "world.npz"):
+            found[attachment.name] = attachment.data
     if len(found) < 2:
         return None
     meta = json.loads(found["world.json"])
@@ -207,6 +214,7 @@ def _lidar_fields(path, scans, tilts, scan_angles, scenario, skipped) -> dict:
     if not scans:
         raise BadFile(f"{path}: no /lidar/scan messages (was the LIDAR enabled?)")
     width = max(len(r) for _, r in scans)
+    scans = sorted(scans, key=lambda s: s[0])
     kept = [(t, r) for t, r in scans if len(r) == width and round(t, 9) in tilts]
     if len(kept) < len(scans):
         skipped["/lidar/scan"] = skipped.get("/lidar/scan", 0) + len(scans) - len(kept)

@@ -14,11 +14,13 @@ too, so that tests, benchmarks and `rascal map` report the same figures.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from rascal_nav import _core
+from rascal_nav.errors import MappingInputError
 
 #: Cell classes of `SweepMap.cls` (rascal_mapping::CellClass).
 CLASSES = ("unknown", "ground", "obstacle", "slope", "negative")
@@ -80,6 +82,12 @@ class Mapper:
     def integrate(self, scan_t, scan_ranges, angles, tilts, poses) -> SweepMap:
         """scan_t (N,), scan_ranges (N, R), angles (angle_min, increment, range_min,
         range_max), tilts (M, 2: t, tilt), poses (K, 7: t, x, y, z, roll, pitch, yaw)."""
+        angles = tuple(float(a) for a in angles)
+        if not all(math.isfinite(a) for a in angles) or angles[1] <= 0 or angles[3] <= angles[2]:
+            raise MappingInputError(
+                f"scan geometry (angle_min, increment, range_min, range_max) = {angles}: "
+                "needs finite numbers, a positive increment and range_max above range_min"
+            )
         out = self._core.integrate(
             np.ascontiguousarray(scan_t, np.float64),
             np.ascontiguousarray(scan_ranges, np.float32),

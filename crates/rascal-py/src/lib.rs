@@ -9,6 +9,7 @@ mod estimation;
 mod geodesy;
 mod guard;
 mod mapping;
+mod memory;
 mod mission;
 mod params;
 mod planning;

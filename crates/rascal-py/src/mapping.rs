@@ -47,6 +47,11 @@ impl PyMapper {
     ) -> PyResult<Self> {
         let mut config: MappingConfig = configure(config)?;
         config.resolution_m = resolution;
+        // Log-odds, ground heights, classes, costs and observation counts: ~48 bytes a cell.
+        crate::memory::ensure_fits(
+            48.0 * rows as f64 * cols as f64,
+            &format!("a map of {rows} x {cols} cells"),
+        )?;
         let geometry = GridGeometry::new(rows, cols, resolution, origin).map_err(Error::from)?;
         let map = GlobalMap::new(geometry, config).map_err(Error::from)?;
         Ok(Self { map, mount: Mount { mount_x_m: mount.0, mount_z_m: mount.1, offset_z_m: mount.2 } })
@@ -221,7 +226,10 @@ pub fn inflate<'py>(
             &owned
         }
     };
-    let inflation = Inflation::new(resolution, inscribed_radius, inflation_radius, cost_scaling_factor);
+    // Past the map's diagonal every cell is within reach already: the same result, and
+    // a cost table the size of the map at most.
+    let diagonal = (shape[0] as f64).hypot(shape[1] as f64) * resolution;
+    let inflation = Inflation::new(resolution, inscribed_radius, inflation_radius.min(diagonal), cost_scaling_factor);
     let out = crate::detach::detached(py, || -> Result<_, Error> { Ok(inflation.inflate(data, shape[1])) })?;
     grid(py, &out, shape[0], shape[1])
 }

@@ -65,7 +65,7 @@ impl Simulator {
     /// [`ParamError`] naming the offending key.
     pub fn new(config: ScenarioConfig, seed: u64) -> Result<Self, ParamError> {
         config.validate()?;
-        let world = World::generate(&config.world, seed);
+        let world = World::generate(&config.world, seed)?;
         Self::with_world(config, world, seed)
     }
 

@@ -5,6 +5,11 @@ use crate::config::WorldConfig;
 use crate::terrain::{Heightmap, fractal_noise, splitmix};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
+use rascal_core::params::ParamError;
+
+/// Draws for a place outside the start's clear circle before world generation gives up
+/// (a clear circle that leaves a tenth of the world free needs about ten).
+const PLACE_ATTEMPTS: usize = 100_000;
 
 /// Rock colours: grey obstacles and the competition's target colours.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -120,20 +125,35 @@ pub struct World {
 
 impl World {
     /// Builds the world for a scenario and seed (the same inputs give the same world).
-    pub fn generate(config: &WorldConfig, seed: u64) -> Self {
+    ///
+    /// # Errors
+    /// [`ParamError::Invalid`] naming `world.start_clear_m` when a rock or crater finds no
+    /// place outside the start's clear circle in `PLACE_ATTEMPTS` draws (a clear circle
+    /// as large as the world).
+    pub fn generate(config: &WorldConfig, seed: u64) -> Result<Self, ParamError> {
         let mut rng = Pcg64Mcg::seed_from_u64(splitmix(seed ^ 0x57_4F52_4C44)); // "WORLD"
         let half = config.size_m / 2.0;
         let start = (config.start_x_m, config.start_y_m);
         let clear = config.start_clear_m;
-        let place = |rng: &mut Pcg64Mcg, margin: f64| loop {
-            let p = (rng.random_range(-half..half), rng.random_range(-half..half));
-            if (p.0 - start.0).hypot(p.1 - start.1) > clear + margin {
-                return p;
+        let place = |rng: &mut Pcg64Mcg, margin: f64| -> Result<(f64, f64), ParamError> {
+            for _ in 0..PLACE_ATTEMPTS {
+                let p = (rng.random_range(-half..half), rng.random_range(-half..half));
+                if (p.0 - start.0).hypot(p.1 - start.1) > clear + margin {
+                    return Ok(p);
+                }
             }
+            Err(ParamError::Invalid {
+                key: "world.start_clear_m".into(),
+                reason: format!(
+                    "{clear} m kept clear round the start leaves no room for a rock or crater \
+                     {margin:.2} m across in a {} m world ({PLACE_ATTEMPTS} draws)",
+                    config.size_m
+                ),
+            })
         };
         let moon = config.kind == "moon";
         let craters: Vec<Crater> = (0..config.craters)
-            .map(|_| {
+            .map(|_| -> Result<Crater, ParamError> {
                 // The moon's craters follow a steep size distribution: many small, few large.
                 let u: f64 = rng.random();
                 let d = if moon {
@@ -143,19 +163,19 @@ impl World {
                 };
                 let radius_m = d / 2.0;
                 let depth_m = config.crater_depth_ratio * d;
-                let centre = place(&mut rng, radius_m * 1.4);
-                Crater { centre, radius_m, depth_m, rim_m: if moon { 0.3 * depth_m } else { 0.15 * depth_m } }
+                let centre = place(&mut rng, radius_m * 1.4)?;
+                Ok(Crater { centre, radius_m, depth_m, rim_m: if moon { 0.3 * depth_m } else { 0.15 * depth_m } })
             })
-            .collect();
+            .collect::<Result<_, _>>()?;
         let terrain_seed = rng.random::<u64>();
         let dune_angle: f64 = rng.random_range(0.0..std::f64::consts::PI);
         let ramps: Vec<(f64, f64, f64)> = if config.kind == "mars" {
             (0..3)
                 .map(|_| {
-                    let (x, y) = place(&mut rng, 4.0);
-                    (x, y, rng.random_range(0.0..std::f64::consts::TAU))
+                    let (x, y) = place(&mut rng, 4.0)?;
+                    Ok((x, y, rng.random_range(0.0..std::f64::consts::TAU)))
                 })
-                .collect()
+                .collect::<Result<_, ParamError>>()?
         } else {
             vec![]
         };
@@ -198,7 +218,7 @@ impl World {
         for _ in 0..config.rocks {
             // Log-uniform diameters: many pebbles, a few boulders.
             let d = config.rock_min_m * (log_span * rng.random::<f64>()).exp();
-            let (x, y) = place(&mut rng, d);
+            let (x, y) = place(&mut rng, d)?;
             rocks.push(make_rock(&terrain, rocks.len(), x, y, d / 2.0, RockColour::Grey, 0));
         }
         for _ in 0..config.targets {
@@ -212,10 +232,10 @@ impl World {
                 RockColour::Blue => config.points_blue,
                 _ => config.points_purple,
             };
-            let (x, y) = place(&mut rng, 0.5);
+            let (x, y) = place(&mut rng, 0.5)?;
             rocks.push(make_rock(&terrain, rocks.len(), x, y, d / 2.0, colour, points));
         }
-        Self::assemble(terrain, rocks, craters)
+        Ok(Self::assemble(terrain, rocks, craters))
     }
 
     /// A world from given parts (analytic test scenes use this).
@@ -310,9 +330,9 @@ mod tests {
     #[test]
     fn same_seed_same_world_other_seed_other_world() {
         let config = WorldConfig { size_m: 30.0, ..Default::default() };
-        let a = World::generate(&config, 5);
-        let b = World::generate(&config, 5);
-        let c = World::generate(&config, 6);
+        let a = World::generate(&config, 5).unwrap();
+        let b = World::generate(&config, 5).unwrap();
+        let c = World::generate(&config, 6).unwrap();
         assert_eq!(a.terrain, b.terrain);
         assert_eq!(a.rocks, b.rocks);
         assert_ne!(a.rocks, c.rocks);
@@ -334,7 +354,7 @@ mod tests {
         for kind in ["rockyard", "mars", "moon"] {
             let config =
                 WorldConfig { kind: kind.into(), size_m: 20.0, craters: 10, crater_min_m: 1.0, ..Default::default() };
-            let w = World::generate(&config, 1);
+            let w = World::generate(&config, 1).unwrap();
             assert!(w.terrain.z.iter().all(|z| z.is_finite()));
             assert!(w.terrain.max_slope.is_finite());
         }

@@ -1,0 +1,291 @@
+"""Bad input and faults (issue 19's probes, each a regression test with a small fixture):
+outputs never destroy anything, every CLI number is checked, work is bounded, damaged
+recordings give back every complete message and say what was lost."""
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from conftest import rascal
+
+from rascal_nav import _core, errors, outputs
+from rascal_nav.costmap_io import load_costmap
+from rascal_nav.logs import read_sim_mcap
+
+
+def one_line_error(r, fragment: str, code=None) -> None:
+    assert r.returncode != 0 and (code is None or r.returncode == code), r
+    assert "Traceback" not in r.stderr, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and fragment in lines[0], r.stderr
+
+
+@pytest.fixture(scope="module")
+def sim_log(tmp_path_factory):
+    """A 20 s simulator log without camera frames (8 chunks)."""
+    out = tmp_path_factory.mktemp("sim")
+    r = rascal(
+        "sim", "--duration", "20", "--set", "camera.enabled=false", "--out", out / "s", "--quiet"
+    )
+    assert r.returncode == 0, r.stderr
+    return out / "s" / "log.mcap"
+
+
+# Outputs are never destructive.
+
+
+def test_map_into_the_logs_own_folder_never_truncates_the_log(sim_log, tmp_path):
+    folder = tmp_path / "run"
+    folder.mkdir()
+    log = folder / "log.mcap"
+    log.write_bytes(sim_log.read_bytes())
+    size = log.stat().st_size
+    # Without --force the folder is taken: a numbered sibling gets the outputs.
+    r = rascal("map", log, "--out", folder, "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert log.stat().st_size == size and (tmp_path / "run-2" / "log.mcap").exists()
+    # With --force it would write over the input: refused, nothing touched.
+    r = rascal("map", log, "--out", folder, "--quiet", "--force")
+    one_line_error(r, "would replace the input")
+    assert log.stat().st_size == size
+
+
+def test_an_existing_output_folder_gets_a_numbered_sibling_unless_forced(tmp_path):
+    args = ["sim", "--duration", "1", "--set", "camera.enabled=false", "--quiet"]
+    for _ in range(2):
+        assert rascal(*args, "--out", tmp_path / "o").returncode == 0
+    assert (tmp_path / "o" / "log.mcap").exists() and (tmp_path / "o-2" / "log.mcap").exists()
+    before = (tmp_path / "o" / "log.mcap").stat().st_mtime_ns
+    time.sleep(0.01)
+    assert rascal(*args, "--out", tmp_path / "o", "--force").returncode == 0
+    assert (tmp_path / "o" / "log.mcap").stat().st_mtime_ns != before
+    assert not (tmp_path / "o-3").exists()
+    # No temporary file is left beside the outputs.
+    assert not [p for p in (tmp_path / "o").iterdir() if p.name.startswith(".")]
+
+
+def test_symlinks_in_an_output_folder_are_an_error_never_followed(tmp_path):
+    target = tmp_path / "precious.txt"
+    target.write_text("keep me")
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "summary.json").symlink_to(target)
+    r = rascal("sim", "--duration", "1", "--quiet", "--out", out, "--force")
+    one_line_error(r, "symlink")
+    assert target.read_text() == "keep me"
+    linked = tmp_path / "linked"
+    linked.symlink_to(tmp_path / "elsewhere", target_is_directory=True)
+    (tmp_path / "elsewhere").mkdir()
+    one_line_error(rascal("sim", "--duration", "1", "--quiet", "--out", linked), "symlink")
+    with pytest.raises(outputs.OutputError, match="symlink"):
+        with outputs.atomic(out / "summary.json"):
+            pass
+
+
+def test_a_failed_write_leaves_the_old_file_whole(tmp_path):
+    path = tmp_path / "a.json"
+    outputs.write_text(path, "old")
+    with pytest.raises(RuntimeError):
+        with outputs.atomic(path) as tmp:
+            tmp.write_text("half")
+            raise RuntimeError("disk gone")
+    assert path.read_text() == "old" and len(list(tmp_path.iterdir())) == 1
+
+
+def test_run_names_stay_inside_runs(tmp_path):
+    for name in ("../escape", "/tmp/x", "a/b", ".."):
+        one_line_error(rascal("run", "--name", name, "--duration", "1", "--quiet"), "--name")
+    assert outputs.check_name("rockyard-seed1") == "rockyard-seed1"
+
+
+def test_evaluate_checks_its_folder_first_and_resumes(tmp_path):
+    blocked = tmp_path / "file"
+    blocked.write_text("not a folder")
+    t0 = time.perf_counter()
+    r = rascal(
+        "evaluate", "--scenarios", "moon", "--seeds", "1", "--duration", "600", "--out", blocked
+    )
+    one_line_error(r, "not a folder")
+    assert time.perf_counter() - t0 < 20  # before any mission ran
+    args = ["evaluate", "--scenarios", "moon", "--seeds", "1", "--duration", "20", "--jobs", "1"]
+    assert rascal(*args, "--out", tmp_path / "e", "--quiet").returncode == 0
+    first = json.loads((tmp_path / "e" / "results.json").read_text())
+    r = rascal(*args[:4], "2", *args[5:], "--out", tmp_path / "e")
+    assert r.returncode == 0, r.stderr
+    assert "resuming" in r.stderr and r.stderr.count("] moon seed") == 1  # only seed 2 ran
+    results = json.loads((tmp_path / "e" / "results.json").read_text())
+    assert [x["seed"] for x in results] == [1, 2] and results[0] == first[0]
+
+
+# Every CLI number is checked like the TOML keys.
+
+
+@pytest.mark.parametrize(
+    "argv, fragment",
+    [
+        (["run", "--duration", "-5"], "--duration"),
+        (["run", "--duration", "0"], "--duration"),
+        (["run", "--duration", "nan"], "--duration"),
+        (["run", "--goal", "nan,1,2"], "--goal"),
+        (["run", "--goal", "-1,1,2"], "--goal"),
+        (["run", "--seed", "-1"], "--seed"),
+        (["sim", "--out", "x", "--duration", "inf"], "--duration"),
+        (["localize", "x", "--out", "y", "--gps-noise-scale", "0"], "--gps-noise-scale"),
+        (["localize", "x", "--out", "y", "--heading-sigma", "nan"], "--heading-sigma"),
+        (["evaluate", "--seeds", "0"], "--seeds"),
+        (
+            ["plan", "m", "--start", "1,2", "--goal", "3,4", "--out", "o", "--lethal", "300"],
+            "--lethal",
+        ),
+        (
+            ["plan", "m", "--start", "1,2", "--goal", "3,4", "--out", "o", "--resolution", "-1"],
+            "--resolution",
+        ),
+        (["map", "m", "--out", "o", "--goal", "inf,2"], "--goal"),
+        (["run", "--set", "rover.width_m=nan"], "rover.width_m"),
+        (["run", "--set", "rover.width_m"], "KEY=VALUE"),
+    ],
+)
+def test_cli_numbers_are_checked_with_one_line_errors(argv, fragment):
+    one_line_error(rascal(*argv), fragment)
+
+
+# Bad input data.
+
+
+def test_a_jpeg_named_png_is_refused_as_a_costmap(tmp_path):
+    from PIL import Image
+
+    cells = np.zeros((40, 40), np.uint8)
+    cells[:, 20] = 254
+    Image.fromarray(cells).save(tmp_path / "map.png", format="JPEG", quality=90)
+    with pytest.raises(errors.BadFile, match="JPEG by its content"):
+        load_costmap(tmp_path / "map.png")
+    r = rascal(
+        "plan", tmp_path / "map.png", "--start", "5,5", "--goal", "5,35", "--out", tmp_path / "o"
+    )
+    one_line_error(r, "lossless")
+
+
+def test_non_finite_scan_geometry_is_an_error():
+    from rascal_nav.mapping import Mapper
+
+    m = Mapper(50, 50, 0.1, (-2.5, -2.5))
+    poses = np.array([[0.0, 0, 0, 0, 0, 0, 0], [1.0, 0, 0, 0, 0, 0, 0]])
+    ranges = np.full((2, 10), 2.0, np.float32)
+    for angles in ((math.nan, 0.1, 0.1, 30.0), (0.0, 0.1, 0.1, math.nan), (0.0, 0.0, 0.1, 30.0)):
+        with pytest.raises(errors.MappingInputError, match="scan geometry"):
+            m.integrate(np.array([0.2, 0.4]), ranges, angles, np.array([[0.0, 0.1]]), poses)
+
+
+# Bounded work.
+
+
+def test_world_generation_gives_up_with_a_clear_error(tmp_path):
+    scenario = tmp_path / "tight.toml"
+    scenario.write_text("[world]\nsize_m = 10\nstart_clear_m = 100\n")
+    t0 = time.perf_counter()
+    r = rascal("sim", "--scenario", scenario, "--duration", "1", "--out", tmp_path / "o", "--quiet")
+    one_line_error(r, "world.start_clear_m")
+    assert time.perf_counter() - t0 < 30
+
+
+def test_huge_requests_are_memory_errors_not_aborts():
+    from rascal_nav import sim
+    from rascal_nav.mapping import inflate
+
+    s = sim.Simulator("rockyard", seed=1, overrides={"camera.enabled": False})
+    with pytest.raises(ValueError, match="finite"):
+        s.run(math.inf)
+    with pytest.raises(MemoryError, match="sensor messages"):
+        s.run(1e9)
+    with pytest.raises(MemoryError, match="map of"):
+        _core.Mapper(10**6, 10**6, 0.1, (0.0, 0.0), (0.35, 0.45, 0.05), {})
+    # An inflation radius past the map's diagonal is the same as the diagonal.
+    cells = np.zeros((30, 30), np.uint8)
+    cells[15, 15] = 254
+    far = inflate(cells, 0.1, 0.3, 1e3, 0.0)
+    assert (far == inflate(cells, 0.1, 0.3, 5.0, 0.0)).all()
+
+
+def test_sigterm_finalizes_the_recording(tmp_path):
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "rascal_nav.cli", "run", "--duration", "600", "--out", tmp_path, "--quiet"],
+        stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    time.sleep(6)
+    proc.send_signal(signal.SIGTERM)
+    t0 = time.perf_counter()
+    _, err = proc.communicate(timeout=30)
+    assert time.perf_counter() - t0 < 5, "did not stop within 5 s"
+    assert proc.returncode == 143 and "terminated" in err
+    log = read_sim_mcap(tmp_path / "log.mcap")
+    assert len(log.imu) > 100 and not log.recovery["damaged"]
+
+
+# Damaged recordings.
+
+
+def test_a_truncated_mcap_gives_back_every_complete_message(sim_log, tmp_path):
+    good = read_sim_mcap(sim_log)
+    data = sim_log.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: int(len(data) * 0.7)])
+    log = read_sim_mcap(cut)
+    assert log.recovery["damaged"] and log.recovery["truncated_at_byte"] is not None
+    assert 0.3 * len(good.imu) < len(log.imu) < len(good.imu)
+    # What it holds is the good log's beginning, message for message.
+    assert np.array_equal(log.imu, good.imu[: len(log.imu)], equal_nan=True)
+
+
+def test_an_unfinalized_recording_is_read_and_said_to_be(sim_log, tmp_path):
+    from mcap.reader import make_reader
+
+    data = sim_log.read_bytes()
+    with sim_log.open("rb") as f:
+        summary_start = make_reader(f).get_summary().chunk_indexes[-1]
+    end = summary_start.chunk_start_offset + summary_start.chunk_length
+    part = tmp_path / "part.mcap"
+    part.write_bytes(data[:end])  # every chunk, no summary, no footer
+    log = read_sim_mcap(part)
+    good = read_sim_mcap(sim_log)
+    assert log.recovery["unfinalized"] and len(log.imu) == len(good.imu)
+
+
+def test_a_chunk_with_a_bad_crc_is_skipped_and_counted(sim_log, tmp_path):
+    from mcap.reader import make_reader
+
+    data = bytearray(sim_log.read_bytes())
+    with sim_log.open("rb") as f:
+        chunks = make_reader(f).get_summary().chunk_indexes
+    c = chunks[len(chunks) // 2]
+    data[c.chunk_start_offset + c.chunk_length - 40] ^= 0xFF  # inside its compressed data
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(bytes(data))
+    log = read_sim_mcap(bad)
+    good = read_sim_mcap(sim_log)
+    assert log.recovery["bad_chunks"] == 1
+    assert 0.6 * len(good.imu) < len(log.imu) < len(good.imu)
+
+
+def test_a_full_disk_stops_the_run_with_one_message(tmp_path, monkeypatch):
+    import shutil
+
+    from rascal_nav import recording
+
+    real = shutil.disk_usage
+    monkeypatch.setattr(recording.shutil, "disk_usage", lambda p: real(p)._replace(free=1024))
+    from rascal_nav.cli import main
+
+    code = main(["run", "--duration", "60", "--out", str(tmp_path), "--quiet"])
+    assert code != 0
+    # What was written before is kept, finalized.
+    assert (tmp_path / "log.mcap").exists()
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".part")]
+    assert len(read_sim_mcap(tmp_path / "log.mcap").imu) > 0
