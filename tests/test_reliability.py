@@ -4,7 +4,6 @@ recordings give back every complete message and say what was lost."""
 
 import json
 import math
-import os
 import signal
 import subprocess
 import sys

@@ -64,8 +64,8 @@ class Log:
 
 def read_sim_mcap(path: str | Path, *, lidar: bool = False) -> Log:
     """Reads a `rascal sim` (or `rascal run`) log; with `lidar`, its scans and tilts too."""
-    from mcap.exceptions import McapError
     from google.protobuf.message import DecodeError
+    from mcap.exceptions import McapError
     from mcap_protobuf.decoder import DecoderFactory
 
     from rascal_nav import mcap_io
