@@ -23,7 +23,7 @@ def test_localize_writes_trajectory_metrics_and_figure(sim_log, tmp_path):
     r = rascal("localize", sim_log, "--out", tmp_path)
     assert r.returncode == 0, r.stderr
     metrics = json.loads((tmp_path / "metrics.json").read_text())
-    assert metrics["frame"] == "enu" and metrics["rejected"] == 0
+    assert metrics["frame"] == "enu" and metrics["rejected"] == {}
     assert metrics["ate_m"]["rmse"] < 3.0 and np.isfinite(metrics["rpe_m"]["rmse"])
     assert metrics["nis"]["gps"]["count"] > 150 and 0.5 < metrics["nis"]["gps"]["mean"] < 4.0
     assert {"raw_gps_ate_m", "dead_reckoning_ate_m", "heading_rmse_deg"} <= set(metrics)

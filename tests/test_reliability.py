@@ -288,3 +288,67 @@ def test_a_full_disk_stops_the_run_with_one_message(tmp_path, monkeypatch):
     assert (tmp_path / "log.mcap").exists()
     assert not [p for p in tmp_path.iterdir() if p.name.endswith(".part")]
     assert len(read_sim_mcap(tmp_path / "log.mcap").imu) > 0
+
+
+# One bad sample never ruins a run, and is rejected and counted by reason.
+
+
+@pytest.fixture(scope="module")
+def drive():
+    from rascal_nav import sim
+
+    s = sim.Simulator(
+        "rockyard", seed=4, overrides={"camera.enabled": False, "lidar.enabled": False}
+    )
+    parts = []
+    for k in range(120):  # 60 s straight ahead, commanded every half second
+        s.command(0.4, 0.0)
+        parts.append(s.run(0.5 * (k + 1)))
+    batch = {key: np.concatenate([p[key] for p in parts]) for key in ("imu", "wheels", "gps")}
+    batch["ticks_per_rev"] = parts[0]["ticks_per_rev"]
+    return s.world(), batch
+
+
+def _localize(world, batch):
+    from rascal_nav.localization import localize_batch
+
+    return localize_batch(batch, world, 0.15)
+
+
+@pytest.mark.parametrize(
+    "stream, row, column, value, reason",
+    [
+        ("imu", 3000, 1, 1e300, "gyro_out_of_range"),
+        ("imu", 3000, 6, -5e3, "accel_out_of_range"),
+        ("imu", 3000, 0, None, "future_stamp"),  # stamped ten years ahead
+        ("gps", 100, 2, 214.0, "position_off_earth"),
+        ("gps", 100, 0, None, "future_stamp"),
+        ("wheels", 1200, 1, None, "encoder_jump"),  # a million ticks
+    ],
+)
+def test_one_absurd_sample_is_rejected_and_the_run_holds(drive, stream, row, column, value, reason):
+    world, batch = drive
+    good = _localize(world, batch)
+    bad = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in batch.items()}
+    if column == 0:
+        bad[stream][row, 0] += 3.2e8
+    elif stream == "wheels":
+        bad[stream][row, 1] += 1e6
+    else:
+        bad[stream][row, column] = value
+    out = _localize(world, bad)
+    assert out["rejected_by_reason"].get(reason) == 1, out["rejected_by_reason"]
+    assert out["late"] == 0
+    end_good, end_bad = good["estimates"][-1], out["estimates"][-1]
+    assert np.isfinite(end_bad).all()
+    assert math.dist(end_good[1:3], end_bad[1:3]) < 0.1, (end_good, end_bad)
+
+
+def test_an_encoder_reset_is_followed_not_a_lost_stream(drive):
+    world, batch = drive
+    bad = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in batch.items()}
+    bad["wheels"][1200:, 1:] -= 5e5  # the driver restarted its counters at 30 s
+    out = _localize(world, bad)
+    assert out["rejected_by_reason"].get("encoder_reset") == 1
+    good = _localize(world, batch)
+    assert math.dist(good["estimates"][-1][1:3], out["estimates"][-1][1:3]) < 0.5

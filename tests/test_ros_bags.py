@@ -47,7 +47,7 @@ def test_ends_where_robot_localization_ends(tmp_path, bag, mount, expected, tole
     metrics = localize(path, tmp_path, *([f"--imu-mount={mount}"] if mount else []))
     x, y = metrics["final_xy"]
     assert math.hypot(x - expected[0], y - expected[1]) < tolerance, (x, y)
-    assert metrics["rejected"] == 0 and metrics["skipped_messages"] == {}
+    assert metrics["rejected"] == {} and metrics["skipped_messages"] == {}
     assert (tmp_path / "trajectory.png").stat().st_size > 10_000
 
 

@@ -563,7 +563,7 @@ def localize_bag(args: argparse.Namespace, fuse: tuple) -> int:
         "started_at_s": out["started_at"],
         "final_xy": [float(est[-1, 1]), float(est[-1, 2])],
         "largest_step_m": float(steps.max()) if len(steps) else 0.0,
-        "rejected": out["rejected"],
+        "rejected": out["rejected_by_reason"],
         "late": out["late"],
         "skipped_messages": log.skipped,
     }
@@ -696,7 +696,7 @@ def cmd_localize(args: argparse.Namespace) -> int:
             k: out[k]
             for k in ("gps_fused", "gps_heading_fused", "gps_gated", "gps_resets", "gps_no_fix")
         },
-        "rejected": out["rejected"],
+        "rejected": out["rejected_by_reason"],
         "skipped_messages": log.skipped,
         "file_recovery": log.recovery,
         "nis": {"gps": ev.nis_stats(out["gps_nis"])},

@@ -6,6 +6,7 @@ pub mod error;
 pub mod merge;
 pub mod odometry;
 pub mod pipeline;
+pub mod plausible;
 pub mod pose;
 pub mod ukf;
 

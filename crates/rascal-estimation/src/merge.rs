@@ -26,6 +26,18 @@ pub struct Merged {
     pub late: Vec<Slot>,
     /// NaN or infinite stamps.
     pub bad_stamp: Vec<Slot>,
+    /// Stamps far from their stream's clock that the next message does not confirm (one
+    /// message dated years ahead, or one from 1970 before the rest).
+    pub future_stamp: Vec<Slot>,
+}
+
+/// A stamp this far from its stream's clock is a jump: real (a logging gap) when the
+/// stream's next message agrees with it, else an outlier [s].
+pub const JUMP_S: f64 = 10.0;
+
+/// The stamp after `index` that is finite, if any.
+fn next_finite(stamps: &[f64], index: usize) -> Option<f64> {
+    stamps[index + 1..].iter().copied().find(|t| t.is_finite())
 }
 
 /// Stamps of a total order (NaN excluded beforehand).
@@ -64,6 +76,22 @@ pub fn merge(streams: &[&[f64]], window_s: f64) -> Merged {
             let slot = Slot { stream, index };
             if !t.is_finite() {
                 merged.bad_stamp.push(slot);
+                continue;
+            }
+            let next = next_finite(stamps, index);
+            let outlier = if clock.is_finite() {
+                // Ahead of the clock by more than a jump, and the next message stays behind.
+                t - clock > JUMP_S && next.is_none_or(|n| (n - t).abs() > JUMP_S)
+            } else {
+                // The first message: behind the rest by more than a jump (a stamp from
+                // before the clock was set), where the next two agree with each other.
+                next.is_some_and(|n| {
+                    n - t > JUMP_S
+                        && stamps.iter().skip(index + 1).filter(|x| x.is_finite()).nth(1).is_some_and(|m| (m - n).abs() <= JUMP_S)
+                })
+            };
+            if outlier {
+                merged.future_stamp.push(slot);
                 continue;
             }
             clock = clock.max(t);
@@ -127,6 +155,23 @@ mod tests {
         assert_eq!(m.order.len(), 7);
         // An unbounded window sorts everything.
         assert!(merge(&[a, b], f64::INFINITY).late.is_empty());
+    }
+
+    #[test]
+    fn a_stamp_years_away_is_rejected_and_its_stream_goes_on() {
+        // One IMU sample dated 2036 in a 2026 log, and a first one from 1970.
+        let base = 1.767e9;
+        let mut a: Vec<f64> = (0..100).map(|k| base + 0.01 * k as f64).collect();
+        a[40] = base + 3.2e8;
+        a[0] = 0.0;
+        let m = merge(&[&a], 0.5);
+        assert_eq!(m.future_stamp, vec![Slot { stream: 0, index: 0 }, Slot { stream: 0, index: 40 }]);
+        assert!(m.late.is_empty());
+        assert_eq!(m.order.len(), 98);
+        // A real gap (the next message agrees) is kept.
+        let gap: Vec<f64> = (0..10).map(|k| if k < 5 { k as f64 } else { 100.0 + k as f64 }).collect();
+        let m = merge(&[&gap], 0.5);
+        assert!(m.future_stamp.is_empty() && m.order.len() == 10);
     }
 
     #[test]

@@ -143,7 +143,9 @@ pub fn localize_odometry(streams: OdometryStreams<'_>, config: &OdometryConfig) 
     ];
     let merged = merge(&[&stamps[0], &stamps[1], &stamps[2], &stamps[3]], config.reorder_window_s);
     let mut report =
-        RunReport { late: merged.late.len() as u64, rejected: merged.bad_stamp.len() as u64, ..RunReport::default() };
+        RunReport { late: merged.late.len() as u64, ..RunReport::default() };
+    report.rejected.add_n("bad_stamp", merged.bad_stamp.len() as u64);
+    report.rejected.add_n("future_stamp", merged.future_stamp.len() as u64);
     let half_track = config.pose.track_m / 2.0;
     let with_gps = !s.gps.is_empty();
     let gyro = !s.yaw_rates.is_empty();
@@ -157,7 +159,7 @@ pub fn localize_odometry(streams: OdometryStreams<'_>, config: &OdometryConfig) 
     let mut stretch = Stretch::default();
     let reject = |ok: bool, report: &mut RunReport| {
         if !ok {
-            report.rejected += 1;
+            report.rejected.add("filter_refused");
         }
     };
     if with_gps && s.twist.is_empty() {
@@ -247,7 +249,7 @@ pub fn localize_odometry(streams: OdometryStreams<'_>, config: &OdometryConfig) 
                     Some(p) => match p.update_gps(m.east, m.north, m.sigma_m, None, 0.0, 0.0) {
                         Ok(GpsOutcome::Fused { nis, .. }) => report.gps_nis.push(nis),
                         Ok(_) => {}
-                        Err(_) => report.rejected += 1,
+                        Err(_) => report.rejected.add("filter_refused"),
                     },
                 }
             }

@@ -8,6 +8,7 @@
 
 use crate::attitude::{AttitudeConfig, AttitudeUkf};
 use crate::merge::merge;
+use crate::plausible::{self, Rejections};
 use crate::pose::{GpsOutcome, PoseUkf, PoseUkfConfig, encoder_step};
 use rascal_core::rotation::{mul_vec, rpy_to_matrix, wrap_angle};
 use rascal_core::{EnuFrame, FixStatus, GpsFix, Imu, WheelEncoders};
@@ -63,8 +64,9 @@ pub struct RunReport {
     /// Not fused: accuracy reported worse than `gps_max_accuracy_m`.
     pub gps_poor: u64,
     pub gps_no_fix: u64,
-    /// Non-finite stamps and values the filters refused.
-    pub rejected: u64,
+    /// Messages rejected, by reason (rascal_estimation::plausible; `filter_refused`: NaN
+    /// or infinite values the filters refused; `bad_stamp`, `future_stamp`: the merge's).
+    pub rejected: Rejections,
     /// Arrived after the reorder window (see `merge`), not applied.
     pub late: u64,
     /// Time the calibration ended and the filter started [s].
@@ -133,6 +135,8 @@ pub struct Localizer {
     last_imu_t: Option<f64>,
     first_imu_t: Option<f64>,
     last_ticks: Option<(i64, i64)>,
+    /// The last count rejected as a jump (two that follow each other are a reset).
+    rejected_ticks: Option<(f64, i64, i64)>,
     courses: Vec<f64>,
     roll: f64,
     pitch: f64,
@@ -168,6 +172,7 @@ impl Localizer {
             last_imu_t: None,
             first_imu_t: None,
             last_ticks: None,
+            rejected_ticks: None,
             courses: Vec::new(),
             roll: 0.0,
             pitch: 0.0,
@@ -215,6 +220,10 @@ impl Localizer {
     }
 
     pub fn imu(&mut self, m: &Imu) {
+        if let Err(reason) = plausible::imu(m) {
+            self.report.rejected.add(reason);
+            return;
+        }
         self.start_if_unaided(m.t_s);
         let report = &mut self.report;
         let a = self
@@ -224,15 +233,15 @@ impl Localizer {
         if let Some(t0) = self.last_imu_t {
             let dt = m.t_s - t0;
             if a.predict(m.gyro, dt).is_err() {
-                report.rejected += 1;
+                report.rejected.add("filter_refused");
                 return;
             }
             if a.update_accel(m.accel).is_err() {
-                report.rejected += 1;
+                report.rejected.add("filter_refused");
             }
             if let (Some(aid), Some(mag)) = (self.config.magnetometer, m.mag) {
                 if a.update_mag(mag, aid.field_enu_ut).is_err() {
-                    report.rejected += 1;
+                    report.rejected.add("filter_refused");
                 }
                 self.yaw = Some(a.rpy()[2]);
             }
@@ -243,14 +252,14 @@ impl Localizer {
             if let Some(p) = self.pose.as_mut()
                 && p.predict_yaw_rate(self.yaw_rate, dt).is_err()
             {
-                report.rejected += 1;
+                report.rejected.add("filter_refused");
             }
             if let (Some(aid), Some(h), Some(p)) = (self.config.magnetometer, self.yaw, self.pose.as_mut())
                 && self.last_heading_update.is_none_or(|t0| m.t_s - t0 >= aid.interval_s)
             {
                 self.last_heading_update = Some(m.t_s);
                 if p.update_heading(h, aid.heading_sigma_rad).is_err() {
-                    report.rejected += 1;
+                    report.rejected.add("filter_refused");
                 }
             }
         }
@@ -259,6 +268,22 @@ impl Localizer {
 
     /// Encoder ticks; returns the estimate at their time once started.
     pub fn wheels(&mut self, m: &WheelEncoders) -> Option<PoseEstimate> {
+        let last = self.last_wheel_t.zip(self.last_ticks).map(|(t, (l, r))| (t, l, r));
+        if let Err(reason) = plausible::wheels(last, m, self.metres_per_tick) {
+            self.report.rejected.add(reason);
+            // Two in a row that follow each other: the counter was reset (a driver
+            // restart), not corrupt. Counting goes on from the new value, no motion taken.
+            let this = (m.t_s, m.left_ticks, m.right_ticks);
+            let rejected = self.rejected_ticks.replace(this);
+            if plausible::wheels(rejected, m, self.metres_per_tick).is_ok() && rejected.is_some() {
+                self.report.rejected.add("encoder_reset");
+                self.last_wheel_t = Some(m.t_s);
+                self.last_ticks = Some((m.left_ticks, m.right_ticks));
+                self.rejected_ticks = None;
+            }
+            return None;
+        }
+        self.rejected_ticks = None;
         self.start_if_unaided(m.t_s);
         // The magnetometer's heading starts a GPS-less run once the attitude has seen a
         // second of the field.
@@ -292,7 +317,7 @@ impl Localizer {
             if let Some(p) = self.pose.as_mut()
                 && p.predict_encoders(dl, dr, self.roll, self.pitch).is_err()
             {
-                self.report.rejected += 1;
+                self.report.rejected.add("filter_refused");
             }
         }
         self.last_wheel_t = Some(m.t_s);
@@ -301,6 +326,10 @@ impl Localizer {
     }
 
     pub fn gps(&mut self, m: &GpsFix) {
+        if let Err(reason) = plausible::gps(m) {
+            self.report.rejected.add(reason);
+            return;
+        }
         if m.status == FixStatus::NoFix || !m.lat_deg.is_finite() {
             self.report.gps_no_fix += 1;
             return;
@@ -352,7 +381,7 @@ impl Localizer {
                 match p.update_gps(enu[0], enu[1], m.h_acc_m, Some(heading), m.ground_speed_mps, self.yaw_rate) {
                     Ok(GpsOutcome::Fused { nis, .. }) => self.report.gps_nis.push(nis),
                     Ok(_) => {}
-                    Err(_) => self.report.rejected += 1,
+                    Err(_) => self.report.rejected.add("filter_refused"),
                 }
             }
         }
@@ -397,6 +426,7 @@ pub fn localize(
     let mut report = l.finish();
     report.estimates = estimates;
     report.late = merged.late.len() as u64;
-    report.rejected += merged.bad_stamp.len() as u64;
+    report.rejected.add_n("bad_stamp", merged.bad_stamp.len() as u64);
+    report.rejected.add_n("future_stamp", merged.future_stamp.len() as u64);
     report
 }

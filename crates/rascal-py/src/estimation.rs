@@ -189,11 +189,13 @@ fn report_dict<'py>(py: Python<'py>, report: &rascal_estimation::pipeline::RunRe
         ("gps_resets", report.gps_resets),
         ("gps_poor", report.gps_poor),
         ("gps_no_fix", report.gps_no_fix),
-        ("rejected", report.rejected),
         ("late", report.late),
     ] {
         out.set_item(k, v)?;
     }
+    // Rejected messages by reason (rascal_estimation::plausible), and their total.
+    out.set_item("rejected", report.rejected.total())?;
+    out.set_item("rejected_by_reason", report.rejected.0.clone())?;
     out.set_item("started_at", report.started_at_s)?;
     out.set_item("heading_offset", report.heading_offset_rad)?;
     Ok(out)
