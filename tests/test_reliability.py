@@ -215,7 +215,8 @@ def test_huge_requests_are_memory_errors_not_aborts():
 
 def test_sigterm_finalizes_the_recording(tmp_path):
     proc = subprocess.Popen(
-        [sys.executable, "-m", "rascal_nav.cli", "run", "--duration", "600", "--out", tmp_path, "--quiet"],
+        [sys.executable, "-m", "rascal_nav.cli", "run", "--duration", "600"]
+        + ["--out", tmp_path, "--quiet"],
         stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
     time.sleep(6)
@@ -352,3 +353,52 @@ def test_an_encoder_reset_is_followed_not_a_lost_stream(drive):
     assert out["rejected_by_reason"].get("encoder_reset") == 1
     good = _localize(world, batch)
     assert math.dist(good["estimates"][-1][1:3], out["estimates"][-1][1:3]) < 0.5
+
+
+def test_an_nmea_gga_before_the_first_rmc_is_dated_by_it(tmp_path):
+    import datetime
+
+    from pynmeagps import NMEAMessage
+
+    from rascal_nav import gnss
+
+    lines = []
+    for k in range(5):
+        time = f"12{k:02d}00.00"
+        lines.append(
+            NMEAMessage(
+                "GP",
+                "GGA",
+                0,
+                time=time,
+                lat=47.0 + k * 1e-5,
+                NS="N",
+                lon=8.0,
+                EW="E",
+                quality=1,
+                numSV=9,
+                HDOP=0.9,
+                alt=400.0,
+            ).serialize()
+        )
+        lines.append(
+            NMEAMessage(
+                "GP",
+                "RMC",
+                0,
+                time=time,
+                status="A",
+                lat=47.0 + k * 1e-5,
+                NS="N",
+                lon=8.0,
+                EW="E",
+                spd=1.0,
+                cog=0.0,
+                date=datetime.date(2026, 12, 15),
+            ).serialize()
+        )
+    path = tmp_path / "r.nmea"
+    path.write_bytes(b"".join(lines))
+    fixes = gnss.read_gnss_log(path).fixes
+    assert len(fixes) == 5
+    assert all(f[0] > 1.7e9 for f in fixes), fixes[:, 0]  # 2026, not 1970

@@ -88,17 +88,21 @@ class _NmeaEpochs:
     """NMEA sentences of one epoch (same time of day) merged into a fix."""
 
     def __init__(self) -> None:
-        self.date = EPOCH.date()
-        self.rows: dict[float, dict] = {}
+        # Unknown until the first RMC: sentences before it (a GGA leads each epoch) are
+        # dated by it when it comes, not by 1970.
+        self.date = None
+        self.rows: dict[tuple, dict] = {}
 
     def add(self, p) -> None:
         kind = p.msgID
         time = getattr(p, "time", None)
         if kind == "RMC" and getattr(p, "date", None):
+            if self.date is None:
+                self.rows = {(p.date if d is None else d, t): r for (d, t), r in self.rows.items()}
             self.date = p.date
         if not isinstance(time, dt.time):
             return
-        row = self.rows.setdefault(_seconds(self.date, time), {})
+        row = self.rows.setdefault((self.date, time), {})
         if kind == "GGA":
             row.update(lat=p.lat, lon=p.lon, alt=_number(p.alt), sats=_number(p.numSV))
             row["status"] = 0 if int(_number(p.quality) or 0) == 0 else 3
@@ -122,7 +126,9 @@ class _NmeaEpochs:
 
     def fixes(self) -> list[tuple]:
         out = []
-        for t, r in sorted(self.rows.items()):
+        # A log with no RMC at all has times of day only (dated 1970-01-01).
+        dated = {_seconds(d or EPOCH.date(), time): r for (d, time), r in self.rows.items()}
+        for t, r in sorted(dated.items()):
             if _number(r.get("lat")) is None or _number(r.get("lon")) is None:
                 continue
             h_acc = r.get("h_acc")
