@@ -30,3 +30,17 @@ def rascal(*args, check=False) -> subprocess.CompletedProcess:
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261213)
+
+
+# The fuzz suite (tests/test_fuzz.py) draws new examples on a developer's machine and the
+# same ones in CI, so that a landing never depends on the draw.
+try:
+    import os
+
+    from hypothesis import settings
+
+    settings.register_profile("ci", derandomize=True, database=None)
+    if os.environ.get("CI"):
+        settings.load_profile("ci")
+except ImportError:  # the fuzz tests skip themselves without hypothesis
+    pass

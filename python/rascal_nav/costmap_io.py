@@ -52,7 +52,7 @@ def load_costmap(path: str | Path, resolution: float | None = None, origin=None)
     if suffix == ".npy":
         try:
             cells = np.load(path, allow_pickle=False)
-        except (ValueError, OSError) as e:
+        except (ValueError, OSError, EOFError) as e:
             raise BadFile(f"{path}: not a readable .npy array: {e}") from None
         if cells.ndim != 2 or cells.dtype != np.uint8:
             raise BadFile(

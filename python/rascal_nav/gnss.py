@@ -185,7 +185,20 @@ def read_gnss_log(path: str | Path) -> GnssLog:
             quitonerror=pyubx2.ERR_LOG,
             errorhandler=on_error,
         )
-        for _raw, parsed in reader:
+        stuck_at = None
+        while True:
+            try:
+                raw, parsed = reader.read()
+            except Exception as e:  # noqa: BLE001 - the parser's own failure on bad bytes
+                # (a flipped byte gave UnicodeDecodeError): that message is skipped and
+                # counted, the read goes on from past it.
+                if stream.tell() == stuck_at:
+                    break
+                stuck_at = stream.tell()
+                on_error(ValueError(f"undecodable message: {type(e).__name__}: {e}"))
+                continue
+            if raw is None:
+                break
             if parsed is None:
                 continue
             identity = str(getattr(parsed, "identity", type(parsed).__name__))

@@ -319,7 +319,7 @@ def read_ros_bag(
                         fixes.append(row)
                     else:
                         twist.append((stamp, m.twist.twist.linear.x, m.twist.twist.angular.z))
-                except (AttributeError, ValueError, KeyError, AssertionError):
+                except Exception:  # noqa: BLE001 - an undecodable message is skipped, counted
                     skipped[connection.topic] = skipped.get(connection.topic, 0) + 1
     except BadFile:
         raise
