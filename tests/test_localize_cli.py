@@ -61,7 +61,9 @@ def test_a_magnetometer_gives_an_enu_heading_without_gps(tmp_path):
     assert metrics["frame"].startswith("odom (ENU axes") and metrics["started_at_s"] <= 1.1
     assert metrics["heading_rmse_deg"] < 2.0, metrics
     # With GPS too the filter starts at the first fix, no calibration drive needed.
-    r = rascal("localize", log / "log.mcap", "--fuse", "imu,wheels,gps,imu-yaw", "--out", out)
+    r = rascal(
+        "localize", log / "log.mcap", "--fuse", "imu,wheels,gps,imu-yaw", "--out", out, "--force"
+    )
     assert r.returncode == 0, r.stderr
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["frame"] == "enu" and metrics["started_at_s"] <= 1.3

@@ -112,7 +112,7 @@ def test_mapping_errors_are_clear(tmp_path, sim_log):
         inflate(np.zeros((3, 3), np.uint8), 0.1, 0.3, float("nan"))
     no_lidar = tmp_path / "nolidar.toml"
     no_lidar.write_text('[world]\nkind = "rockyard"\n[lidar]\nenabled = false\n')
-    r = rascal("sim", "--scenario", no_lidar, "--duration", "5", "--out", tmp_path, "--quiet")
+    r = rascal("sim", "--scenario", no_lidar, "--duration", "5", "--out", tmp_path / "s", "--quiet")
     assert r.returncode == 0, r.stderr
-    r = rascal("map", tmp_path / "log.mcap", "--out", tmp_path / "map")
+    r = rascal("map", tmp_path / "s" / "log.mcap", "--out", tmp_path / "map")
     assert r.returncode != 0 and "lidar" in r.stderr.lower() and "Traceback" not in r.stderr

@@ -164,7 +164,7 @@ def test_a_jpeg_named_png_is_refused_as_a_costmap(tmp_path):
     cells = np.zeros((40, 40), np.uint8)
     cells[:, 20] = 254
     Image.fromarray(cells).save(tmp_path / "map.png", format="JPEG", quality=90)
-    with pytest.raises(errors.BadFile, match="JPEG by its content"):
+    with pytest.raises(errors.BadFile, match="a JPEG by its content"):
         load_costmap(tmp_path / "map.png")
     r = rascal(
         "plan", tmp_path / "map.png", "--start", "5,5", "--goal", "5,35", "--out", tmp_path / "o"
@@ -402,3 +402,27 @@ def test_an_nmea_gga_before_the_first_rmc_is_dated_by_it(tmp_path):
     fixes = gnss.read_gnss_log(path).fixes
     assert len(fixes) == 5
     assert all(f[0] > 1.7e9 for f in fixes), fixes[:, 0]  # 2026, not 1970
+
+
+def test_ctrl_c_on_evaluate_stops_the_queue_and_keeps_the_finished(tmp_path):
+    out = tmp_path / "e"
+    argv = [sys.executable, "-m", "rascal_nav.cli", "evaluate", "--scenarios", "moon"]
+    argv += ["--seeds", "4", "--duration", "60", "--jobs", "1", "--out", str(out), "--quiet"]
+    proc = subprocess.Popen(argv, stderr=subprocess.PIPE, text=True)
+    results = out / "results.json"
+    deadline = time.perf_counter() + 120
+    while not results.exists() and time.perf_counter() < deadline:
+        time.sleep(0.2)
+    assert results.exists()
+    proc.send_signal(signal.SIGINT)
+    t0 = time.perf_counter()
+    _, err = proc.communicate(timeout=30)
+    assert time.perf_counter() - t0 < 5 and proc.returncode == 130, err
+    done = json.loads(results.read_text())
+    assert 1 <= len(done) < 4
+    # Run again: it resumes, nothing finished is run twice.
+    r = subprocess.run(argv[:-1], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert f"resuming {out}: {len(done)} of 4" in r.stderr
+    assert r.stderr.count("] moon seed") == 4 - len(done)
+    assert sorted(x["seed"] for x in json.loads(results.read_text())) == [1, 2, 3, 4]

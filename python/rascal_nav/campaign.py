@@ -127,8 +127,9 @@ def run(
                 )
     except BaseException:
         # Interrupted: nothing queued starts, the running missions end now.
+        running = list((getattr(pool, "_processes", None) or {}).values())
         pool.shutdown(wait=False, cancel_futures=True)
-        for process in list(getattr(pool, "_processes", {}).values()):
+        for process in running:
             process.terminate()
         raise
     pool.shutdown()

@@ -65,11 +65,11 @@ def load_costmap(path: str | Path, resolution: float | None = None, origin=None)
         with path.open("rb") as f:
             magic = f.read(8)
         if magic != PNG_SIGNATURE:
-            what = "a JPEG" if magic[:3] == b"\xff\xd8\xff" else "not a PNG"
+            what = "a JPEG" if magic[:3] == b"\xff\xd8\xff" else "something else"
             raise BadFile(
-                f"{path}: {what} by its content, named .png; a costmap must be lossless "
-                "(lossy compression turns a 254 wall into 252, and a path crosses it): "
-                "save it as PNG or .npy"
+                f"{path}: not a readable PNG: {what} by its content, named .png; a costmap "
+                "must be lossless (lossy compression turns a 254 wall into 252, and a path "
+                "crosses it): save it as PNG or .npy"
             )
         try:
             with Image.open(path) as image:

@@ -87,7 +87,12 @@ pub fn merge(streams: &[&[f64]], window_s: f64) -> Merged {
                 // before the clock was set), where the next two agree with each other.
                 next.is_some_and(|n| {
                     n - t > JUMP_S
-                        && stamps.iter().skip(index + 1).filter(|x| x.is_finite()).nth(1).is_some_and(|m| (m - n).abs() <= JUMP_S)
+                        && stamps
+                            .iter()
+                            .skip(index + 1)
+                            .filter(|x| x.is_finite())
+                            .nth(1)
+                            .is_some_and(|m| (m - n).abs() <= JUMP_S)
                 })
             };
             if outlier {

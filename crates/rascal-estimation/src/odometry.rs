@@ -142,8 +142,7 @@ pub fn localize_odometry(streams: OdometryStreams<'_>, config: &OdometryConfig) 
         s.gps.iter().map(|m| m.t_s).collect(),
     ];
     let merged = merge(&[&stamps[0], &stamps[1], &stamps[2], &stamps[3]], config.reorder_window_s);
-    let mut report =
-        RunReport { late: merged.late.len() as u64, ..RunReport::default() };
+    let mut report = RunReport { late: merged.late.len() as u64, ..RunReport::default() };
     report.rejected.add_n("bad_stamp", merged.bad_stamp.len() as u64);
     report.rejected.add_n("future_stamp", merged.future_stamp.len() as u64);
     let half_track = config.pose.track_m / 2.0;

@@ -48,10 +48,7 @@ impl PyMapper {
         let mut config: MappingConfig = configure(config)?;
         config.resolution_m = resolution;
         // Log-odds, ground heights, classes, costs and observation counts: ~48 bytes a cell.
-        crate::memory::ensure_fits(
-            48.0 * rows as f64 * cols as f64,
-            &format!("a map of {rows} x {cols} cells"),
-        )?;
+        crate::memory::ensure_fits(48.0 * rows as f64 * cols as f64, &format!("a map of {rows} x {cols} cells"))?;
         let geometry = GridGeometry::new(rows, cols, resolution, origin).map_err(Error::from)?;
         let map = GlobalMap::new(geometry, config).map_err(Error::from)?;
         Ok(Self { map, mount: Mount { mount_x_m: mount.0, mount_z_m: mount.1, offset_z_m: mount.2 } })

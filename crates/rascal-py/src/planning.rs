@@ -72,7 +72,10 @@ fn run<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let geometry = costmap.geometry;
     // g-costs, parents, the open list and the closed set, both ways: about 40 bytes a cell.
-    crate::memory::ensure_fits(40.0 * geometry.len() as f64, &format!("a plan on {} x {} cells", geometry.rows, geometry.cols))?;
+    crate::memory::ensure_fits(
+        40.0 * geometry.len() as f64,
+        &format!("a plan on {} x {} cells", geometry.rows, geometry.cols),
+    )?;
     let (plan, shortened) = costmap.with_view(py, |view| {
         detached(py, || -> Result<_, Error> {
             let plan = astar.plan(&view, start, goal, &config)?;

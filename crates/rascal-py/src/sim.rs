@@ -139,9 +139,14 @@ impl PySimulator {
         let c = &self.sim.config;
         let span = (t_end - self.sim.time_s()).max(0.0);
         let rays = (c.lidar.fov_deg / c.lidar.step_deg).ceil() + 1.0;
-        let camera = if c.camera.enabled { c.camera.rate_hz * f64::from(c.camera.width) * f64::from(c.camera.height) * 3.0 } else { 0.0 };
+        let camera = if c.camera.enabled {
+            c.camera.rate_hz * f64::from(c.camera.width) * f64::from(c.camera.height) * 3.0
+        } else {
+            0.0
+        };
         // What one call gathers before it returns: scans, frames and the small messages.
-        let per_s = c.lidar.rate_hz * (rays * 4.0 + 16.0) + camera + c.imu.rate_hz * 80.0 + c.truth.rate_hz * 104.0 + 400.0;
+        let per_s =
+            c.lidar.rate_hz * (rays * 4.0 + 16.0) + camera + c.imu.rate_hz * 80.0 + c.truth.rate_hz * 104.0 + 400.0;
         crate::memory::ensure_fits(span * per_s, &format!("run({t_end}): {span:.0} s of sensor messages"))?;
         let sim = &mut self.sim;
         let batch = detached(py, || -> Result<Batch, PyErr> {
