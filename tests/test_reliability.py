@@ -426,3 +426,20 @@ def test_ctrl_c_on_evaluate_stops_the_queue_and_keeps_the_finished(tmp_path):
     assert f"resuming {out}: {len(done)} of 4" in r.stderr
     assert r.stderr.count("] moon seed") == 4 - len(done)
     assert sorted(x["seed"] for x in json.loads(results.read_text())) == [1, 2, 3, 4]
+
+
+def test_one_receiver_epoch_dated_years_ahead_is_rejected(tmp_path):
+    from conftest import data_dir
+
+    from rascal_nav.gnss import read_gnss_log, smooth_fixes
+
+    fixes = read_gnss_log(data_dir("ubx") / "pygpsdata-SF-calibration.log").fixes
+    fixes = fixes[(fixes[:, 1] >= 2) & np.isfinite(fixes[:, 5])]
+    good, _, _ = smooth_fixes(fixes)
+    bad = fixes.copy()
+    bad[len(bad) // 2, 0] += 8 * 365.25 * 86400  # one epoch dated eight years ahead
+    out, _, _ = smooth_fixes(bad)
+    assert out["rejected_by_reason"].get("future_stamp", 0) >= 1
+    last_good, last_bad = good["estimates"][-1], out["estimates"][-1]
+    assert abs(last_bad[0] - last_good[0]) < 1.0  # the track ends when the log does
+    assert math.dist(last_good[1:3], last_bad[1:3]) < 1.0

@@ -62,8 +62,10 @@ def _key(r: dict) -> tuple:
 
 
 def _quiet_worker() -> None:
-    # Ctrl-C is the parent's to handle: it stops the queue and ends the workers.
+    # Ctrl-C is the parent's to handle: it stops the queue and ends the workers, whose
+    # SIGTERM ends them at once (not the CLI's handler, inherited by the fork).
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def run(

@@ -594,9 +594,7 @@ GNSS_SUFFIXES = (".ubx", ".nmea", ".log")
 def localize_gnss(args: argparse.Namespace, fuse: tuple) -> int:
     """A receiver log (UBX or NMEA): GNSS velocity (speed, course rate) as the motion
     model and the fixes as measurements."""
-    from rascal_nav import _core
-    from rascal_nav.geodesy import enu_from_geodetic
-    from rascal_nav.gnss import read_gnss_log
+    from rascal_nav.gnss import read_gnss_log, smooth_fixes
     from rascal_nav.plots import plot_trajectories
 
     if fuse != ("gps",):
@@ -606,15 +604,7 @@ def localize_gnss(args: argparse.Namespace, fuse: tuple) -> int:
     fixes = log.fixes[(log.fixes[:, 1] >= 2) & np.isfinite(log.fixes[:, 5])]
     if len(fixes) < 3:
         raise CliError(f"{args.log}: fewer than 3 good fixes ({log.report()})")
-    datum = tuple(float(v) for v in fixes[0, 2:5])
-    enu = enu_from_geodetic(fixes[:, 2], fixes[:, 3], fixes[:, 4], *datum)
-    heading = np.unwrap(np.pi / 2 - np.radians(fixes[:, 8]))
-    moving = fixes[:, 7] > 0.5
-    rate = np.where(moving, np.gradient(heading, fixes[:, 0]), 0.0)
-    twist = np.column_stack([fixes[:, 0], fixes[:, 7], rate])
-    gps = np.column_stack([fixes[:, 0], enu[:, :2], fixes[:, 5]])
-    none = np.zeros((0, 2))
-    out = _core.localize_odometry(twist, none, none, gps, 0.1, {"gps_noise_scale": 1.0})
+    out, enu, datum = smooth_fixes(fixes)
     est = out["estimates"]
     folder = _trajectory_folder(args, est, "no straight stretch")
     from rascal_nav import evaluation as ev

@@ -216,3 +216,25 @@ def read_gnss_log(path: str | Path) -> GnssLog:
         raise BadFile(f"{path}: no UBX or NMEA message found ({log.report()})")
     log.fixes = np.array(rows, float).reshape(-1, 10)
     return log
+
+
+def smooth_fixes(fixes: np.ndarray):
+    """A receiver's good fixes (PVT_FIELDS rows) smoothed by the pose filter with the
+    receiver's own velocity (speed, course rate) as its motion model; ENU about the first
+    fix. Returns the filter's output, the fixes in ENU (N, 3) and the datum."""
+    from rascal_nav import _core
+    from rascal_nav.geodesy import enu_from_geodetic
+
+    fixes = fixes[np.argsort(fixes[:, 0], kind="stable")]
+    datum = tuple(float(v) for v in fixes[0, 2:5])
+    enu = enu_from_geodetic(fixes[:, 2], fixes[:, 3], fixes[:, 4], *datum)
+    heading = np.unwrap(np.pi / 2 - np.radians(fixes[:, 8]))
+    moving = fixes[:, 7] > 0.5
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rate = np.where(moving, np.gradient(heading, fixes[:, 0]), 0.0)
+    rate = np.where(np.isfinite(rate), rate, 0.0)
+    twist = np.column_stack([fixes[:, 0], fixes[:, 7], rate])
+    gps = np.column_stack([fixes[:, 0], enu[:, :2], fixes[:, 5]])
+    none = np.zeros((0, 2))
+    out = _core.localize_odometry(twist, none, none, gps, 0.1, {"gps_noise_scale": 1.0})
+    return out, enu, datum
