@@ -443,3 +443,40 @@ def test_one_receiver_epoch_dated_years_ahead_is_rejected(tmp_path):
     last_good, last_bad = good["estimates"][-1], out["estimates"][-1]
     assert abs(last_bad[0] - last_good[0]) < 1.0  # the track ends when the log does
     assert math.dist(last_good[1:3], last_bad[1:3]) < 1.0
+
+
+def test_the_live_localizer_rejects_what_the_batch_one_does(drive):
+    """The mission's streaming localizer: the same value checks, and the stamp check in
+    its live form (a stamp far ahead held until the next message confirms it)."""
+    world, batch = drive
+
+    # Each 0.1 s batch by the good stamps' positions, so that a corrupted stamp arrives
+    # in the batch it was sent in.
+    cuts = {
+        k: np.searchsorted(batch[k][:, 0], 0.1 * np.arange(601) + 1e-9, side="right")
+        for k in ("imu", "wheels", "gps")
+    }
+
+    def stream(b):
+        loc = _core.Localizer(world["datum"], 0.15, int(b["ticks_per_rev"]))
+        last = None
+        for j in range(600):
+            part = [b[k][cuts[k][j] : cuts[k][j + 1]] for k in ("imu", "wheels", "gps")]
+            last = loc.feed(*part) or last
+        return loc, last
+
+    good_loc, good = stream(batch)
+    assert good_loc.rejected == {}
+    bad = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in batch.items()}
+    bad["imu"][3000, 1] = 1e300
+    bad["gps"][100, 2] = 214.0
+    bad["wheels"][1200, 1] += 1e6
+    bad["imu"][3500, 0] += 3.2e8  # its batch: the 35 s one, stamped ten years ahead
+    loc, end = stream(bad)
+    assert loc.rejected == {
+        "gyro_out_of_range": 1,
+        "position_off_earth": 1,
+        "encoder_jump": 1,
+        "future_stamp": 1,
+    }, loc.rejected
+    assert math.dist(good[1:3], end[1:3]) < 0.1

@@ -170,6 +170,8 @@ def run(
         "true_trajectory_sha256": hashlib.sha256(
             np.ascontiguousarray(traj[:, :4]).tobytes()
         ).hexdigest(),
+        "localizer_rejected": mine["localizer_rejected"],
+        "operator_inputs_refused": mine["operator_inputs_refused"],
         "goals_abandoned": mine["goals_abandoned"],
         "goals": mine["goals"],
         "events": events,

@@ -729,6 +729,7 @@ class Navigator:
             },
             "goals_abandoned": self.abandoned,
             "operator_inputs_refused": self.refused,
+            "localizer_rejected": self.localizer.rejected,
             "goals": list(self.goals.values()),
         }
 

@@ -64,6 +64,56 @@ impl Ord for Key {
     }
 }
 
+/// What a stream's clock says of a message arriving live.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    /// In order: process it.
+    Take,
+    /// Stamped before what the stream already gave.
+    Late,
+    /// Far ahead of the stream's clock and not (yet) confirmed by the next message.
+    Future,
+    /// NaN or infinite.
+    BadStamp,
+}
+
+/// The streaming form of [`merge`]'s stamp check, for one stream's messages as they
+/// arrive (a running robot): a stamp behind the stream's clock is late; one more than
+/// [`JUMP_S`] ahead of it is held as a suspect and rejected, and a real jump (a logging
+/// gap) is taken from the next message that agrees with the suspect.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StreamClock {
+    clock: f64,
+    suspect: Option<f64>,
+}
+
+impl Default for StreamClock {
+    fn default() -> Self {
+        Self { clock: f64::NEG_INFINITY, suspect: None }
+    }
+}
+
+impl StreamClock {
+    pub fn admit(&mut self, t: f64) -> Verdict {
+        if !t.is_finite() {
+            return Verdict::BadStamp;
+        }
+        if t < self.clock {
+            return Verdict::Late;
+        }
+        if self.clock.is_finite() && t - self.clock > JUMP_S {
+            let confirmed = self.suspect.is_some_and(|s| (t - s).abs() <= JUMP_S);
+            if !confirmed {
+                self.suspect = Some(t);
+                return Verdict::Future;
+            }
+        }
+        self.suspect = None;
+        self.clock = t;
+        Verdict::Take
+    }
+}
+
 /// Merges `streams` (stamps [s], each in arrival order) with a reorder buffer of `window_s`.
 pub fn merge(streams: &[&[f64]], window_s: f64) -> Merged {
     let mut merged = Merged::default();
@@ -177,6 +227,20 @@ mod tests {
         let gap: Vec<f64> = (0..10).map(|k| if k < 5 { k as f64 } else { 100.0 + k as f64 }).collect();
         let m = merge(&[&gap], 0.5);
         assert!(m.future_stamp.is_empty() && m.order.len() == 10);
+    }
+
+    #[test]
+    fn a_live_stream_clock_rejects_an_outlier_and_follows_a_real_gap() {
+        let mut c = StreamClock::default();
+        let take = |c: &mut StreamClock, t| c.admit(t);
+        assert_eq!(take(&mut c, 100.0), Verdict::Take);
+        assert_eq!(take(&mut c, 100.1), Verdict::Take);
+        assert_eq!(take(&mut c, 1e9), Verdict::Future); // one stamped decades ahead
+        assert_eq!(take(&mut c, 100.2), Verdict::Take); // the stream goes on
+        assert_eq!(take(&mut c, 100.15), Verdict::Late);
+        assert_eq!(take(&mut c, 160.0), Verdict::Future); // a 60 s gap: held ...
+        assert_eq!(take(&mut c, 160.2), Verdict::Take); // ... and followed
+        assert_eq!(take(&mut c, f64::NAN), Verdict::BadStamp);
     }
 
     #[test]

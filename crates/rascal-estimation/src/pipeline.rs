@@ -206,6 +206,16 @@ impl Localizer {
         self.odometry
     }
 
+    /// Counts a message rejected before it reached the localizer (a stamp check).
+    pub fn count_rejected(&mut self, reason: &'static str) {
+        self.report.rejected.add(reason);
+    }
+
+    /// Messages rejected so far, by reason.
+    pub fn rejected(&self) -> &Rejections {
+        &self.report.rejected
+    }
+
     /// The pose filter has started (calibration done).
     pub fn started(&self) -> bool {
         self.pose.is_some()

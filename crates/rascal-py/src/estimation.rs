@@ -356,6 +356,8 @@ pub struct PyLocalizer {
     inner: rascal_estimation::pipeline::Localizer,
     ticks_per_rev: u32,
     last: Option<rascal_estimation::pipeline::PoseEstimate>,
+    /// Each stream's clock (IMU, wheels, GPS): the live form of the merge's stamp check.
+    clocks: [rascal_estimation::merge::StreamClock; 3],
 }
 
 #[pymethods]
@@ -385,7 +387,7 @@ impl PyLocalizer {
             pipeline_config(wheel_radius, ticks_per_rev, attitude, pose, window, magnetometer, initial_heading)?;
         let mut inner = rascal_estimation::pipeline::Localizer::new(frame_at(datum), config, with_gps);
         inner.set_odometry_slip(per_slope, per_speed);
-        Ok(Self { inner, ticks_per_rev, last: None })
+        Ok(Self { inner, ticks_per_rev, last: None, clocks: Default::default() })
     }
 
     fn feed<'py>(
@@ -400,7 +402,23 @@ impl PyLocalizer {
         events.extend(wheels.iter().enumerate().map(|(i, m)| (m.t_s, 1, i)));
         events.extend(gps.iter().enumerate().map(|(i, m)| (m.t_s, 2, i)));
         events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        for (_, stream, i) in events {
+        for (t, stream, i) in events {
+            use rascal_estimation::merge::Verdict;
+            match self.clocks[stream].admit(t) {
+                Verdict::Take => {}
+                Verdict::Late => {
+                    self.inner.count_rejected("late");
+                    continue;
+                }
+                Verdict::Future => {
+                    self.inner.count_rejected("future_stamp");
+                    continue;
+                }
+                Verdict::BadStamp => {
+                    self.inner.count_rejected("bad_stamp");
+                    continue;
+                }
+            }
             match stream {
                 0 => self.inner.imu(&imu[i]),
                 1 => {
@@ -426,5 +444,11 @@ impl PyLocalizer {
     #[getter]
     fn started(&self) -> bool {
         self.inner.started()
+    }
+
+    /// Messages rejected so far, by reason (plausibility and stamp checks).
+    #[getter]
+    fn rejected(&self) -> std::collections::BTreeMap<&'static str, u64> {
+        self.inner.rejected().0.clone()
     }
 }
