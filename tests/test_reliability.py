@@ -480,3 +480,44 @@ def test_the_live_localizer_rejects_what_the_batch_one_does(drive):
         "future_stamp": 1,
     }, loc.rejected
     assert math.dist(good[1:3], end[1:3]) < 0.1
+
+
+def _strict(text: str):
+    def refuse(constant):
+        raise ValueError(f"{constant} is not JSON")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_every_json_the_cli_writes_is_strict(sim_log, tmp_path):
+    """NaN, Infinity (a moon mission's clearance with no tall rock near) and sentinels are
+    null; every file parses with a strict parser."""
+    quiet = ["--quiet"]
+    runs = [
+        ["run", "--scenario", "moon", "--duration", "20", "--out", tmp_path / "run", *quiet],
+        ["localize", sim_log, "--out", tmp_path / "loc"],
+        ["map", sim_log, "--out", tmp_path / "map", "--goal", "3,0", *quiet],
+        ["evaluate", "--scenarios", "moon", "--seeds", "1", "--duration", "20", *quiet]
+        + ["--out", tmp_path / "ev"],
+    ]  # fmt: skip
+    for argv in runs:
+        r = rascal(*argv)
+        assert r.returncode == 0, (argv, r.stderr)
+    files = list(tmp_path.rglob("*.json"))
+    assert len(files) >= 5
+    for path in files:
+        _strict(path.read_text())
+    summary = _strict((tmp_path / "run" / "summary.json").read_text())
+    assert summary["audit"]["min_clearance_m"] is None or summary["audit"]["min_clearance_m"] >= 0
+    _strict(rascal("config", "--json").stdout)
+
+
+def test_a_closed_pipe_ends_quietly():
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "rascal_nav.cli", "config", "--json"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    )  # fmt: skip
+    proc.stdout.read(10)
+    proc.stdout.close()
+    _, err = proc.communicate(timeout=30)
+    assert b"Traceback" not in err and b"BrokenPipe" not in err, err

@@ -17,7 +17,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from rascal_nav.errors import BadFile
-from rascal_nav.outputs import write_text
+from rascal_nav.outputs import write_json, write_text
 
 
 def one(scenario: str, seed: int, duration_s: float, overrides: dict | None = None) -> dict:
@@ -178,7 +178,7 @@ def _timings(rows: list[dict], key: str, what: str) -> list[float]:
 
 
 def write_results(results: list[dict], folder: Path) -> None:
-    write_text(folder / "results.json", json.dumps(results, indent=1) + "\n")
+    write_json(folder / "results.json", results)
 
 
 def write(results: list[dict], folder: Path) -> None:

@@ -9,8 +9,8 @@ Bad input gets one line naming the problem and a non-zero exit, never a tracebac
 from __future__ import annotations
 
 import argparse
-import json
 import math
+import os
 import signal
 import sys
 import threading
@@ -150,7 +150,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
             "waypoints": plan.shortened_waypoints.tolist(),
             "cost": plan.shortened_cost,
         }
-    outputs.write_text(out / "plan.json", json.dumps(result, indent=1) + "\n")
+    outputs.write_json(out / "plan.json", result)
     rows_down = Path(args.map).suffix.lower() == ".map"
     plot_costmap_path(
         out / "plan.png",
@@ -190,7 +190,7 @@ def cmd_bench_movingai(args: argparse.Namespace) -> int:
     progress = Progress(f"movingai {grid.name}", len(scenarios), enabled=not args.quiet)
     result = movingai.bench(grid, scenarios, progress=progress)
     if args.json:
-        print(json.dumps(result.as_dict()))
+        print(outputs.json_text(result.as_dict(), indent=None), end="")
     else:
         print(
             f"{grid.name}: {result.optimal}/{result.scenarios} optimal, "
@@ -258,7 +258,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
         "messages": {"gps": int(len(fixes))},
         "log": str(out / "log.mcap"),
     }
-    outputs.write_text(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+    outputs.write_json(out / "summary.json", summary)
     print(
         f"simulated {args.duration:g} s, drove {simulator.odometer:.1f} m, {len(events)} events "
         f"-> {out / 'log.mcap'}, {out / 'world.png'}"
@@ -352,7 +352,7 @@ def cmd_map(args: argparse.Namespace) -> int:
     rows_out = [(s.t, None, res, origin, s.points) for s in run.sweeps]
     rows_out.append((run.sweeps[-1].t, m.costmap, res, origin, None))
     copy_with_maps(args.log, folder / "log.mcap", rows_out)
-    outputs.write_text(folder / "summary.json", json.dumps(summary, indent=1) + "\n")
+    outputs.write_json(folder / "summary.json", summary)
     print(
         f"{len(run.sweeps)} sweeps, {summary['ms_per_sweep']['median']:.1f} ms each -> "
         + ", ".join(str(folder / n) for n in ("points.png", "costmap.png", "inflated.png"))
@@ -406,7 +406,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     summary = result.summary | {
         "audit": checked, "collected": result.collected, "transitions": result.transitions,
     }  # fmt: skip
-    outputs.write_text(folder / "summary.json", json.dumps(summary, indent=1) + "\n")
+    outputs.write_json(folder / "summary.json", summary)
     s = result.summary
     print(
         f"{s['rocks_collected']} rocks ({s['points']} points), {s['distance_driven_m']:.0f} m, "
@@ -480,7 +480,7 @@ def cmd_config(args: argparse.Namespace) -> int:
         args.scenario or "rockyard", overrides, scenario_file=bool(args.scenario)
     ).rows
     if args.json:
-        print(json.dumps(rows, indent=1))
+        print(outputs.json_text(rows), end="")
         return 0
     width = max(len(r["key"]) for r in rows)
     for r in rows:
@@ -577,7 +577,7 @@ def localize_bag(args: argparse.Namespace, fuse: tuple) -> int:
         )
         if out["heading_offset"] is not None:
             metrics["imu_yaw_offset_deg"] = math.degrees(out["heading_offset"])
-    outputs.write_text(folder / "metrics.json", json.dumps(metrics, indent=1) + "\n")
+    outputs.write_json(folder / "metrics.json", metrics)
     plot_trajectories(
         folder / "trajectory.png",
         ukf=est,
@@ -622,7 +622,7 @@ def localize_gnss(args: argparse.Namespace, fuse: tuple) -> int:
         "gps": {k: out[k] for k in ("gps_fused", "gps_gated", "gps_resets")},
         "nis": {"gps": ev.nis_stats(out["gps_nis"])},
     }
-    outputs.write_text(folder / "metrics.json", json.dumps(metrics, indent=1) + "\n")
+    outputs.write_json(folder / "metrics.json", metrics)
     plot_trajectories(folder / "trajectory.png", ukf=est, gps_enu=enu, title=log.path.name)
     print(f"{len(est)} poses -> {folder}")
     return 0
@@ -705,7 +705,7 @@ def cmd_localize(args: argparse.Namespace) -> int:
             metrics["dead_reckoning_ate_m"] = ev.ate(dr, log.truth)
     elif log.truth is not None and field is not None:
         metrics["heading_rmse_deg"] = ev.heading_rmse_deg(est, log.truth)
-    outputs.write_text(folder / "metrics.json", json.dumps(metrics, indent=1) + "\n")
+    outputs.write_json(folder / "metrics.json", metrics)
     plot_trajectories(
         folder / "trajectory.png",
         ukf=est,
@@ -954,6 +954,11 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, TypeError, OSError) as e:
         print(f"rascal: error: {e}", file=sys.stderr)
         return EXIT_USAGE
+    except BrokenPipeError:
+        # The reader went away (`rascal config --json | head`): end quietly.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
     except KeyboardInterrupt as e:
         what = "terminated" if isinstance(e, Terminated) else "interrupted"
         print(f"rascal: {what}; the outputs written so far are finalized", file=sys.stderr)

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from rascal_nav.errors import BadFile
-from rascal_nav.outputs import atomic, write_text
+from rascal_nav.outputs import atomic, write_json
 from rascal_nav.planning import Costmap
 
 SUFFIXES = (".map", ".npy", ".png")
@@ -106,4 +106,4 @@ def save_costmap(costmap: Costmap, path: str | Path, frame: str = "map") -> None
         "convention": "nav2: 0 free, 1-252 graded, 253 inscribed, 254 lethal, 255 unknown; "
         "cells[row, col], rows along +y, columns along +x, origin = corner of cell (0, 0)",
     }
-    write_text(path.with_suffix(".json"), json.dumps(info, indent=2) + "\n")
+    write_json(path.with_suffix(".json"), info)

@@ -125,6 +125,38 @@ def write_text(path, text: str) -> None:
             raise OutputError(f"{path}: {disk_message(e)}") from None
 
 
+def strict(value):
+    """`value` as strict JSON data: NaN and infinities become null (JSON has neither),
+    numpy scalars and arrays plain numbers and lists, tuples lists."""
+    import math
+
+    import numpy as np
+
+    if isinstance(value, dict):
+        return {str(k): strict(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [strict(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return strict(value.tolist())
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def json_text(value, indent=1) -> str:
+    """Strict JSON (never NaN, Infinity or a sentinel for "no value": null)."""
+    import json
+
+    return json.dumps(strict(value), indent=indent, allow_nan=False) + "\n"
+
+
+def write_json(path, value) -> None:
+    """`value` as strict JSON to `path`, whole or not at all."""
+    write_text(path, json_text(value))
+
+
 def disk_message(e: OSError) -> str:
     if e.errno == errno.ENOSPC:
         return "the disk is full"
