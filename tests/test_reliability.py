@@ -521,3 +521,32 @@ def test_a_closed_pipe_ends_quietly():
     proc.stdout.close()
     _, err = proc.communicate(timeout=30)
     assert b"Traceback" not in err and b"BrokenPipe" not in err, err
+
+
+def test_camera_frames_are_jpeg_unless_raw_is_asked_for(tmp_path):
+    from mcap.reader import make_reader
+    from PIL import Image
+
+    args = ["sim", "--duration", "2", "--quiet", "--set", "lidar.enabled=false"]
+    assert rascal(*args, "--out", tmp_path / "j").returncode == 0
+    assert rascal(*args, "--raw-images", "--out", tmp_path / "r").returncode == 0
+
+    def frames(folder):
+        with open(folder / "log.mcap", "rb") as f:
+            reader = make_reader(f)
+            return [(s.name, m.data) for s, c, m in reader.iter_messages(topics=["/camera/image"])]
+
+    jpeg, raw = frames(tmp_path / "j"), frames(tmp_path / "r")
+    assert len(jpeg) == len(raw) > 5
+    assert jpeg[0][0] == "foxglove.CompressedImage" and raw[0][0] == "foxglove.RawImage"
+    assert sum(len(d) for _, d in jpeg) < sum(len(d) for _, d in raw) / 10
+    import io
+
+    from mcap_protobuf.decoder import DecoderFactory
+
+    with open(tmp_path / "j" / "log.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        _, _, _, first = next(reader.iter_decoded_messages(topics=["/camera/image"]))
+    assert first.format == "jpeg"
+    with Image.open(io.BytesIO(first.data)) as image:
+        assert image.format == "JPEG" and image.size == (320, 240)

@@ -139,7 +139,7 @@ def test_cli_sim_records_an_mcap_that_carries_every_topic_and_the_truth(tmp_path
         attachments = {a.name: a.data for a in reader.iter_attachments()}
     assert topics["/gps"] == "foxglove.LocationFix"
     assert topics["/lidar/scan"] == "foxglove.LaserScan"
-    assert topics["/camera/image"] == "foxglove.RawImage"
+    assert topics["/camera/image"] == "foxglove.CompressedImage"  # JPEG (--raw-images: raw)
     assert topics["/ground_truth/pose"] == "foxglove.PoseInFrame"
     assert topics["/imu"] == "rascal.Imu" and topics["/wheels"] == "rascal.WheelEncoders"
     assert counts["/imu"] == 401 and counts["/lidar/scan"] == 161 and counts["/gps"] == 21

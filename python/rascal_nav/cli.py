@@ -214,7 +214,9 @@ def cmd_sim(args: argparse.Namespace) -> int:
     out = _output(args, *_files(args.scenario, args.drive))
     simulator = sim.Simulator(args.scenario, seed=args.seed, overrides=cfg.sim_overrides)
     world = simulator.world()
-    recorder = Recorder(out / "log.mcap", world, cfg.rows, robot=cfg.robot.as_dict())
+    recorder = Recorder(
+        out / "log.mcap", world, cfg.rows, robot=cfg.robot.as_dict(), raw_images=args.raw_images
+    )
     progress = Progress(
         f"sim {args.scenario}", int(round(args.duration * 10)), enabled=not args.quiet
     )
@@ -376,7 +378,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     folder = _output(args, *_files(args.scenario))
     robot = SimRobot(cfg, args.seed)
     world = robot.world()
-    recorder = Recorder(folder / "log.mcap", world, cfg.rows, robot=cfg.robot.as_dict())
+    recorder = Recorder(
+        folder / "log.mcap", world, cfg.rows, robot=cfg.robot.as_dict(), raw_images=args.raw_images
+    )
     steps = int(round(args.duration / float(cfg["mission.tick_s"])))
     progress = Progress(f"mission {name}", steps, enabled=not args.quiet)
     try:
@@ -807,6 +811,10 @@ def parser() -> argparse.ArgumentParser:
         "--force", action="store_true",
         help="write into an existing output folder (default: a new numbered one beside it)",
     )  # fmt: skip
+    sm.add_argument(
+        "--raw-images", action="store_true",
+        help="record camera frames raw (foxglove.RawImage) instead of JPEG (CompressedImage)",
+    )  # fmt: skip
     sm.set_defaults(run=cmd_sim)
 
     lz = sub.add_parser("localize", help="run the UKFs over a log (rascal sim MCAP or a ROS bag)")
@@ -886,6 +894,10 @@ def parser() -> argparse.ArgumentParser:
     rn.add_argument(
         "--force", action="store_true",
         help="write into an existing output folder (default: a new numbered one beside it)",
+    )  # fmt: skip
+    rn.add_argument(
+        "--raw-images", action="store_true",
+        help="record camera frames raw (foxglove.RawImage) instead of JPEG (CompressedImage)",
     )  # fmt: skip
     rn.set_defaults(run=cmd_run)
 

@@ -8,7 +8,7 @@ Topics (Foxglove schemas where one fits, JSON otherwise):
     /gps/pvt            JSON   the whole fix: status, accuracies, ground speed, course
     /lidar/scan         foxglove.LaserScan in frame lidar_link
     /lidar/tilt         JSON   platform tilt [rad], positive nose down
-    /camera/image       foxglove.RawImage rgb8
+    /camera/image       foxglove.CompressedImage jpeg (foxglove.RawImage rgb8 with raw_images)
     /ground_truth/pose  foxglove.PoseInFrame in frame map
     /ground_truth/velocity JSON  world velocity [m/s], body angular rate [rad/s]
     /tf                 foxglove.FrameTransforms: map -> base_link (truth), base_link -> lidar_link
@@ -31,6 +31,7 @@ from pathlib import Path
 import foxglove
 import numpy as np
 from foxglove.channels import (
+    CompressedImageChannel,
     FrameTransformsChannel,
     GridChannel,
     LaserScanChannel,
@@ -41,6 +42,7 @@ from foxglove.channels import (
     RawImageChannel,
 )
 from foxglove.messages import (
+    CompressedImage,
     FrameTransform,
     FrameTransforms,
     Grid,
@@ -220,6 +222,17 @@ def cloud_message(t: float, points: np.ndarray) -> PointCloud:
     )
 
 
+def jpeg(image: np.ndarray, quality: int = 85) -> bytes:
+    """An RGB frame as JPEG bytes."""
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(image), mode="RGB").save(
+        buf, format="JPEG", quality=quality
+    )
+    return buf.getvalue()
+
+
 def copy_with_maps(src: str | Path, dst: str | Path, maps: list[tuple]) -> None:
     """Writes `dst`: every message, metadata record and attachment of `src` (schemas and
     channels as they are), plus /map/costmap (Grid) and /map/points (PointCloud) from
@@ -288,7 +301,13 @@ class Recorder:
     """Writes one run's messages to an MCAP file."""
 
     def __init__(
-        self, path: str | Path, world: dict, scenario_params: list[dict], robot: dict | None = None
+        self,
+        path: str | Path,
+        world: dict,
+        scenario_params: list[dict],
+        robot: dict | None = None,
+        *,
+        raw_images: bool = False,
     ):
         self.destination = Path(path)
         if self.destination.is_symlink():
@@ -304,7 +323,10 @@ class Recorder:
         self.pvt = _json_channel("/gps/pvt", "rascal.GpsFix", PVT_SCHEMA)
         self.scan = LaserScanChannel("/lidar/scan")
         self.tilt = _json_channel("/lidar/tilt", "rascal.LidarTilt", TILT_SCHEMA)
-        self.image = RawImageChannel("/camera/image")
+        # Camera frames as JPEG (foxglove.CompressedImage, about 5 KB a frame against the
+        # raw frame's 230 KB: three quarters of a mission log was raw frames), or raw.
+        self.raw_images = raw_images
+        self.image = (RawImageChannel if raw_images else CompressedImageChannel)("/camera/image")
         self.truth = PoseInFrameChannel("/ground_truth/pose")
         self.truth_velocity = _json_channel(
             "/ground_truth/velocity", "rascal.Velocity", VELOCITY_SCHEMA
@@ -444,6 +466,14 @@ class Recorder:
             )
             self.tilt.log({"t": t, "tilt_rad": tilt}, log_time=_ns(t))
         for t, image in batch["images"]:
+            if not self.raw_images:
+                self.image.log(
+                    CompressedImage(
+                        timestamp=_stamp(t), frame_id="camera", data=jpeg(image), format="jpeg"
+                    ),
+                    log_time=_ns(t),
+                )
+                continue
             h, w, _ = image.shape
             self.image.log(
                 RawImage(
