@@ -95,6 +95,7 @@ def test_a_failed_write_leaves_the_old_file_whole(tmp_path):
             tmp.write_text("half")
             raise RuntimeError("disk gone")
     assert path.read_text() == "old" and len(list(tmp_path.iterdir())) == 1
+    assert path.stat().st_mode & 0o777 == 0o666 & ~outputs._umask()  # not private
 
 
 def test_run_names_stay_inside_runs(tmp_path):

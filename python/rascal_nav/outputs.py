@@ -110,10 +110,18 @@ def atomic(path):
     tmp = Path(tmp)
     try:
         yield tmp
+        # mkstemp makes the file private; the output gets the usual mode (umask applied).
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def write_text(path, text: str) -> None:
