@@ -551,3 +551,15 @@ def test_camera_frames_are_jpeg_unless_raw_is_asked_for(tmp_path):
     assert first.format == "jpeg"
     with Image.open(io.BytesIO(first.data)) as image:
         assert image.format == "JPEG" and image.size == (320, 240)
+
+
+def test_a_resumed_campaign_runs_again_after_the_code_changed(tmp_path, monkeypatch):
+    from rascal_nav import campaign
+
+    campaign.code_fingerprint.cache_clear()
+    first = campaign.run(["moon"], [1], 10.0, jobs=1, progress=False, folder=tmp_path)
+    again = campaign.run(["moon"], [1], 10.0, jobs=1, progress=False, folder=tmp_path)
+    assert again[0]["wall_clock_s"] == first[0]["wall_clock_s"]  # resumed: nothing ran
+    monkeypatch.setattr(campaign, "code_fingerprint", lambda: "another-build")
+    rerun = campaign.run(["moon"], [1], 10.0, jobs=1, progress=False, folder=tmp_path)
+    assert rerun[0]["wall_clock_s"] != first[0]["wall_clock_s"]  # it ran again

@@ -7,6 +7,7 @@ finished mission is reported on stderr.
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import signal
@@ -45,20 +46,38 @@ def one(scenario: str, seed: int, duration_s: float, overrides: dict | None = No
     ]
     return (
         {"scenario": scenario, "seed": seed, "duration_s": duration_s}
-        | {"overrides": dict(overrides or {})}
+        | {"overrides": dict(overrides or {}), "code": code_fingerprint()}
         | {k: s[k] for k in keep}
         | {"audit": checked, "reachable_goals_missed": failed}
     )
 
 
 def _key(r: dict) -> tuple:
-    """What makes two missions the same one."""
+    """What makes two missions the same one: the same scenario, seed, duration and
+    overrides, run by the same code."""
     return (
         r["scenario"],
         r["seed"],
         r["duration_s"],
         json.dumps(r.get("overrides") or {}, sort_keys=True),
+        r.get("code"),
     )
+
+
+@functools.cache
+def code_fingerprint() -> str:
+    """A hash of the package's Python files and its Rust extension: a campaign resumed
+    after the code changed runs its missions again rather than mix old results in."""
+    import hashlib
+
+    import rascal_nav
+
+    package = Path(rascal_nav.__file__).parent
+    digest = hashlib.sha256()
+    for path in sorted(package.glob("*.py")) + sorted(package.glob("_core*.so")):
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
 
 
 def _quiet_worker() -> None:
@@ -85,7 +104,15 @@ def run(
     overrides = dict(overrides or {})
     work = [(sc, seed) for sc in scenarios for seed in seeds]
     wanted = {
-        _key({"scenario": sc, "seed": seed, "duration_s": duration_s, "overrides": overrides}): (
+        _key(
+            {
+                "scenario": sc,
+                "seed": seed,
+                "duration_s": duration_s,
+                "overrides": overrides,
+                "code": code_fingerprint(),
+            }
+        ): (
             sc,
             seed,
         )
