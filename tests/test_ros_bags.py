@@ -98,3 +98,100 @@ def test_a_ros2_bag_gives_the_same_trajectory(tmp_path):
     one = localize(ros1, tmp_path / "one")
     two = localize(ros2, tmp_path / "two")
     assert two["final_xy"] == pytest.approx(one["final_xy"], abs=1e-9)
+
+
+def test_a_bare_ros2_mcap_is_read_as_a_bag_and_topics_can_be_chosen(tmp_path):
+    """A ROS 2 bag's .mcap file alone is recognised by its profile, not taken for a
+    simulator log; --topic picks the topics, and a bag with several candidates warns."""
+    from pathlib import Path
+
+    from conftest import rascal
+    from rosbags.convert import convert
+    from rosbags.typesys import Stores, get_typestore
+
+    ros1 = data_dir("ros_bags") / "test2.bag"
+    ros2 = tmp_path / "r2"
+    convert([Path(ros1)], ros2, "mcap", 8, None, "file", get_typestore(Stores.ROS2_HUMBLE),
+            None, [], [], [], [])  # fmt: skip
+    bare = next(ros2.glob("*.mcap"))
+    one = localize(ros1, tmp_path / "one")
+    two = localize(
+        bare, tmp_path / "two", "--topic", "imu=/imu/data,odom=/jackal_velocity_controller/odom"
+    )
+    assert two["final_xy"] == pytest.approx(one["final_xy"], abs=1e-9)
+    fuse = ["--fuse", "wheels,imu-yaw"]
+    r = rascal("localize", bare, *fuse, "--topic", "odom=/nope", "--out", tmp_path / "x")
+    assert r.returncode != 0 and "/nope" in r.stderr and "Traceback" not in r.stderr
+    r = rascal("localize", bare, *fuse, "--topic", "wheels=/odom", "--out", tmp_path / "y")
+    assert r.returncode == 2 and "--topic" in r.stderr
+
+
+def _write_two_odometry_bag(path):
+    """A ROS 2 bag (MCAP) with an Imu and two Odometry topics: /odometry/filtered
+    standing still, /wheel/odom driving at 0.5 m/s for 10 s."""
+    import numpy as np
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    T = ts.types
+    Time = T["builtin_interfaces/msg/Time"]
+    Header = T["std_msgs/msg/Header"]
+    Q = T["geometry_msgs/msg/Quaternion"]
+    V = T["geometry_msgs/msg/Vector3"]
+    P = T["geometry_msgs/msg/Point"]
+    Pose = T["geometry_msgs/msg/Pose"]
+    PoseCov = T["geometry_msgs/msg/PoseWithCovariance"]
+    Twist = T["geometry_msgs/msg/Twist"]
+    TwistCov = T["geometry_msgs/msg/TwistWithCovariance"]
+    Imu = T["sensor_msgs/msg/Imu"]
+    Odom = T["nav_msgs/msg/Odometry"]
+    z9, z36 = np.zeros(9), np.zeros(36)
+    with Writer(path, version=8, storage_plugin=StoragePlugin.MCAP) as w:
+        ci = w.add_connection("/imu/data", Imu.__msgtype__, typestore=ts)
+        cf = w.add_connection("/odometry/filtered", Odom.__msgtype__, typestore=ts)
+        co = w.add_connection("/wheel/odom", Odom.__msgtype__, typestore=ts)
+        for k in range(200):
+            t = 1_700_000_000 + k * 0.05
+            stamp = Time(sec=int(t), nanosec=int((t % 1) * 1e9))
+            h = Header(stamp=stamp, frame_id="base_link")
+            imu = Imu(
+                header=h,
+                orientation=Q(x=0.0, y=0.0, z=0.0, w=1.0),
+                orientation_covariance=z9,
+                angular_velocity=V(x=0.0, y=0.0, z=0.0),
+                angular_velocity_covariance=z9,
+                linear_acceleration=V(x=0.0, y=0.0, z=9.81),
+                linear_acceleration_covariance=z9,
+            )
+            ns = int(t * 1e9)
+            w.write(ci, ns, ts.serialize_cdr(imu, Imu.__msgtype__))
+            for c, v in ((cf, 0.0), (co, 0.5)):
+                odom = Odom(
+                    header=h,
+                    child_frame_id="base_link",
+                    pose=PoseCov(
+                        pose=Pose(
+                            position=P(x=0.0, y=0.0, z=0.0),
+                            orientation=Q(x=0.0, y=0.0, z=0.0, w=1.0),
+                        ),
+                        covariance=z36,
+                    ),
+                    twist=TwistCov(
+                        twist=Twist(linear=V(x=v, y=0.0, z=0.0), angular=V(x=0.0, y=0.0, z=0.0)),
+                        covariance=z36,
+                    ),
+                )
+                w.write(c, ns, ts.serialize_cdr(odom, Odom.__msgtype__))
+
+
+def test_several_fitting_topics_are_named_and_one_can_be_chosen(tmp_path):
+    from conftest import rascal
+
+    bag = tmp_path / "two"
+    _write_two_odometry_bag(bag)
+    r = rascal("localize", bag, "--fuse", "wheels,imu-yaw", "--out", tmp_path / "a")
+    assert r.returncode == 0, r.stderr
+    assert "/odometry/filtered, /wheel/odom; using /odometry/filtered" in r.stderr
+    chosen = localize(bag, tmp_path / "b", "--topic", "odom=/wheel/odom")
+    assert chosen["final_xy"][0] == pytest.approx(5.0, abs=0.1)

@@ -522,6 +522,22 @@ def _trajectory_folder(args: argparse.Namespace, est: np.ndarray, why: str) -> P
     return folder
 
 
+def _bag_topics(text: str | None) -> dict:
+    """`--topic imu=/imu/data,odom=/odom,fix=/fix` as a dict."""
+    out = {}
+    for part in (text or "").split(","):
+        if not part.strip():
+            continue
+        name, sep, topic = part.partition("=")
+        name, topic = name.strip(), topic.strip()
+        if not sep or name not in ("imu", "odom", "fix") or not topic.startswith("/"):
+            raise CliError(
+                f"--topic {text!r}: expected imu=/TOPIC,odom=/TOPIC,fix=/TOPIC (any of them)"
+            )
+        out[name] = topic
+    return out
+
+
 def localize_bag(args: argparse.Namespace, fuse: tuple) -> int:
     """A ROS bag: odometry twist (wheels), the IMU's yaw rate (imu) or absolute yaw
     (imu-yaw), NavSatFix (gps)."""
@@ -535,7 +551,11 @@ def localize_bag(args: argparse.Namespace, fuse: tuple) -> int:
         choices = "; ".join(",".join(f) for f in sorted(BAG_FUSE_SETS))
         raise CliError(f"--fuse {args.fuse}: on a bag, one of {choices}")
     mount = args.imu_mount or (0.0, 0.0, 0.0)
-    log = read_ros_bag(args.log, imu_mount_ypr=mount)
+    topics = _bag_topics(args.topic)
+    log = read_ros_bag(
+        args.log, imu_mount_ypr=mount, imu_topic=topics.get("imu"),
+        odom_topic=topics.get("odom"), gps_topic=topics.get("fix"),
+    )  # fmt: skip
     none = np.zeros((0, 4))
     fixes, gps_enu, datum = log.good_fixes(), None, None
     if "gps" in fuse:
@@ -641,7 +661,10 @@ def cmd_localize(args: argparse.Namespace) -> int:
 
     fuse = tuple(sorted(s.strip() for s in args.fuse.split(",") if s.strip()))
     args.folder = _output(args, args.log)
-    if Path(args.log).suffix in (".bag", ".db3") or Path(args.log).is_dir():
+    from rascal_nav.logs import mcap_profile
+
+    ros2_mcap = Path(args.log).suffix == ".mcap" and mcap_profile(args.log) == "ros2"
+    if Path(args.log).suffix in (".bag", ".db3") or Path(args.log).is_dir() or ros2_mcap:
         return localize_bag(args, fuse)
     if Path(args.log).suffix in GNSS_SUFFIXES:
         return localize_gnss(args, fuse)
@@ -866,6 +889,10 @@ def parser() -> argparse.ArgumentParser:
     lz.add_argument(
         "--out", required=True, help="output folder (trajectory.tum/.png, metrics.json)"
     )
+    lz.add_argument(
+        "--topic", default=None, metavar="imu=/T,odom=/T,fix=/T",
+        help="bags: which topics to read where several fit (default: the first, with a warning)",
+    )  # fmt: skip
     lz.add_argument(
         "--force", action="store_true",
         help="write into an existing output folder (default: a new numbered one beside it)",

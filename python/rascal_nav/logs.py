@@ -178,6 +178,18 @@ def _mapping_keys(scenario: dict) -> dict:
     return out
 
 
+def mcap_profile(path: str | Path) -> str | None:
+    """An MCAP file's profile ("ros2" for a ROS 2 bag's file; "" for a rascal log), or
+    None when it is not a readable MCAP."""
+    from mcap.reader import make_reader
+
+    try:
+        with Path(path).open("rb") as f:
+            return make_reader(f).get_header().profile
+    except Exception:  # noqa: BLE001 - anything unreadable is for the log reader to name
+        return None
+
+
 def read_world(path: str | Path) -> dict | None:
     """The simulator's true world from a log's world.json and world.npz attachments, in
     the layout of `Simulator.world()` (None when the log has none, as a robot's)."""
@@ -293,7 +305,15 @@ def read_ros_bag(
                 if not found:
                     topics = ", ".join(f"{c.topic} ({c.msgtype})" for c in reader.connections)
                     raise BadFile(f"{path}: no {msgtype} topic {wanted or ''} (has {topics})")
-                return found[:1]
+                if wanted is None and len({c.topic for c in found}) > 1:
+                    # Several fit (a robot's /odom beside /odometry/filtered): say which.
+                    names = ", ".join(sorted({c.topic for c in found}))
+                    print(
+                        f"rascal: warning: {path.name}: {msgtype} on {names}; using "
+                        f"{found[0].topic} (choose with --topic)",
+                        file=sys.stderr,
+                    )
+                return [c for c in found if c.topic == found[0].topic]
 
             imu_c, odom_c = (
                 pick("sensor_msgs/msg/Imu", imu_topic),
