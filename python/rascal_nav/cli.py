@@ -751,6 +751,27 @@ def cmd_localize(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_set(p) -> None:
+    p.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE",
+        help="override any parameter for this run (repeatable; see rascal config)",
+    )  # fmt: skip
+
+
+def _add_force(p) -> None:
+    p.add_argument(
+        "--force", action="store_true",
+        help="write into an existing output folder (default: a new numbered one beside it)",
+    )  # fmt: skip
+
+
+def _add_raw_images(p) -> None:
+    p.add_argument(
+        "--raw-images", action="store_true",
+        help="record camera frames raw (foxglove.RawImage) instead of JPEG (CompressedImage)",
+    )  # fmt: skip
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse with its errors on one line (`rascal: error: ...`) and exit 2."""
 
@@ -799,10 +820,7 @@ def parser() -> argparse.ArgumentParser:
     pl.add_argument(
         "--shorten", action="store_true", help="also write a line-of-sight shortened path"
     )
-    pl.add_argument(
-        "--force", action="store_true",
-        help="write into an existing output folder (default: a new numbered one beside it)",
-    )  # fmt: skip
+    _add_force(pl)
     pl.set_defaults(run=cmd_plan)
 
     bench = sub.add_parser("bench", help="benchmarks")
@@ -826,18 +844,9 @@ def parser() -> argparse.ArgumentParser:
     )
     sm.add_argument("--out", required=True, help="output folder (log.mcap, world.png, camera.png)")
     sm.add_argument("--quiet", action="store_true", help="no progress on stderr")
-    sm.add_argument(
-        "--set", action="append", default=[], metavar="KEY=VALUE",
-        help="override any parameter for this run (repeatable; see rascal config)",
-    )  # fmt: skip
-    sm.add_argument(
-        "--force", action="store_true",
-        help="write into an existing output folder (default: a new numbered one beside it)",
-    )  # fmt: skip
-    sm.add_argument(
-        "--raw-images", action="store_true",
-        help="record camera frames raw (foxglove.RawImage) instead of JPEG (CompressedImage)",
-    )  # fmt: skip
+    _add_set(sm)
+    _add_force(sm)
+    _add_raw_images(sm)
     sm.set_defaults(run=cmd_sim)
 
     lz = sub.add_parser("localize", help="run the UKFs over a log (rascal sim MCAP or a ROS bag)")
@@ -893,10 +902,7 @@ def parser() -> argparse.ArgumentParser:
         "--topic", default=None, metavar="imu=/T,odom=/T,fix=/T",
         help="bags: which topics to read where several fit (default: the first, with a warning)",
     )  # fmt: skip
-    lz.add_argument(
-        "--force", action="store_true",
-        help="write into an existing output folder (default: a new numbered one beside it)",
-    )  # fmt: skip
+    _add_force(lz)
     lz.set_defaults(run=cmd_localize)
 
     rn = sub.add_parser("run", help="the main job: a full autonomous mission, recorded")
@@ -914,18 +920,9 @@ def parser() -> argparse.ArgumentParser:
     rn.add_argument("--out", default=None, help="output folder (default runs/<name>)")
     rn.add_argument("--name", default=None, help="run name (default <scenario>-seed<N>)")
     rn.add_argument("--quiet", action="store_true", help="no progress on stderr")
-    rn.add_argument(
-        "--set", action="append", default=[], metavar="KEY=VALUE",
-        help="override any parameter for this run (repeatable; see rascal config)",
-    )  # fmt: skip
-    rn.add_argument(
-        "--force", action="store_true",
-        help="write into an existing output folder (default: a new numbered one beside it)",
-    )  # fmt: skip
-    rn.add_argument(
-        "--raw-images", action="store_true",
-        help="record camera frames raw (foxglove.RawImage) instead of JPEG (CompressedImage)",
-    )  # fmt: skip
+    _add_set(rn)
+    _add_force(rn)
+    _add_raw_images(rn)
     rn.set_defaults(run=cmd_run)
 
     ev = sub.add_parser("evaluate", help="seeded missions per scenario, audited against the truth")
@@ -936,10 +933,7 @@ def parser() -> argparse.ArgumentParser:
     ev.add_argument("--jobs", type=_count, default=None, help="parallel missions (default: cores)")
     ev.add_argument("--out", default="runs/evaluation", help="folder for results.json, table.md")
     ev.add_argument("--quiet", action="store_true", help="no line per finished mission")
-    ev.add_argument(
-        "--set", action="append", default=[], metavar="KEY=VALUE",
-        help="override any parameter for this run (repeatable; see rascal config)",
-    )  # fmt: skip
+    _add_set(ev)
     ev.set_defaults(run=cmd_evaluate)
 
     mp = sub.add_parser("map", help="replay a log's LIDAR into costmaps (figures 5-7)")
@@ -953,10 +947,7 @@ def parser() -> argparse.ArgumentParser:
         help="place sweeps with the localization (default) or the recorded truth",
     )
     mp.add_argument("--quiet", action="store_true", help="no progress on stderr")
-    mp.add_argument(
-        "--force", action="store_true",
-        help="write into an existing output folder (default: a new numbered one beside it)",
-    )  # fmt: skip
+    _add_force(mp)
     mp.set_defaults(run=cmd_map)
 
     cf = sub.add_parser("config", help="print every parameter with its value, unit and meaning")
@@ -964,10 +955,7 @@ def parser() -> argparse.ArgumentParser:
         "--scenario", default=None, help="show a scenario's values (default: the defaults)"
     )
     cf.add_argument("--json", action="store_true")
-    cf.add_argument(
-        "--set", action="append", default=[], metavar="KEY=VALUE",
-        help="override any parameter for this run (repeatable; see rascal config)",
-    )  # fmt: skip
+    _add_set(cf)
     cf.set_defaults(run=cmd_config)
     return p
 
