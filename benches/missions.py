@@ -20,7 +20,8 @@ import time
 from rascal_nav import campaign, mission
 
 #: One mission alone (rockyard, seed 1, 600 s) at d9a8f50, the commit before the
-#: navigator split, measured by this script on this project's 2-core machine.
+#: navigator split: `rascal_nav.mission.run("rockyard", 1, 600)` timed as below, on this
+#: project's 2-core machine.
 BEFORE_S, BEFORE_COMMIT = 23.2, "d9a8f50"
 
 

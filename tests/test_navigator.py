@@ -111,10 +111,9 @@ def test_every_stage_is_sized_by_the_one_robot_model():
     assert len(nav.guard.cells_under(pose, nav.base_map)) > 2.5 * len(
         small.cells_under(pose, nav.base_map)
     )
-    # The simulator's rover is the same size: its response is the model's.
-    assert model.respond(0.0, 0.0, 1.0, 0.0, 0.1) == _core.RobotModel(cfg.values).respond(
-        0.0, 0.0, 1.0, 0.0, 0.1
-    )
+    # The model's limits and response are the rover keys' (the simulator moves by them).
+    for key in ("max_speed_mps", "max_yaw_rate_radps", "max_accel_mps2", "response_tau_s"):
+        assert getattr(model, key) == cfg[f"rover.{key}"], key
 
 
 def test_a_robot_without_an_arm_answers_no_arm_and_the_mission_goes_on(tmp_path):

@@ -131,7 +131,6 @@ def run(
     todo = [(sc, seed) for k, (sc, seed) in wanted.items() if k not in done]
     if out and progress:
         print(f"resuming {folder}: {len(out)} of {len(work)} missions done", file=sys.stderr)
-    kept = [r for k, r in done.items() if k not in wanted]  # other campaigns' rows stay
     jobs = max(1, min(jobs or os.cpu_count() or 1, len(todo) or 1))
     t0 = time.perf_counter()
     pool = ProcessPoolExecutor(jobs, initializer=_quiet_worker)
@@ -143,7 +142,7 @@ def run(
             r = f.result()
             out.append(r)
             if folder is not None:
-                write_results(kept + out, folder)
+                write_results(out, folder)
             if progress:
                 a = r["audit"]
                 print(

@@ -15,6 +15,7 @@ footprint keys are derived from it, never set apart from it.
 
 from __future__ import annotations
 
+import functools
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -73,7 +74,7 @@ class Config:
     def __getitem__(self, key: str):
         return self.values[key]
 
-    @property
+    @functools.cached_property
     def values(self) -> dict:
         return {r["key"]: r["value"] for r in self.rows}
 
@@ -87,12 +88,9 @@ class Config:
         prefix = f"{name}."
         return {k[len(prefix) :]: v for k, v in self.values.items() if k.startswith(prefix)}
 
-    @property
+    @functools.cached_property
     def robot(self):
         return _core.RobotModel(self.values)
-
-    def with_overrides(self, overrides: dict) -> Config:
-        return load(self.scenario, {**self.overrides, **overrides}, scenario_file=False)
 
 
 def load(scenario: str | Path = "rockyard", overrides: dict | None = None, *, scenario_file=True):
@@ -110,10 +108,11 @@ def load(scenario: str | Path = "rockyard", overrides: dict | None = None, *, sc
     rows += list(_core.navigator_params(nav_keys))
     known = {r["key"] for r in rows}
     for key in nav_keys:
-        if key not in known:
+        if key not in known:  # a bare `mission = ...` (each group checks its own keys)
             raise InvalidConfig(f"unknown key '{key}'")
-    config = Config(scenario, flat, rows)
-    robot, default = config.robot, _core.RobotModel()
+    # The mapping's footprint keys are the robot model's, set before the config is made.
+    robot = _core.RobotModel({r["key"]: r["value"] for r in rows})
+    default = _core.RobotModel()
     derived = {
         "mapping.clearance_m": robot.clearance_m,
         "mapping.inscribed_radius_m": robot.inscribed_radius_m,
@@ -127,4 +126,4 @@ def load(scenario: str | Path = "rockyard", overrides: dict | None = None, *, sc
             # does past the default rover's.
             grown = robot.circumscribed_radius_m - default.circumscribed_radius_m
             r["value"] = r["default"] + grown
-    return config
+    return Config(scenario, flat, rows)

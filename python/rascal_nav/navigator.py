@@ -396,6 +396,9 @@ class Navigator:
                 self.poses.append((est[0], est[1], est[2], 0.0, est[4], est[5], est[3]))
 
     def _classify(self, image, out: Published) -> None:
+        camera = self.robot.camera
+        if camera is None:
+            return
         est, res, origin = self.est, self.res, self.origin
         pose5 = (est[1], est[2], est[3], est[4], est[5])
         heights = self.ground
@@ -407,9 +410,6 @@ class Navigator:
 
         under = ground(est[1], est[2])
         rover_z = under + self.robot.wheel_radius_m if math.isfinite(under) else 0.0
-        camera = self.robot.camera
-        if camera is None:
-            return
         for d in detect(image):
             xy = camera.ground_point(d.u, d.v, pose5, ground, rover_z)
             if xy is not None:
@@ -430,10 +430,7 @@ class Navigator:
 
     def _take(self, command) -> None:
         if isinstance(command, Goal):
-            if command.frame == "map":
-                self._give_goal("operator", command.x, command.y, "operator", frame="map")
-            else:
-                self._give_goal("operator", command.x, command.y, "operator")
+            self._give_goal("operator", command.x, command.y, "operator", frame=command.frame)
         elif isinstance(command, Cancel):
             self._post(Event.Cancel(), operator=True)
         elif isinstance(command, Takeover):
@@ -692,11 +689,7 @@ class Navigator:
         a lethal cell it is not on already."""
         if self.est is None or (self.v == 0.0 and self.omega == 0.0):
             return
-        pose = self._pose3()
-        guarded = self.guard.cells_under(pose, self.base_map, grown=True)
-        if not self.guard.command_enters_lethal(
-            pose, (self.v, self.omega), self.base_map, self.covered, guarded
-        ):
+        if not self.guard.command_enters_lethal(self._pose3(), (self.v, self.omega), self.base_map):
             return
         state = self.state if self.mode == "auto" else "Teleop"
         self.guard_stops[state] = self.guard_stops.get(state, 0) + 1

@@ -73,10 +73,10 @@ impl Guard {
         self.footprints.as_ref().expect("just built")
     }
 
-    /// Every cell under the footprint (`grown`: by the margin) at `pose`, sorted.
-    pub fn cells_under(&mut self, pose: &Pose2, map: &CostmapView<'_>, grown: bool) -> Vec<usize> {
-        let (_, real, big) = self.footprints(map.geometry.resolution_m);
-        if grown { big.cells_under(pose, map) } else { real.cells_under(pose, map) }
+    /// Every cell under the footprint at `pose`, sorted.
+    pub fn cells_under(&mut self, pose: &Pose2, map: &CostmapView<'_>) -> Vec<usize> {
+        let (_, real, _) = self.footprints(map.geometry.resolution_m);
+        real.cells_under(pose, map)
     }
 
     /// The lethal cells under the footprint at `pose`, sorted.
@@ -116,22 +116,16 @@ impl Guard {
     }
 
     /// Holding `cmd` for one tick and then braking puts the footprint on a lethal cell it
-    /// is not on at `pose` (`covered`: every cell under it there), or the footprint grown
-    /// by the margin on one that it is not on there (`guarded`).
-    pub fn command_enters_lethal(
-        &mut self,
-        pose: Pose2,
-        cmd: Velocity,
-        map: &CostmapView<'_>,
-        covered: &[usize],
-        guarded: &[usize],
-    ) -> bool {
+    /// is not on at `pose`, or the footprint grown by the margin on one that the grown
+    /// footprint is not on there (cells already under it are forgiven for leaving them).
+    pub fn command_enters_lethal(&mut self, pose: Pose2, cmd: Velocity, map: &CostmapView<'_>) -> bool {
         let path = self.braking_path(pose, cmd);
         let (_, real, grown) = self.footprints(map.geometry.resolution_m);
-        let new_cell = |footprint: &Footprint, allowed: &[usize]| {
+        let new_cell = |footprint: &Footprint| {
+            let allowed = footprint.cells_under(&pose, map);
             path.iter().any(|p| footprint.lethal_cells_under(p, map).iter().any(|k| allowed.binary_search(k).is_err()))
         };
-        new_cell(grown, guarded) || new_cell(real, covered)
+        new_cell(grown) || new_cell(real)
     }
 
     /// A lethal cell with its centre within `margin_m` of the circle the footprint's

@@ -37,9 +37,7 @@ fn guard_moving_at(model: RobotModel, v: f64) -> Guard {
 /// Whether the command is refused at `pose` on `cells`.
 fn refused(guard: &mut Guard, pose: Pose2, cmd: Velocity, cells: &[u8]) -> bool {
     let view = CostmapView::new(grid(), cells).unwrap();
-    let covered = guard.cells_under(&pose, &view, false);
-    let guarded = guard.cells_under(&pose, &view, true);
-    guard.command_enters_lethal(pose, cmd, &view, &covered, &guarded)
+    guard.command_enters_lethal(pose, cmd, &view)
 }
 
 #[test]

@@ -35,9 +35,9 @@ pub struct Merged {
 /// stream's next message agrees with it, else an outlier [s].
 pub const JUMP_S: f64 = 10.0;
 
-/// The stamp after `index` that is finite, if any.
-fn next_finite(stamps: &[f64], index: usize) -> Option<f64> {
-    stamps[index + 1..].iter().copied().find(|t| t.is_finite())
+/// The finite stamps after `index`.
+fn finite_after(stamps: &[f64], index: usize) -> impl Iterator<Item = f64> + '_ {
+    stamps[index + 1..].iter().copied().filter(|t| t.is_finite())
 }
 
 /// Stamps of a total order (NaN excluded beforehand).
@@ -128,22 +128,17 @@ pub fn merge(streams: &[&[f64]], window_s: f64) -> Merged {
                 merged.bad_stamp.push(slot);
                 continue;
             }
-            let next = next_finite(stamps, index);
+            let mut after = finite_after(stamps, index);
             let outlier = if clock.is_finite() {
                 // Ahead of the clock by more than a jump, and the next message stays behind.
-                t - clock > JUMP_S && next.is_none_or(|n| (n - t).abs() > JUMP_S)
+                t - clock > JUMP_S && after.next().is_none_or(|n| (n - t).abs() > JUMP_S)
             } else {
                 // The first message: behind the rest by more than a jump (a stamp from
                 // before the clock was set), where the next two agree with each other.
-                next.is_some_and(|n| {
-                    n - t > JUMP_S
-                        && stamps
-                            .iter()
-                            .skip(index + 1)
-                            .filter(|x| x.is_finite())
-                            .nth(1)
-                            .is_some_and(|m| (m - n).abs() <= JUMP_S)
-                })
+                match (after.next(), after.next()) {
+                    (Some(n), Some(m)) => n - t > JUMP_S && (m - n).abs() <= JUMP_S,
+                    _ => false,
+                }
             };
             if outlier {
                 merged.future_stamp.push(slot);

@@ -285,7 +285,7 @@ impl Localizer {
             // restart), not corrupt. Counting goes on from the new value, no motion taken.
             let this = (m.t_s, m.left_ticks, m.right_ticks);
             let rejected = self.rejected_ticks.replace(this);
-            if plausible::wheels(rejected, m, self.metres_per_tick).is_ok() && rejected.is_some() {
+            if rejected.is_some_and(|r| plausible::wheels(Some(r), m, self.metres_per_tick).is_ok()) {
                 self.report.rejected.add("encoder_reset");
                 self.last_wheel_t = Some(m.t_s);
                 self.last_ticks = Some((m.left_ticks, m.right_ticks));

@@ -153,16 +153,14 @@ impl PyGuard {
         (v.v, v.omega)
     }
 
-    /// Every cell under the footprint at `pose` (grown by the margin with `grown`).
-    #[pyo3(signature = (pose, costmap, grown = false))]
+    /// Every cell under the footprint at `pose` (sorted flat indices).
     fn cells_under<'py>(
         &mut self,
         py: Python<'py>,
         pose: PyRef<'_, PyPose2>,
         costmap: &PyCostmap,
-        grown: bool,
     ) -> PyResult<Bound<'py, PyArray1<i64>>> {
-        let cells = costmap.with_view(py, |view| Ok(self.inner.cells_under(&self::pose(pose), &view, grown)))?;
+        let cells = costmap.with_view(py, |view| Ok(self.inner.cells_under(&self::pose(pose), &view)))?;
         Ok(PyArray1::from_vec(py, cells.into_iter().map(|k| k as i64).collect()))
     }
 
@@ -194,21 +192,16 @@ impl PyGuard {
     }
 
     /// Holding `cmd` (v, omega) one tick and then braking puts the footprint on a lethal
-    /// cell not in `covered`, or the grown footprint on one not in `guarded`.
+    /// cell it is not on at `pose`, or the grown footprint on one it is not on there.
     fn command_enters_lethal(
         &mut self,
         py: Python<'_>,
         pose: PyRef<'_, PyPose2>,
         cmd: (f64, f64),
         costmap: &PyCostmap,
-        covered: PyReadonlyArray1<'_, i64>,
-        guarded: PyReadonlyArray1<'_, i64>,
     ) -> PyResult<bool> {
-        let (covered, guarded) = (indices(&covered), indices(&guarded));
         let cmd = Velocity { v: cmd.0, omega: cmd.1 };
-        costmap.with_view(py, |view| {
-            Ok(self.inner.command_enters_lethal(self::pose(pose), cmd, &view, &covered, &guarded))
-        })
+        costmap.with_view(py, |view| Ok(self.inner.command_enters_lethal(self::pose(pose), cmd, &view)))
     }
 
     /// The poses (x, y, heading) of holding `cmd` one tick and braking, from the velocity it has.

@@ -145,8 +145,8 @@ impl World {
             Err(ParamError::Invalid {
                 key: "world.start_clear_m".into(),
                 reason: format!(
-                    "{clear} m kept clear round the start leaves no room for a rock or crater \
-                     {margin:.2} m across in a {} m world ({PLACE_ATTEMPTS} draws)",
+                    "{clear} m kept clear round the start leaves no room, {margin:.2} m past it, \
+                     for a rock or crater in a {} m world ({PLACE_ATTEMPTS} draws)",
                     config.size_m
                 ),
             })
