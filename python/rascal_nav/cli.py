@@ -209,6 +209,8 @@ def cmd_sim(args: argparse.Namespace) -> int:
     from rascal_nav.recording import Recorder
 
     _check_duration(args.duration)
+    if args.serve:
+        return serve_ros2(args)
     pattern = sim.drive_pattern(args.drive)
     cfg = configuration.load(args.scenario, configuration.parse_sets(args.set))
     out = _output(args, *_files(args.scenario, args.drive))
@@ -266,6 +268,107 @@ def cmd_sim(args: argparse.Namespace) -> int:
         f"-> {out / 'log.mcap'}, {out / 'world.png'}"
     )
     return 0
+
+
+def serve_ros2(args: argparse.Namespace) -> int:
+    """`rascal sim --serve ros2`: the simulator as a ROS 2 robot (rascal_nav.ros2.serve)."""
+    from rascal_nav import config, mission
+    from rascal_nav.progress import Progress
+    from rascal_nav.ros2 import robot_config
+    from rascal_nav.ros2.serve import STEP_S, SimServer
+
+    cfg = mission.mission_config(args.scenario, config.parse_sets(args.set))
+    args.command = "serve"
+    out = _output(args, *_files(args.scenario))
+    rc = robot_config.load(args.robot_config)
+    server = SimServer(
+        cfg,
+        args.seed,
+        out,
+        rate=args.rate,
+        domain_id=args.domain_id,
+        robot=rc,
+        compressed_images=args.compressed_images,
+        raw_log_images=args.raw_images,
+    )
+    steps = int(round(args.duration / STEP_S))
+    print(
+        f"rascal sim: serving {args.scenario} seed {args.seed} on ROS 2 domain "
+        f"{args.domain_id} at {args.rate:g}x; robot description -> {out / 'robot.toml'}",
+        file=sys.stderr,
+    )
+    progress = Progress(f"robot {args.scenario}", steps, enabled=not args.quiet)
+    s = server.run(args.duration, progress=progress)
+    print(
+        f"served {s['mission_clock_s']:.1f} s: {s['commands_received']} commands, drove "
+        f"{s['distance_driven_m']:.1f} m, {s['collisions']} collisions, "
+        f"{s['watchdog_stops']} watchdog stops -> {out}/log.mcap, summary.json"
+    )
+    return 0
+
+
+def cmd_drive(args: argparse.Namespace) -> int:
+    """`rascal drive --robot ros2`: the navigator live on a ROS 2 robot."""
+    from rascal_nav import config, mission
+    from rascal_nav.ros2 import robot_config
+    from rascal_nav.ros2.live import drive
+
+    rc = robot_config.load(args.robot_config)
+    sets = {**rc.set, **config.parse_sets(args.set)}
+    cfg = mission.mission_config(rc.scenario, sets)
+    fuse = tuple(sorted(s.strip() for s in args.fuse.split(",") if s.strip()))
+    if fuse not in FUSE_SETS:
+        choices = "; ".join(",".join(f) for f in sorted(FUSE_SETS))
+        raise CliError(f"--fuse {args.fuse}: one of {choices}")
+    out = _output(args, *_files(args.robot_config))
+    print(
+        f"rascal drive: ROS 2 domain {args.domain_id}, robot {args.robot_config or 'defaults'}"
+        f"{', sim time from ' + rc.topics['clock'] if args.use_sim_time else ''}",
+        file=sys.stderr,
+    )
+    s = drive(
+        rc,
+        cfg,
+        out,
+        use_sim_time=args.use_sim_time,
+        domain_id=args.domain_id,
+        fuse=fuse,
+        duration_s=args.duration,
+        quiet=args.quiet,
+        give_up_after_s=args.give_up_after,
+    )
+    lat = s["tick_latency_ms"] or {}
+    print(
+        f"drove {s['ticks']} ticks ({s['ended']}): {s['rocks_collected']} rocks, tick p99 "
+        f"{lat.get('p99', float('nan')):.1f} ms -> {out}/summary.json"
+    )
+    return 0
+
+
+def cmd_ros2_mission(args: argparse.Namespace) -> int:
+    """A mission across two processes over DDS, audited against the simulator's truth."""
+    from rascal_nav.ros2 import mission
+
+    _check_duration(args.duration)
+    out = _output(args)
+    s = mission.run(
+        args.scenario,
+        args.seed,
+        args.duration,
+        out,
+        rate=args.rate,
+        domain_id=args.domain_id,
+        sets=args.set,
+        quiet=args.quiet,
+    )
+    a = s["audit"]
+    print(
+        f"{s['mission_clock_s']:.0f} s at {s['rate']:g}x in {s['wall_clock_s']:.0f} s: "
+        f"{s['rocks_collected']} rocks, {s['distance_driven_m']:.0f} m, {s['collisions']} "
+        f"collisions (truth: {a['contacts']} contacts, {a['tip_overs']} tip-overs), reachable "
+        f"goals reached {a['goals_reached']}/{a['goals_reachable']} -> {out}/summary.json"
+    )
+    return 0 if a["contacts"] == 0 and s["collisions"] == 0 else EXIT_FAILED
 
 
 def cmd_map(args: argparse.Namespace) -> int:
@@ -432,6 +535,9 @@ WRITES = {
     ),
     "run": ("log.mcap", "summary.json", "map.png", "states.png"),
     "localize": ("trajectory.tum", "metrics.json", "trajectory.png"),
+    "serve": ("log.mcap", "summary.json", "truth.npy", "robot.toml"),
+    "drive": ("summary.json", "trajectory.npy"),
+    "ros2-mission": ("summary.json", "robot.log", "navigator.log"),
 }  # fmt: skip
 
 
@@ -758,6 +864,14 @@ def _add_set(p) -> None:
     )  # fmt: skip
 
 
+def _add_domain(p) -> None:
+    p.add_argument(
+        "--domain-id", type=_number(int, 0, 232, what="a ROS 2 domain"),
+        default=int(os.environ.get("ROS_DOMAIN_ID", "0") or 0),
+        help="ROS 2 domain (default: ROS_DOMAIN_ID, else 0)",
+    )  # fmt: skip
+
+
 def _add_force(p) -> None:
     p.add_argument(
         "--force", action="store_true",
@@ -847,7 +961,66 @@ def parser() -> argparse.ArgumentParser:
     _add_set(sm)
     _add_force(sm)
     _add_raw_images(sm)
+    sm.add_argument(
+        "--serve", choices=("ros2",), default=None,
+        help="be a ROS 2 robot over DDS: publish the sensors and /clock, obey /cmd_vel "
+        "(docs/ros2.md); --drive is then the navigator's",
+    )  # fmt: skip
+    sm.add_argument(
+        "--rate", type=_positive, default=1.0, help="with --serve: robot time per wall second"
+    )
+    sm.add_argument(
+        "--robot-config", default=None, help="with --serve: robot.toml topic, frame and joint names"
+    )
+    sm.add_argument(
+        "--compressed-images", action="store_true", help="with --serve: JPEG CompressedImage"
+    )
+    _add_domain(sm)
     sm.set_defaults(run=cmd_sim)
+
+    dr = sub.add_parser("drive", help="the navigator live on a robot (ROS 2 over DDS)")
+    dr.add_argument("--robot", choices=("ros2",), required=True, help="the robot's link")
+    dr.add_argument(
+        "--robot-config", default=None, help="robot.toml (docs/ros2.md; default: ROS conventions)"
+    )
+    dr.add_argument(
+        "--use-sim-time", action="store_true", help="the clock is /clock (rosgraph_msgs/Clock)"
+    )
+    dr.add_argument(
+        "--fuse", default="imu,wheels,gps", help="sensors: imu,wheels,gps or imu,wheels"
+    )
+    dr.add_argument(
+        "--duration", type=_positive, default=None, help="stop after this much robot time [s]"
+    )
+    dr.add_argument(
+        "--give-up-after",
+        type=_positive,
+        default=None,
+        help="end when the robot has been silent this long [s of wall time] (default: wait)",
+    )
+    dr.add_argument("--out", default="runs/drive", help="output folder (summary.json)")
+    dr.add_argument("--quiet", action="store_true")
+    _add_domain(dr)
+    _add_set(dr)
+    _add_force(dr)
+    dr.set_defaults(run=cmd_drive)
+
+    rm = sub.add_parser("ros2-mission", help="a mission across two processes over DDS, audited")
+    rm.add_argument("--scenario", default="rockyard")
+    rm.add_argument("--seed", type=_seed, default=1)
+    rm.add_argument("--duration", type=_positive, default=90.0, help="mission clock [s]")
+    rm.add_argument("--rate", type=_positive, default=4.0, help="robot time per wall second")
+    rm.add_argument("--out", default="runs/ros2-mission", help="output folder")
+    rm.add_argument(
+        "--domain-id",
+        type=_number(int, 0, 232, what="a ROS 2 domain"),
+        default=None,
+        help="ROS 2 domain (default: one of 100-199 for this run)",
+    )
+    rm.add_argument("--quiet", action="store_true")
+    _add_set(rm)
+    _add_force(rm)
+    rm.set_defaults(run=cmd_ros2_mission)
 
     lz = sub.add_parser("localize", help="run the UKFs over a log (rascal sim MCAP or a ROS bag)")
     lz.add_argument("log", help="log.mcap from rascal sim, or a ROS 1/2 bag")

@@ -153,7 +153,7 @@ class Navigator:
     """The rover's navigator over one robot description and one configuration
     (`rascal_nav.config.Config`: its `mission.*` and `mapping.*` groups)."""
 
-    def __init__(self, config, robot: RobotDescription):
+    def __init__(self, config, robot: RobotDescription, *, with_gps: bool = True):
         self.config = config
         self.robot = robot
         m = self.m = config.group("mission")
@@ -203,8 +203,9 @@ class Navigator:
             field_ = magnetic_field_enu(*robot.magnetic_field)
             magnetometer = (*field_, m["heading_sigma_rad"], m["heading_interval_s"])
         self.localizer = _core.Localizer(
-            robot.datum, robot.wheel_radius_m, robot.ticks_per_rev, magnetometer=magnetometer
-        )
+            robot.datum, robot.wheel_radius_m, robot.ticks_per_rev, with_gps=with_gps,
+            magnetometer=magnetometer,
+        )  # fmt: skip
         self.machine = _core.MissionMachine(m)
         self.controller_config = {
             "footprint_padding_m": self.padding_m,
@@ -252,6 +253,9 @@ class Navigator:
         self.teleop_cmd = (0.0, 0.0)
         self._logged = 0
         self.refused = []  # operator inputs the state machine could not take, and why
+        #: Goals are taken (its own and the operator's); a robot without a LIDAR or
+        #: wheels has no map to plan on, and the navigator only localizes.
+        self.accepts_goals = True
 
     # The map's arrays, copied out of Rust once per sweep (the map changes only then).
 
@@ -332,7 +336,7 @@ class Navigator:
         if frame.images and t - self.last_detect >= m["camera_period_s"] and self.est is not None:
             self.last_detect = t
             self._classify(frame.images[-1][1], out)
-        if self.state == "Wait" and self.mode == "auto":
+        if self.state == "Wait" and self.mode == "auto" and self.accepts_goals:
             best = self.tracker.best(
                 (self.est[1], self.est[2]), min_sightings=m["rock_min_sightings"]
             )
@@ -429,7 +433,11 @@ class Navigator:
             self.teleop_cmd = (float(command.v), float(command.omega))
 
     def _take(self, command) -> None:
-        if isinstance(command, Goal):
+        if isinstance(command, Goal) and not self.accepts_goals:
+            self.refused.append(
+                {"t": self.t, "input": repr(command), "reason": "no map: goals off"}
+            )
+        elif isinstance(command, Goal):
             self._give_goal("operator", command.x, command.y, "operator", frame=command.frame)
         elif isinstance(command, Cancel):
             self._post(Event.Cancel(), operator=True)
