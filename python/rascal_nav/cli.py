@@ -298,7 +298,7 @@ def serve_ros2(args: argparse.Namespace) -> int:
         file=sys.stderr,
     )
     progress = Progress(f"robot {args.scenario}", steps, enabled=not args.quiet)
-    s = server.run(args.duration, progress=progress)
+    s = server.run(args.duration, progress=progress, wait_for_navigator=args.wait_for_navigator)
     print(
         f"served {s['mission_clock_s']:.1f} s: {s['commands_received']} commands, drove "
         f"{s['distance_driven_m']:.1f} m, {s['collisions']} collisions, "
@@ -339,7 +339,7 @@ def cmd_drive(args: argparse.Namespace) -> int:
     )
     lat = s["tick_latency_ms"] or {}
     print(
-        f"drove {s['ticks']} ticks ({s['ended']}): {s['rocks_collected']} rocks, tick p99 "
+        f"drove {s['ticks']} ticks ({s['ended']}): {s.get('rocks_collected', 0)} rocks, tick p99 "
         f"{lat.get('p99', float('nan')):.1f} ms -> {out}/summary.json"
     )
     return 0
@@ -974,6 +974,11 @@ def parser() -> argparse.ArgumentParser:
     )
     sm.add_argument(
         "--compressed-images", action="store_true", help="with --serve: JPEG CompressedImage"
+    )
+    sm.add_argument(
+        "--wait-for-navigator",
+        action="store_true",
+        help="with --serve: hold the clock at 0 until a first command arrives",
     )
     _add_domain(sm)
     sm.set_defaults(run=cmd_sim)

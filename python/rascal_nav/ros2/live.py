@@ -473,32 +473,36 @@ class Ros2Robot:
         )
 
 
-def wait_for_sensors(robot: Ros2Robot, grace_s: float, *, quiet: bool = False) -> dict:
-    """Polls until the IMU has spoken (and, with sim time, the clock), then `grace_s`
-    more of wall time for the rest; returns what each missing stream disables."""
+#: Robot time after the start by which each stream should have spoken [s]; then the
+#: navigator says what each silent one disables.
+STARTUP_S = 2.0
+
+
+def wait_until_ready(robot: Ros2Robot, *, quiet: bool = False, timeout_s=None) -> None:
+    """Polls until the robot's clock runs: /clock with sim time, else the IMU (at most
+    `timeout_s` of wall time: then a TimeoutError that names the topic)."""
     t0 = time.monotonic()
     said = False
     while True:
         robot.poll()
-        ready = robot.health["imu"].messages > 0 and (
-            not robot.use_sim_time or robot.sim_time is not None
-        )
-        if ready:
-            break
+        if robot.sim_time is not None if robot.use_sim_time else robot.health["imu"].messages:
+            return
         if not said and time.monotonic() - t0 > 2.0 and not quiet:
-            print(
-                f"rascal drive: waiting for {robot.rc.topics['imu']}"
-                + (f" and {robot.rc.topics['clock']}" if robot.use_sim_time else ""),
-                file=sys.stderr,
-            )
+            what = robot.rc.topics["clock" if robot.use_sim_time else "imu"]
+            print(f"rascal drive: waiting for {what}", file=sys.stderr)
             said = True
+        if timeout_s is not None and time.monotonic() - t0 > timeout_s:
+            what = robot.rc.topics["clock" if robot.use_sim_time else "imu"]
+            raise TimeoutError(f"nothing on {what} in {timeout_s:g} s: is the robot running?")
         time.sleep(0.01)
-    end = time.monotonic() + grace_s
-    while time.monotonic() < end:
-        robot.poll()
-        time.sleep(0.01)
+
+
+def missing_streams(robot: Ros2Robot) -> dict:
+    """What each stream that has not spoken disables."""
     missing = {}
     topics = robot.rc.topics
+    if robot.health["imu"].messages == 0:
+        missing[topics["imu"]] = "no IMU: no attitude or yaw rate (goals refused)"
     if robot.health["wheels"].messages == 0:
         missing[topics["odom" if robot.rc.wheels == "odom" else "joint_states"]] = (
             "no wheel travel: the pose does not move with the rover (goals refused)"
@@ -552,19 +556,13 @@ def drive(
     result = DriveResult()
     summary = {}
     try:
-        missing = wait_for_sensors(robot, 1.5, quiet=quiet)
-        for topic, what in missing.items():
-            print(f"rascal drive: {topic}: nothing received: {what}", file=sys.stderr)
-        nav = Navigator(
-            config, robot.describe(), with_gps="gps" in fuse and robot.health["fix"].messages > 0
-        )
-        nav.accepts_goals = robot.health["scan"].messages > 0 or bool(robot.scans)
-        if robot.health["wheels"].messages == 0:
-            nav.accepts_goals = False
-        tick = nav.tick_s
-        origin = robot.clock()
-        robot.origin_s = origin = math.floor(origin / tick) * tick
-        pubs.static(robot, nav, origin)
+        wait_until_ready(robot, quiet=quiet, timeout_s=None if give_up_after_s is None else 60.0)
+        pubs.command(0.0, 0.0)  # a navigator starts by holding the rover still
+        tick = float(config["mission.tick_s"])
+        robot.origin_s = origin = math.floor(robot.clock() / tick) * tick
+        missing = None
+        nav = None
+        with_gps = "gps" in fuse
         k = 0
         silent_since = None
         reported_silence = False
@@ -599,6 +597,27 @@ def drive(
                 print("rascal drive: the robot's clock runs again", file=sys.stderr)
             silent_since, reported_silence = None, False
             received = time.perf_counter()
+            if nav is None or (missing is None and frame.t >= STARTUP_S):
+                if missing is None and frame.t >= STARTUP_S:
+                    missing = missing_streams(robot)
+                    for topic, what in missing.items():
+                        print(f"rascal drive: {topic}: nothing received: {what}", file=sys.stderr)
+                    if with_gps and robot.health["fix"].messages == 0:
+                        with_gps, nav = False, None  # still in Initial: start again without
+                if nav is None:
+                    if robot.rc.datum is None and not any(r[1] > 0 for r in frame.gps):
+                        if with_gps and missing is None:
+                            pubs.command(0.0, 0.0)  # the local frame waits for a first fix
+                            continue
+                    nav = Navigator(config, robot.describe(), with_gps=with_gps)
+                    pubs.static(robot, nav, origin)
+                if missing is not None:
+                    essential = (robot.health[k].messages > 0 for k in ("imu", "wheels"))
+                    nav.accepts_goals = all(essential) and (
+                        robot.health["scan"].messages > 0 or bool(robot.scans)
+                    )
+                else:
+                    nav.accepts_goals = False
             for goal in robot.goals:
                 if nav.accepts_goals:
                     nav.operator(goal)
@@ -627,7 +646,7 @@ def drive(
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     lat = np.asarray(result.latencies_ms)
-    mine = nav.summary()
+    mine = nav.summary() if nav is not None else {}
     summary.update(
         {
             "robot": str(rc.path) if rc.path else "defaults",

@@ -54,6 +54,7 @@ def run(
         "--out",
         str(sim_dir),
         "--quiet",
+        "--wait-for-navigator",
         *common,
     ]
     drive_cmd = rascal + [
@@ -70,6 +71,7 @@ def run(
         *common,
     ]
     sim_dir.mkdir(parents=True, exist_ok=True)
+    (sim_dir / "robot.toml").unlink(missing_ok=True)  # the navigator waits for this run's
     logs = {"robot": open(out / "robot.log", "w"), "navigator": open(out / "navigator.log", "w")}  # noqa: SIM115
     t0 = time.monotonic()
     sim = subprocess.Popen(sim_cmd, stdout=logs["robot"], stderr=subprocess.STDOUT)
@@ -84,7 +86,13 @@ def run(
         drive = subprocess.Popen(drive_cmd, stdout=logs["navigator"], stderr=subprocess.STDOUT)
         try:
             sim_code = sim.wait(timeout=duration_s / rate * 4 + 120)
-            drive_code = drive.wait(timeout=60)
+            if sim_code != 0:
+                drive.terminate()
+            try:
+                # It gives up 5 s after the robot falls silent, and says so.
+                drive_code = drive.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                drive_code = "still running after the robot ended"
         finally:
             for p in (drive, sim):
                 if p.poll() is None:

@@ -117,8 +117,23 @@ class SimServer:
         )
         robot_config.write(rc, self.out / "robot.toml")
 
-    def run(self, duration_s: float, progress=None) -> dict:
+    def wait_for_navigator(self, timeout_s: float = 120.0) -> bool:
+        """Holds the clock at zero (published every 50 ms) until a first command arrives:
+        the mission starts with its navigator, as the in-process one does."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline and not self.stopping:
+            self.pub["clock"].publish(M.idl("rosgraph_msgs/msg/Clock")(clock=M.stamp(0.0)))
+            for msg in self.cmd_sub.take():
+                twist = msg.twist if self.rc.cmd_stamped else msg
+                self.cmd, self.cmd_at = (float(twist.linear.x), float(twist.angular.z)), 0.0
+                return True
+            time.sleep(0.05)
+        return False
+
+    def run(self, duration_s: float, progress=None, *, wait_for_navigator: bool = False) -> dict:
         steps = int(round(duration_s / STEP_S))
+        if wait_for_navigator and not self.wait_for_navigator():
+            raise TimeoutError("no navigator sent a command on " + self.rc.topics["cmd_vel"])
         wall0 = time.perf_counter()
         previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
         for sig in previous:
