@@ -93,6 +93,7 @@ class Ros2Robot:
         self.scan_rows = []  # (t, tilt, ranges)
         self.tilts_t, self.tilts = [], []
         self.mags = {}  # stamp (ns) -> body field [uT]
+        self.mag_messages = 0
         self.velocities = []  # (t, message)
         self.goals = []  # operator goals (navigator.Goal)
         self.results = []
@@ -158,6 +159,12 @@ class Ros2Robot:
             f = msg.magnetic_field
             if t is not None and all(math.isfinite(v) for v in (f.x, f.y, f.z)):
                 self.mags[round(t * 1e9)] = (f.x * 1e6, f.y * 1e6, f.z * 1e6)
+                self.mag_messages += 1
+            elif t is not None:
+                self._reject("mag", "not_finite")
+        if len(self.mags) > 500:  # fields whose IMU sample never came
+            for k in sorted(self.mags)[:-100]:
+                del self.mags[k]
         for msg in self.subs["imu"].take():
             t = self._stamp_ok("imu", msg, frames["imu"])
             if t is None:
@@ -336,7 +343,7 @@ class Ros2Robot:
 
         c, rc = self.config, self.rc
         field_ = None
-        if c["imu.magnetometer"] and "imu-yaw" in self.fuse or c["imu.magnetometer"]:
+        if c["imu.magnetometer"] and self.mag_messages > 0:
             field_ = tuple(
                 float(c[f"imu.mag_{k}"]) for k in ("field_ut", "inclination_deg", "declination_deg")
             )
@@ -562,6 +569,7 @@ def drive(
         robot.origin_s = origin = math.floor(robot.clock() / tick) * tick
         missing = None
         nav = None
+        early = []  # frames before the navigator starts
         with_gps = "gps" in fuse
         k = 0
         silent_since = None
@@ -597,27 +605,26 @@ def drive(
                 print("rascal drive: the robot's clock runs again", file=sys.stderr)
             silent_since, reported_silence = None, False
             received = time.perf_counter()
-            if nav is None or (missing is None and frame.t >= STARTUP_S):
-                if missing is None and frame.t >= STARTUP_S:
-                    missing = missing_streams(robot)
-                    for topic, what in missing.items():
-                        print(f"rascal drive: {topic}: nothing received: {what}", file=sys.stderr)
-                    if with_gps and robot.health["fix"].messages == 0:
-                        with_gps, nav = False, None  # still in Initial: start again without
-                if nav is None:
-                    if robot.rc.datum is None and not any(r[1] > 0 for r in frame.gps):
-                        if with_gps and missing is None:
-                            pubs.command(0.0, 0.0)  # the local frame waits for a first fix
-                            continue
-                    nav = Navigator(config, robot.describe(), with_gps=with_gps)
-                    pubs.static(robot, nav, origin)
-                if missing is not None:
-                    essential = (robot.health[k].messages > 0 for k in ("imu", "wheels"))
-                    nav.accepts_goals = all(essential) and (
-                        robot.health["scan"].messages > 0 or bool(robot.scans)
-                    )
-                else:
-                    nav.accepts_goals = False
+            if nav is None:
+                # The navigator starts once each stream has had STARTUP_S to speak: which
+                # it fuses (GPS, the magnetometer) is fixed when its filters are built.
+                # What came before is kept and stepped through first.
+                early.append(frame)
+                if frame.t < STARTUP_S:
+                    pubs.command(0.0, 0.0)
+                    continue
+                missing = missing_streams(robot)
+                for topic, what in missing.items():
+                    print(f"rascal drive: {topic}: nothing received: {what}", file=sys.stderr)
+                with_gps = with_gps and robot.health["fix"].messages > 0
+                nav = Navigator(config, robot.describe(), with_gps=with_gps)
+                nav.accepts_goals = all(
+                    robot.health[k].messages > 0 for k in ("imu", "wheels")
+                ) and (robot.health["scan"].messages > 0 or bool(robot.scans))
+                pubs.static(robot, nav, origin)
+                for earlier in early[:-1]:
+                    nav.step(earlier)
+                early.clear()
             for goal in robot.goals:
                 if nav.accepts_goals:
                     nav.operator(goal)
