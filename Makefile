@@ -8,7 +8,7 @@ DEPS_STAMP := $(VENV)/.deps-installed
 EXT_STAMP := $(VENV)/.extension-built
 RUST_SOURCES := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml Cargo.lock pyproject.toml
 
-.PHONY: help build run evaluate test test-rust test-python bench lint clean
+.PHONY: help build run evaluate ros2-mission test test-rust test-python bench lint clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-12s %s\n", $$1, $$2}'
@@ -33,6 +33,9 @@ run: build ## the main job: a 10-minute autonomous mission on the rock yard -> r
 evaluate: build ## issue 6's check: 20 audited 10-minute missions per scenario -> runs/evaluation/
 	$(VENV)/bin/rascal evaluate --seeds 20 --duration 600 --out runs/evaluation
 
+ros2-mission: build ## a 90 s mission across two processes over ROS 2 DDS (loopback), audited -> runs/ros2-mission/
+	$(VENV)/bin/rascal ros2-mission --scenario rockyard --seed 1 --duration 90 --rate 4 --out runs/ros2-mission --force
+
 test: build test-rust test-python ## every test, Rust and Python
 
 test-rust:
@@ -50,6 +53,7 @@ bench: build ## benchmarks: planner, simulator, localization, mapping, control, 
 	$(PY) benches/mapping.py
 	cargo bench -p rascal-control --bench control -- --quiet
 	$(PY) benches/missions.py --seeds 3 --duration 600
+	$(PY) benches/ros2.py --duration 45 --rates 1 2 4 8
 
 lint: build ## rustfmt, clippy, ruff
 	cargo fmt --all --check

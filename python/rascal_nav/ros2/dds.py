@@ -139,7 +139,9 @@ class Subscription:
             if not info.valid_data:
                 continue  # an instance's state change (a writer gone), not a message
             try:
-                out.append(data_type.deserialize(data))
+                sample = data_type.deserialize(data)
+                sample.sample_info = info  # source_timestamp: when it was written [ns]
+                out.append(sample)
             except Exception:  # noqa: BLE001 - a sample that does not decode is counted
                 self.bad += 1
                 if self.bad == 1:

@@ -140,6 +140,7 @@ def audit_pair(sim_dir: Path, drive_dir: Path, out: Path, *, wall_s: float | Non
         "rocks_collected": sum(1 for c in robot["collected"] if c["collected"]),
         "watchdog_stops": robot["watchdog_stops"],
         "navigator_ticks": nav["ticks"],
+        "sensor_to_command_ms": robot["sensor_to_command_ms"],
         "tick_latency_ms": nav["tick_latency_ms"],
         "rejected_messages": nav["rejected_messages"],
         "goals": [{k: g.get(k) for k in ("id", "kind", "outcome", "x", "y")} for g in goals],

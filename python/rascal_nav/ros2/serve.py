@@ -104,6 +104,8 @@ class SimServer:
         self.watchdog_stops = 0
         self.trajectory, self.events, self.collections = [], [], []
         self.stopping = False
+        self.tick_s = float(config["mission.tick_s"])
+        self.tick_sent, self.latencies = None, []
         self.write_robot_toml()
 
     def write_robot_toml(self) -> None:
@@ -154,9 +156,10 @@ class SimServer:
                 self._serve_arm()
                 if progress:
                     progress(k + 1, steps)
-                ahead = wall0 + t / self.rate - time.perf_counter()
-                if ahead > 0:
-                    time.sleep(ahead)
+                # Paced, taking commands as they come (each tick's latency measured).
+                while (ahead := wall0 + t / self.rate - time.perf_counter()) > 0:
+                    time.sleep(min(ahead, 0.001))
+                    self._take_commands(t)
         finally:
             for sig, handler in previous.items():
                 signal.signal(sig, handler)
@@ -168,6 +171,12 @@ class SimServer:
 
     def _take_commands(self, now: float) -> None:
         for msg in self.cmd_sub.take():
+            if self.tick_sent is not None:
+                # A navigator tick's sensor messages and /clock published, its command
+                # written (the writer's stamp: the same machine's clock).
+                written = msg.sample_info.source_timestamp
+                self.latencies.append(max(0, written - self.tick_sent) * 1e-9)
+                self.tick_sent = None
             twist = msg.twist if self.rc.cmd_stamped else msg
             v, omega = float(twist.linear.x), float(twist.angular.z)
             if not (math.isfinite(v) and math.isfinite(omega)):
@@ -220,6 +229,9 @@ class SimServer:
             make = sensors.compressed_image if self.compressed else sensors.image
             pub["image"].publish(make(ts, rgb, f["camera"]))
         pub["clock"].publish(M.idl("rosgraph_msgs/msg/Clock")(clock=M.stamp(t)))
+        ticks = t / self.tick_s
+        if abs(ticks - round(ticks)) < 1e-6:
+            self.tick_sent = time.time_ns()
 
     def _record_truth(self, batch: dict) -> None:
         for row in batch["truth"]:
@@ -260,6 +272,7 @@ class SimServer:
             "rate": self.rate,
             "commands_received": self.commands,
             "watchdog_stops": self.watchdog_stops,
+            "sensor_to_command_ms": _percentiles(self.latencies),
             "collisions": sum(1 for e in self.events if e.get("kind") == "collision"),
             "tip_overs": sum(1 for e in self.events if e.get("kind") == "tip_over"),
             "distance_driven_m": float(np.hypot(*np.diff(traj[:, 1:3], axis=0).T).sum())
@@ -271,6 +284,19 @@ class SimServer:
         }
         outputs.write_json(self.out / "summary.json", summary)
         return summary
+
+
+def _percentiles(seconds: list) -> dict | None:
+    if not seconds:
+        return None
+    ms = 1e3 * np.asarray(seconds)
+    return {
+        "p50": float(np.percentile(ms, 50)),
+        "p95": float(np.percentile(ms, 95)),
+        "p99": float(np.percentile(ms, 99)),
+        "max": float(ms.max()),
+        "count": len(ms),
+    }
 
 
 def _sensor_overrides():
