@@ -224,3 +224,45 @@ def test_drive_refuses_a_bad_robot_toml(tmp_path):
     path.write_text("[joints]\ntilt = 3\n")
     r = rascal("drive", "--robot", "ros2", "--robot-config", path, "--out", tmp_path / "o")
     assert r.returncode != 0 and "joints.tilt" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_robots_bag_over_dds_ends_where_localize_puts_it(tmp_path):
+    """test2.bag's odometry and IMU (a Jackal), published live with /clock into
+    `rascal drive` (wheels from /odom, the IMU's orientation as heading), end within 5 cm
+    of where `rascal localize` puts them offline."""
+    from conftest import data_dir
+
+    from rascal_nav.ros2.dds import Node
+    from rascal_nav.ros2.play import play_bag
+
+    bag = data_dir("ros_bags") / "test2.bag"
+    fuse = "imu-yaw,wheels"
+    offline = rascal("localize", bag, "--fuse", fuse, "--out", tmp_path / "offline")
+    assert offline.returncode == 0, offline.stderr
+    expected = json.loads((tmp_path / "offline" / "metrics.json").read_text())["final_xy"]
+    toml = tmp_path / "robot.toml"
+    toml.write_text(
+        '[topics]\nodom = "/jackal_velocity_controller/odom"\n[frames]\nimu = "base_link"\n'
+        '[drive]\nwheels = "odom"\narm = false\n'
+    )
+    domain = _domain()
+    drive = subprocess.Popen(
+        RASCAL + ["drive", "--robot", "ros2", "--use-sim-time", "--robot-config", str(toml),
+                  "--fuse", fuse, "--out", str(tmp_path / "live"), "--domain-id", str(domain),
+                  "--give-up-after", "3"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        sent = play_bag(bag, Node(domain), rate=4.0, start_delay_s=2.0,
+                        topics=["/imu/data", "/jackal_velocity_controller/odom"])  # fmt: skip
+        _, err = drive.communicate(timeout=60)
+    finally:
+        if drive.poll() is None:
+            drive.kill()
+            drive.communicate()
+    assert sent == 6121 and drive.returncode == 0, err
+    assert "no LIDAR" in err  # it says what the missing streams disable
+    live = np.load(tmp_path / "live" / "trajectory.npy")  # t, x, y, heading (the filter)
+    assert math.dist(live[-1, 1:3], expected) < 0.05, (live[-1, 1:3], expected)
+    summary = json.loads((tmp_path / "live" / "summary.json").read_text())
+    assert summary["rejected_messages"] == {} and summary["goals"] == []

@@ -317,9 +317,11 @@ def cmd_drive(args: argparse.Namespace) -> int:
     sets = {**rc.set, **config.parse_sets(args.set)}
     cfg = mission.mission_config(rc.scenario, sets)
     fuse = tuple(sorted(s.strip() for s in args.fuse.split(",") if s.strip()))
-    if fuse not in FUSE_SETS:
-        choices = "; ".join(",".join(f) for f in sorted(FUSE_SETS))
-        raise CliError(f"--fuse {args.fuse}: one of {choices}")
+    # Wheels as /odom fuse as a bag's odometry does (imu-yaw: the IMU's orientation).
+    sets = BAG_FUSE_SETS if rc.wheels == "odom" else FUSE_SETS
+    if fuse not in sets:
+        choices = "; ".join(",".join(f) for f in sorted(sets))
+        raise CliError(f"--fuse {args.fuse}: with [drive] wheels = {rc.wheels!r}, one of {choices}")
     out = _output(args, *_files(args.robot_config))
     print(
         f"rascal drive: ROS 2 domain {args.domain_id}, robot {args.robot_config or 'defaults'}"
@@ -650,6 +652,7 @@ def localize_bag(args: argparse.Namespace, fuse: tuple) -> int:
     from rascal_nav import _core
     from rascal_nav import evaluation as ev
     from rascal_nav.geodesy import enu_from_geodetic
+    from rascal_nav.localization import odometry_settings
     from rascal_nav.logs import read_ros_bag
     from rascal_nav.plots import plot_trajectories
 
@@ -669,16 +672,17 @@ def localize_bag(args: argparse.Namespace, fuse: tuple) -> int:
             raise CliError(f"{args.log}: --fuse gps, but the bag has no NavSatFix with a fix")
         datum = tuple(float(v) for v in fixes[0, 1:4])
         gps_enu = enu_from_geodetic(fixes[:, 1], fixes[:, 2], fixes[:, 3], *datum)
+    settings = odometry_settings(
+        fuse, args.heading_sigma, args.heading_interval, args.odom_yaw_noise, args.gps_noise_scale
+    )
     out = _core.localize_odometry(
         log.twist,
         log.yaw_rates if "imu" in fuse else none[:, :2],
         log.headings if "imu-yaw" in fuse else none[:, :2],
         np.column_stack([fixes[:, 0], gps_enu[:, :2], fixes[:, 5]]) if "gps" in fuse else none,
-        # With GPS as the absolute reference, the IMU's magnetic yaw (whose error wanders
-        # with nearby steel) is fused at 1 Hz and 0.1 rad, not at 100 Hz and 0.01 rad.
-        args.heading_sigma or (0.1 if "gps" in fuse else 0.01),
-        {"gyro_noise": args.odom_yaw_noise, "gps_noise_scale": args.gps_noise_scale or 1.0},
-        heading_interval=args.heading_interval or (1.0 if "gps" in fuse else 0.0),
+        settings["heading_sigma"],
+        settings["pose"],
+        heading_interval=settings["heading_interval"],
     )
     est = out["estimates"]
     folder = _trajectory_folder(args, est, "no straight stretch with GPS")

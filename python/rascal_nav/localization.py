@@ -117,3 +117,64 @@ def localize_batch(
         magnetometer=aiding,
         initial_heading=initial_heading,
     )
+
+
+def odometry_settings(fuse, heading_sigma=None, heading_interval=None, odom_yaw_noise=0.05,
+                      gps_noise_scale=None) -> dict:  # fmt: skip
+    """How the odometry pipeline weighs a robot's sensors (`rascal localize` on a bag and
+    `rascal drive` with `/odom` alike). With GPS as the absolute reference, the IMU's
+    yaw (whose error wanders with nearby steel) is fused at 1 Hz and 0.1 rad, not at
+    every sample and 0.01 rad."""
+    gps = "gps" in fuse
+    return {
+        "heading_sigma": heading_sigma or (0.1 if gps else 0.01),
+        "heading_interval": heading_interval or (1.0 if gps else 0.0),
+        "pose": {"gyro_noise": odom_yaw_noise, "gps_noise_scale": gps_noise_scale or 1.0},
+    }
+
+
+class OdometryFusion:
+    """The pose filter on a robot's own odometry (nav_msgs/Odometry) behind the
+    navigator's localizer interface: `_core.OdometryLocalizer` fed from sensor frames
+    (`frame.odometry` twist, the IMU's yaw rate about base_link, `frame.imu_yaw` headings,
+    GPS fixes in ENU of `datum`). Roll and pitch are not estimated (zero)."""
+
+    def __init__(self, fuse, datum, imu_mount_ypr=(0.0, 0.0, 0.0), **settings):
+        s = odometry_settings(fuse, **settings)
+        self.fuse, self.datum, self.mount = tuple(fuse), tuple(datum), tuple(imu_mount_ypr)
+        self._core = _core.OdometryLocalizer(
+            "gps" in fuse, "imu" in fuse, "imu-yaw" in fuse, s["heading_sigma"], pose=s["pose"],
+            heading_interval=s["heading_interval"],
+        )  # fmt: skip
+
+    def feed_frame(self, frame):
+        import numpy as np
+
+        from rascal_nav.geodesy import enu_from_geodetic
+        from rascal_nav.rotations import base_yaw_rate
+
+        none = np.zeros((0, 4))
+        rates = none[:, :2]
+        if "imu" in self.fuse and len(frame.imu):
+            rates = np.column_stack([frame.imu[:, 0], base_yaw_rate(frame.imu[:, 1:4], self.mount)])
+        headings = frame.imu_yaw if "imu-yaw" in self.fuse else none[:, :2]
+        gps = none
+        if "gps" in self.fuse and len(frame.gps):
+            good = frame.gps[(frame.gps[:, 1] > 0) & np.isfinite(frame.gps[:, 2])]
+            if len(good):
+                enu = enu_from_geodetic(good[:, 2], good[:, 3], good[:, 4], *self.datum)
+                gps = np.column_stack([good[:, 0], enu[:, :2], good[:, 5]])
+        return self._core.feed(np.ascontiguousarray(frame.odometry, float).reshape(-1, 3),
+                               rates, headings, gps)  # fmt: skip
+
+    @property
+    def odometry(self):
+        return self._core.odometry
+
+    @property
+    def started(self) -> bool:
+        return self._core.started
+
+    @property
+    def rejected(self) -> dict:
+        return self._core.rejected

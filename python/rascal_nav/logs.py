@@ -286,12 +286,12 @@ def read_ros_bag(
     Times are header stamps.
     """
     from rosbags.highlevel import AnyReader
-    from scipy.spatial.transform import Rotation
+
+    from rascal_nav.rotations import base_yaw, base_yaw_rate
 
     path = Path(path)
     if not path.exists():
         raise BadFile(f"{path}: no such file")
-    mount_inv = Rotation.from_euler("ZYX", imu_mount_ypr).inv()
     skipped: dict[str, int] = {}
     try:
         with AnyReader([path]) as reader:
@@ -347,9 +347,8 @@ def read_ros_bag(
         raise BadFile(f"{path}: not a readable bag: {e}") from None
     if not quats or not twist:
         raise BadFile(f"{path}: needs both IMU orientation and odometry messages")
-    base = Rotation.from_quat(np.array(quats)) * mount_inv
-    headings = base.as_euler("ZYX")[:, 0]
-    rates = mount_inv.inv().apply(np.array(gyros))[:, 2]
+    headings = base_yaw(quats, imu_mount_ypr)
+    rates = base_yaw_rate(gyros, imu_mount_ypr)
     return OdometryLog(
         path=path,
         twist=np.array(twist),

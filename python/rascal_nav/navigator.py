@@ -38,7 +38,7 @@ from rascal_nav import _core
 from rascal_nav._core import Action, Decision, Event, Pose2
 from rascal_nav.classifier import Tracker, detect
 from rascal_nav.errors import MissionTransitionError, PlanningError
-from rascal_nav.localization import magnetic_field_enu
+from rascal_nav.localization import OdometryFusion, magnetic_field_enu
 from rascal_nav.mapping import Mapper, grid_around, sweep_bounds
 from rascal_nav.planning import Costmap, plan
 from rascal_nav.robot import CollectRequest, CollectResult, RobotDescription, SensorFrame
@@ -153,7 +153,7 @@ class Navigator:
     """The rover's navigator over one robot description and one configuration
     (`rascal_nav.config.Config`: its `mission.*` and `mapping.*` groups)."""
 
-    def __init__(self, config, robot: RobotDescription, *, with_gps: bool = True):
+    def __init__(self, config, robot: RobotDescription, *, with_gps: bool = True, fuse=None):
         self.config = config
         self.robot = robot
         m = self.m = config.group("mission")
@@ -202,10 +202,15 @@ class Navigator:
         if robot.magnetic_field is not None:
             field_ = magnetic_field_enu(*robot.magnetic_field)
             magnetometer = (*field_, m["heading_sigma_rad"], m["heading_interval_s"])
-        self.localizer = _core.Localizer(
-            robot.datum, robot.wheel_radius_m, robot.ticks_per_rev, with_gps=with_gps,
-            magnetometer=magnetometer,
-        )  # fmt: skip
+        if robot.wheel_odometry:
+            # The robot's own odometry: the pose filter `rascal localize` runs on a bag.
+            fuse = tuple(f for f in (fuse or ("gps", "imu", "wheels")) if f != "gps" or with_gps)
+            self.localizer = OdometryFusion(fuse, robot.datum, robot.imu_mount_ypr)
+        else:
+            self.localizer = _core.Localizer(
+                robot.datum, robot.wheel_radius_m, robot.ticks_per_rev, with_gps=with_gps,
+                magnetometer=magnetometer,
+            )  # fmt: skip
         self.machine = _core.MissionMachine(m)
         self.controller_config = {
             "footprint_padding_m": self.padding_m,
@@ -385,7 +390,10 @@ class Navigator:
         return Pose2(self.est[1], self.est[2], self.est[3])
 
     def _localize(self, frame: SensorFrame) -> None:
-        estimate = self.localizer.feed(frame.imu, frame.wheels, frame.gps)
+        if isinstance(self.localizer, OdometryFusion):
+            estimate = self.localizer.feed_frame(frame)
+        else:
+            estimate = self.localizer.feed(frame.imu, frame.wheels, frame.gps)
         odom = self.localizer.odometry
         if self.last_odom is not None:
             self.odometer += math.dist(self.last_odom[:2], odom[:2])

@@ -33,7 +33,10 @@ class SensorFrame:
     magnetometer xyz [uT] or NaN), wheels (t, left ticks, right ticks), gps (t, status
     0/2/3, lat, lon, alt, h_acc, v_acc, ground speed, course clockwise from north [deg],
     satellites); scans: their stamps, the tilt of the platform [rad] and ranges (one row
-    per scan, the geometry in the robot's description); images: (t, H x W x 3 RGB)."""
+    per scan, the geometry in the robot's description); images: (t, H x W x 3 RGB).
+    A robot whose wheels come as odometry (nav_msgs/Odometry) gives `odometry` (t, forward
+    speed [m/s], yaw rate [rad/s]) instead of encoder ticks, and an IMU that reports its
+    orientation gives `imu_yaw` (t, base_link heading [rad])."""
 
     t: float
     imu: np.ndarray
@@ -43,6 +46,8 @@ class SensorFrame:
     scan_tilt: np.ndarray
     scan_ranges: np.ndarray
     images: list = field(default_factory=list)
+    odometry: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    imu_yaw: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
 
 @dataclass(frozen=True)
@@ -67,6 +72,10 @@ class RobotDescription:
     site_half_size_m: float
     start_xy: tuple
     points: dict
+    #: The wheels' travel comes as odometry twist (SensorFrame.odometry), not ticks.
+    wheel_odometry: bool = False
+    #: The base_link -> imu_link rotation (yaw, pitch, roll) [rad].
+    imu_mount_ypr: tuple = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)

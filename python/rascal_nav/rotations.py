@@ -41,6 +41,26 @@ def rotation_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     )
 
 
+def base_yaw(quaternions, mount_ypr=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """The heading of base_link from an IMU's orientations (N, 4: x, y, z, w) and its
+    mount (the base_link -> imu_link rotation yaw, pitch, roll [rad], as a static
+    transform gives it): `R_base = R_imu * R_mount^T`."""
+    from scipy.spatial.transform import Rotation
+
+    mount_inv = Rotation.from_euler("ZYX", mount_ypr).inv()
+    base = Rotation.from_quat(np.asarray(quaternions, float).reshape(-1, 4)) * mount_inv
+    return base.as_euler("ZYX")[:, 0]
+
+
+def base_yaw_rate(gyros, mount_ypr=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """The yaw rate of base_link from an IMU's rates (N, 3) and its mount: the z of
+    `R_mount * gyro`."""
+    from scipy.spatial.transform import Rotation
+
+    mount = Rotation.from_euler("ZYX", mount_ypr)
+    return mount.apply(np.asarray(gyros, float).reshape(-1, 3))[:, 2]
+
+
 @dataclass(frozen=True)
 class Rigid2:
     """A 2D rigid transform: where one frame's origin and x axis are in another."""

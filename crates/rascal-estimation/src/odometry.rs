@@ -132,6 +132,208 @@ impl Stretch {
     }
 }
 
+/// Which streams an odometry run fuses (known before the first message, as a live
+/// robot's configuration says; a log's are the streams it has).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct OdometryFusion {
+    pub gps: bool,
+    pub yaw_rates: bool,
+    pub headings: bool,
+}
+
+/// The odometry pipeline one message at a time, for a running robot; `localize_odometry`
+/// feeds it a whole log in stamp order (`merge`).
+pub struct OdometryLocalizer {
+    config: OdometryConfig,
+    fusion: OdometryFusion,
+    pose: Option<PoseUkf>,
+    last_twist: Option<Twist>,
+    last_rate: Option<YawRate>,
+    last_heading: Option<f64>,
+    last_heading_update: Option<f64>,
+    /// Heading reference -> ENU, from the calibration.
+    reference_offset: f64,
+    stretch: Stretch,
+    /// Dead reckoning in a continuous frame (ROS's odom): the same travel and yaw rate,
+    /// never a GPS or heading correction.
+    odometry: [f64; 3],
+    pub report: RunReport,
+}
+
+impl OdometryLocalizer {
+    pub fn new(config: OdometryConfig, fusion: OdometryFusion) -> Self {
+        Self {
+            config,
+            fusion,
+            pose: None,
+            last_twist: None,
+            last_rate: None,
+            last_heading: None,
+            last_heading_update: None,
+            reference_offset: 0.0,
+            stretch: Stretch::default(),
+            odometry: [0.0; 3],
+            report: RunReport::default(),
+        }
+    }
+
+    /// The pose filter has started (at once without GPS or a heading reference; after
+    /// the first heading without GPS; after the calibration with GPS).
+    pub fn started(&self) -> bool {
+        self.pose.is_some()
+    }
+
+    /// The odometry frame's pose [x, y, heading].
+    pub fn odometry(&self) -> [f64; 3] {
+        self.odometry
+    }
+
+    /// The current estimate, once started.
+    pub fn estimate(&self, t_s: f64) -> Option<PoseEstimate> {
+        self.pose.as_ref().map(|p| PoseEstimate::of(p, t_s, 0.0, 0.0))
+    }
+
+    /// Counts a message rejected before it reached the filter (a stamp check).
+    pub fn count_rejected(&mut self, reason: &'static str) {
+        self.report.rejected.add(reason);
+    }
+
+    fn start_unaided(&mut self, t_s: f64) {
+        if self.pose.is_none() && !self.fusion.gps && !self.fusion.headings {
+            self.pose = Some(PoseUkf::new(self.config.pose.clone(), 0.0, 0.0, 0.0));
+            self.report.started_at_s = Some(t_s);
+        }
+    }
+
+    fn refused(&mut self, ok: bool) {
+        if !ok {
+            self.report.rejected.add("filter_refused");
+        }
+    }
+
+    /// Odometry twist; returns the estimate at its time once started.
+    pub fn twist(&mut self, m: Twist) -> Option<PoseEstimate> {
+        self.start_unaided(m.t_s);
+        let mut estimate = None;
+        if let Some(prev) = self.last_twist {
+            // The speed over the interval is the earlier sample's (zero-order hold).
+            let dt = m.t_s - prev.t_s;
+            let half_track = self.config.pose.track_m / 2.0;
+            if !self.fusion.yaw_rates && !self.fusion.headings {
+                self.odometry[2] = wrap_angle(self.odometry[2] + prev.omega_radps * dt);
+            }
+            self.odometry[0] += prev.v_mps * dt * self.odometry[2].cos();
+            self.odometry[1] += prev.v_mps * dt * self.odometry[2].sin();
+            if let Some(p) = self.pose.as_mut() {
+                let (left, right) = (
+                    (prev.v_mps - prev.omega_radps * half_track) * dt,
+                    (prev.v_mps + prev.omega_radps * half_track) * dt,
+                );
+                let heading_ok = self.fusion.yaw_rates || p.predict_yaw_rate(prev.omega_radps, dt).is_ok();
+                let ok = heading_ok && p.predict_encoders(left, right, 0.0, 0.0).is_ok();
+                estimate = Some(PoseEstimate::of(p, m.t_s, 0.0, 0.0));
+                self.refused(ok);
+            } else if self.fusion.gps {
+                let straight = prev.v_mps >= self.config.calibration_min_speed_mps;
+                self.stretch.turned += prev.omega_radps * dt;
+                if !straight || self.stretch.turned.abs() > self.config.calibration_max_turn_rad {
+                    self.stretch = Stretch::default();
+                }
+            }
+        }
+        self.last_twist = Some(m);
+        estimate
+    }
+
+    /// A yaw rate (the gyro's, in the robot's frame).
+    pub fn yaw_rate(&mut self, m: YawRate) {
+        self.start_unaided(m.t_s);
+        if let Some(prev) = self.last_rate {
+            let dt = m.t_s - prev.t_s;
+            self.odometry[2] = wrap_angle(self.odometry[2] + prev.yaw_rate * dt);
+            if let Some(p) = self.pose.as_mut() {
+                let ok = p.predict_yaw_rate(prev.yaw_rate, dt).is_ok();
+                self.refused(ok);
+            }
+        }
+        self.last_rate = Some(m);
+    }
+
+    /// An absolute heading (an IMU's orientation, a magnetometer).
+    pub fn heading(&mut self, m: Heading) {
+        let h = m.heading;
+        if !self.fusion.yaw_rates
+            && let Some(previous) = self.last_heading
+        {
+            // Without a gyro the odometry turns by the reference's increments (a skid-steer
+            // rover's wheel yaw rate is far worse).
+            self.odometry[2] = wrap_angle(self.odometry[2] + wrap_angle(h - previous));
+        }
+        self.last_heading = Some(h);
+        match self.pose.as_mut() {
+            None if !self.fusion.gps => {
+                self.pose = Some(PoseUkf::new(self.config.pose.clone(), 0.0, 0.0, h));
+                self.report.started_at_s = Some(m.t_s);
+                self.odometry[2] = h;
+            }
+            None => {}
+            Some(p) => {
+                if self.last_heading_update.is_none_or(|t0| m.t_s - t0 >= self.config.heading_interval_s) {
+                    let enu = wrap_angle(h + self.reference_offset);
+                    let ok = p.update_heading(enu, self.config.heading_sigma_rad).is_ok();
+                    self.last_heading_update = Some(m.t_s);
+                    self.refused(ok);
+                }
+            }
+        }
+    }
+
+    /// A GPS position (ENU).
+    pub fn gps(&mut self, m: EnuFix) {
+        if !(m.east.is_finite() && m.north.is_finite() && m.sigma_m.is_finite() && m.sigma_m > 0.0) {
+            self.report.gps_no_fix += 1;
+            return;
+        }
+        match self.pose.as_mut() {
+            None => {
+                if let Some(h) = self.last_heading {
+                    self.stretch.reference.0 += h.cos();
+                    self.stretch.reference.1 += h.sin();
+                }
+                self.stretch.fixes.push(m);
+                if self.stretch.length() >= self.config.calibration_distance_m
+                    && let Some((course, sigma)) = self.stretch.course()
+                {
+                    let mut p0 = self.config.pose.clone();
+                    p0.initial_heading_sigma_rad = sigma.max(0.1);
+                    p0.initial_position_sigma_m = m.sigma_m;
+                    if self.fusion.headings {
+                        let reference = self.stretch.reference.1.atan2(self.stretch.reference.0);
+                        self.reference_offset = wrap_angle(course - reference);
+                    }
+                    self.pose = Some(PoseUkf::new(p0, m.east, m.north, course));
+                    self.report.started_at_s = Some(m.t_s);
+                }
+            }
+            Some(p) => match p.update_gps(m.east, m.north, m.sigma_m, None, 0.0, 0.0) {
+                Ok(GpsOutcome::Fused { nis, .. }) => self.report.gps_nis.push(nis),
+                Ok(_) => {}
+                Err(_) => self.report.rejected.add("filter_refused"),
+            },
+        }
+    }
+
+    /// The report, counters included (estimates are the caller's to keep).
+    pub fn finish(mut self) -> RunReport {
+        if let Some(p) = &self.pose {
+            self.report.take_counters(p);
+        }
+        let f = self.fusion;
+        self.report.heading_offset_rad = (f.gps && f.headings && self.pose.is_some()).then_some(self.reference_offset);
+        self.report
+    }
+}
+
 /// Runs the pose UKF over `streams` (each in arrival order).
 pub fn localize_odometry(streams: OdometryStreams<'_>, config: &OdometryConfig) -> RunReport {
     let s = streams;
@@ -142,122 +344,26 @@ pub fn localize_odometry(streams: OdometryStreams<'_>, config: &OdometryConfig) 
         s.gps.iter().map(|m| m.t_s).collect(),
     ];
     let merged = merge(&[&stamps[0], &stamps[1], &stamps[2], &stamps[3]], config.reorder_window_s);
-    let mut report = RunReport { late: merged.late.len() as u64, ..RunReport::default() };
-    report.rejected.add_n("bad_stamp", merged.bad_stamp.len() as u64);
-    report.rejected.add_n("future_stamp", merged.future_stamp.len() as u64);
-    let half_track = config.pose.track_m / 2.0;
-    let with_gps = !s.gps.is_empty();
-    let gyro = !s.yaw_rates.is_empty();
-    let mut pose: Option<PoseUkf> = None;
-    let mut last_twist: Option<Twist> = None;
-    let mut last_rate: Option<YawRate> = None;
-    let mut last_heading: Option<f64> = None;
-    let mut last_heading_update: Option<f64> = None;
-    // Heading reference -> ENU, from the calibration.
-    let mut reference_offset = 0.0;
-    let mut stretch = Stretch::default();
-    let reject = |ok: bool, report: &mut RunReport| {
-        if !ok {
-            report.rejected.add("filter_refused");
-        }
-    };
-    if with_gps && s.twist.is_empty() {
-        return report;
+    let fusion =
+        OdometryFusion { gps: !s.gps.is_empty(), yaw_rates: !s.yaw_rates.is_empty(), headings: !s.headings.is_empty() };
+    let mut run = OdometryLocalizer::new(config.clone(), fusion);
+    run.report.late = merged.late.len() as u64;
+    run.report.rejected.add_n("bad_stamp", merged.bad_stamp.len() as u64);
+    run.report.rejected.add_n("future_stamp", merged.future_stamp.len() as u64);
+    if fusion.gps && s.twist.is_empty() {
+        return run.report;
     }
-    if !with_gps && s.headings.is_empty() {
-        pose = Some(PoseUkf::new(config.pose.clone(), 0.0, 0.0, 0.0));
-        report.started_at_s = merged.order.first().map(|slot| stamps[slot.stream][slot.index]);
-    }
+    let mut estimates = Vec::new();
     for &Slot { stream, index } in &merged.order {
         match stream {
-            0 => {
-                let m = s.twist[index];
-                if let Some(prev) = last_twist {
-                    // The speed over the interval is the earlier sample's (zero-order hold).
-                    let dt = m.t_s - prev.t_s;
-                    if let Some(p) = pose.as_mut() {
-                        let (left, right) = (
-                            (prev.v_mps - prev.omega_radps * half_track) * dt,
-                            (prev.v_mps + prev.omega_radps * half_track) * dt,
-                        );
-                        let heading_ok = gyro || p.predict_yaw_rate(prev.omega_radps, dt).is_ok();
-                        reject(heading_ok && p.predict_encoders(left, right, 0.0, 0.0).is_ok(), &mut report);
-                        report.estimates.push(PoseEstimate::of(p, m.t_s, 0.0, 0.0));
-                    } else if with_gps {
-                        let straight = prev.v_mps >= config.calibration_min_speed_mps;
-                        stretch.turned += prev.omega_radps * dt;
-                        if !straight || stretch.turned.abs() > config.calibration_max_turn_rad {
-                            stretch = Stretch::default();
-                        }
-                    }
-                }
-                last_twist = Some(m);
-            }
-            1 => {
-                let m = s.yaw_rates[index];
-                if let (Some(prev), Some(p)) = (last_rate, pose.as_mut()) {
-                    reject(p.predict_yaw_rate(prev.yaw_rate, m.t_s - prev.t_s).is_ok(), &mut report);
-                }
-                last_rate = Some(m);
-            }
-            2 => {
-                let h = s.headings[index].heading;
-                last_heading = Some(h);
-                match pose.as_mut() {
-                    None if !with_gps => {
-                        pose = Some(PoseUkf::new(config.pose.clone(), 0.0, 0.0, h));
-                        report.started_at_s = Some(s.headings[index].t_s);
-                    }
-                    None => {}
-                    Some(p) => {
-                        let t = s.headings[index].t_s;
-                        if last_heading_update.is_none_or(|t0| t - t0 >= config.heading_interval_s) {
-                            let enu = wrap_angle(h + reference_offset);
-                            reject(p.update_heading(enu, config.heading_sigma_rad).is_ok(), &mut report);
-                            last_heading_update = Some(t);
-                        }
-                    }
-                }
-            }
-            _ => {
-                let m = s.gps[index];
-                if !(m.east.is_finite() && m.north.is_finite() && m.sigma_m.is_finite() && m.sigma_m > 0.0) {
-                    report.gps_no_fix += 1;
-                    continue;
-                }
-                match pose.as_mut() {
-                    None => {
-                        if let Some(h) = last_heading {
-                            stretch.reference.0 += h.cos();
-                            stretch.reference.1 += h.sin();
-                        }
-                        stretch.fixes.push(m);
-                        if stretch.length() >= config.calibration_distance_m
-                            && let Some((course, sigma)) = stretch.course()
-                        {
-                            let mut p0 = config.pose.clone();
-                            p0.initial_heading_sigma_rad = sigma.max(0.1);
-                            p0.initial_position_sigma_m = m.sigma_m;
-                            if !s.headings.is_empty() {
-                                reference_offset = wrap_angle(course - stretch.reference.1.atan2(stretch.reference.0));
-                            }
-                            pose = Some(PoseUkf::new(p0, m.east, m.north, course));
-                            report.started_at_s = Some(m.t_s);
-                        }
-                    }
-                    Some(p) => match p.update_gps(m.east, m.north, m.sigma_m, None, 0.0, 0.0) {
-                        Ok(GpsOutcome::Fused { nis, .. }) => report.gps_nis.push(nis),
-                        Ok(_) => {}
-                        Err(_) => report.rejected.add("filter_refused"),
-                    },
-                }
-            }
+            0 => estimates.extend(run.twist(s.twist[index])),
+            1 => run.yaw_rate(s.yaw_rates[index]),
+            2 => run.heading(s.headings[index]),
+            _ => run.gps(s.gps[index]),
         }
     }
-    if let Some(p) = &pose {
-        report.take_counters(p);
-    }
-    report.heading_offset_rad = (with_gps && !s.headings.is_empty() && pose.is_some()).then_some(reference_offset);
+    let mut report = run.finish();
+    report.estimates = estimates;
     report
 }
 

@@ -452,3 +452,131 @@ impl PyLocalizer {
         self.inner.rejected().0.clone()
     }
 }
+
+/// OdometryLocalizer(gps, yaw_rates, headings, heading_sigma, pose=None,
+/// calibration_distance=8.0, heading_interval=0.0)
+///
+/// `localize_odometry` one batch at a time, for a running robot whose wheels come as
+/// odometry (nav_msgs/Odometry): `gps`, `yaw_rates` and `headings` say which streams it
+/// fuses (a log's are the streams it has). `feed` takes each stream's new rows, in the
+/// layouts of `localize_odometry`, and returns the latest estimate.
+#[pyclass(name = "OdometryLocalizer", module = "rascal_nav")]
+pub struct PyOdometryLocalizer {
+    inner: rascal_estimation::odometry::OdometryLocalizer,
+    last: Option<rascal_estimation::pipeline::PoseEstimate>,
+    clocks: [rascal_estimation::merge::StreamClock; 4],
+}
+
+#[pymethods]
+impl PyOdometryLocalizer {
+    #[new]
+    #[pyo3(signature = (gps, yaw_rates, headings, heading_sigma, pose = None, calibration_distance = 8.0, heading_interval = 0.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        gps: bool,
+        yaw_rates: bool,
+        headings: bool,
+        heading_sigma: f64,
+        pose: Option<&Bound<'_, PyDict>>,
+        calibration_distance: f64,
+        heading_interval: f64,
+    ) -> PyResult<Self> {
+        use rascal_estimation::odometry::{OdometryConfig, OdometryFusion, OdometryLocalizer};
+        for (name, value) in [("heading_sigma", heading_sigma), ("calibration_distance", calibration_distance)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(crate::errors::InvalidConfig::new_err(format!("{name} = {value}: must be > 0")));
+            }
+        }
+        if !(heading_interval.is_finite() && heading_interval >= 0.0) {
+            return Err(crate::errors::InvalidConfig::new_err(format!(
+                "heading_interval = {heading_interval}: must be >= 0"
+            )));
+        }
+        let config = OdometryConfig {
+            pose: configure(pose)?,
+            heading_sigma_rad: heading_sigma,
+            calibration_distance_m: calibration_distance,
+            heading_interval_s: heading_interval,
+            ..OdometryConfig::default()
+        };
+        let fusion = OdometryFusion { gps, yaw_rates, headings };
+        Ok(Self { inner: OdometryLocalizer::new(config, fusion), last: None, clocks: Default::default() })
+    }
+
+    fn feed<'py>(
+        &mut self,
+        twist: numpy::PyReadonlyArray2<'py, f64>,
+        yaw_rates: numpy::PyReadonlyArray2<'py, f64>,
+        headings: numpy::PyReadonlyArray2<'py, f64>,
+        gps: numpy::PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Option<Estimate>> {
+        use rascal_estimation::merge::Verdict;
+        use rascal_estimation::odometry::{EnuFix, Heading, Twist, YawRate};
+        let arrays = [twist.as_array(), yaw_rates.as_array(), headings.as_array(), gps.as_array()];
+        let need = [3, 2, 2, 4];
+        for (k, (a, n)) in arrays.iter().zip(need).enumerate() {
+            if a.nrows() > 0 && a.ncols() < n {
+                let name = ["twist", "yaw_rates", "headings", "gps"][k];
+                return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                    "{name} needs {n} columns, has {}",
+                    a.ncols()
+                )));
+            }
+        }
+        // The batch in stamp order (streams in the merge's order at equal stamps).
+        let mut events: Vec<(f64, usize, usize)> = Vec::new();
+        for (stream, a) in arrays.iter().enumerate() {
+            events.extend((0..a.nrows()).map(|i| (a[(i, 0)], stream, i)));
+        }
+        events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        for (t, stream, i) in events {
+            match self.clocks[stream].admit(t) {
+                Verdict::Take => {}
+                Verdict::Late => {
+                    self.inner.count_rejected("late");
+                    continue;
+                }
+                Verdict::Future => {
+                    self.inner.count_rejected("future_stamp");
+                    continue;
+                }
+                Verdict::BadStamp => {
+                    self.inner.count_rejected("bad_stamp");
+                    continue;
+                }
+            }
+            let r = arrays[stream].row(i);
+            match stream {
+                0 => {
+                    if !(r[1].is_finite() && r[2].is_finite()) {
+                        self.inner.count_rejected("not_finite");
+                    } else if let Some(e) = self.inner.twist(Twist { t_s: t, v_mps: r[1], omega_radps: r[2] }) {
+                        self.last = Some(e);
+                    }
+                }
+                1 if r[1].is_finite() => self.inner.yaw_rate(YawRate { t_s: t, yaw_rate: r[1] }),
+                2 if r[1].is_finite() => self.inner.heading(Heading { t_s: t, heading: r[1] }),
+                3 => self.inner.gps(EnuFix { t_s: t, east: r[1], north: r[2], sigma_m: r[3] }),
+                _ => self.inner.count_rejected("not_finite"),
+            }
+        }
+        Ok(self.last.map(|e| (e.t_s, e.x, e.y, e.heading, e.roll, e.pitch)))
+    }
+
+    /// The odometry frame's pose (x, y, heading): dead reckoning that never jumps.
+    #[getter]
+    fn odometry(&self) -> (f64, f64, f64) {
+        let [x, y, h] = self.inner.odometry();
+        (x, y, h)
+    }
+
+    #[getter]
+    fn started(&self) -> bool {
+        self.inner.started()
+    }
+
+    #[getter]
+    fn rejected(&self) -> std::collections::BTreeMap<&'static str, u64> {
+        self.inner.report.rejected.0.clone()
+    }
+}

@@ -28,6 +28,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<estimation::PyAttitudeUkf>()?;
     m.add_function(wrap_pyfunction!(estimation::localize, m)?)?;
     m.add_class::<estimation::PyLocalizer>()?;
+    m.add_class::<estimation::PyOdometryLocalizer>()?;
     m.add_function(wrap_pyfunction!(estimation::localize_odometry, m)?)?;
     m.add_function(wrap_pyfunction!(geodesy::geodetic_to_enu, m)?)?;
     m.add_function(wrap_pyfunction!(geodesy::enu_to_geodetic, m)?)?;

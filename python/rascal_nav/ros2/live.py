@@ -34,6 +34,7 @@ from rascal_nav.robot import CollectResult, RobotDescription, SensorFrame
 from rascal_nav.ros2 import messages as M
 from rascal_nav.ros2 import sensors
 from rascal_nav.ros2.dds import Node
+from rascal_nav.rotations import base_yaw
 
 #: A stamp further than this behind the robot's clock is stale, ahead of it is from the
 #: future [s] (a driver with a wrong clock, a replayed bag into a live graph).
@@ -99,7 +100,8 @@ class Ros2Robot:
         self.results = []
         self.static_frames = {}
         self.lidar_geometry = None
-        self.odom_state = None  # (t, left m, right m) integrating /odom into encoder travel
+        self.odom_rows = []  # (t, v, omega) from /odom
+        self.imu_yaw_rows = []  # (t, quaternion x, y, z, w) of IMUs that report one
         self.ticks_per_rev = int(config["encoders.ticks_per_rev"])
         self.metres_per_tick = (
             sensors.TAU * float(config["rover.wheel_radius_m"]) / self.ticks_per_rev
@@ -176,6 +178,11 @@ class Ros2Robot:
                 continue
             mag = self.mags.pop(round(t * 1e9), (math.nan,) * 3)
             self.imu_rows.append((t, *values, *mag))
+            q = msg.orientation
+            quaternion = (q.x, q.y, q.z, q.w)
+            norm = math.sqrt(sum(c * c for c in quaternion))
+            if msg.orientation_covariance[0] >= 0 and abs(norm - 1.0) < 0.01:
+                self.imu_yaw_rows.append((t, *quaternion))  # REP-145: -1 is no orientation
             self._heard("imu", t)
         for msg in self.subs["fix_velocity"].take():
             t = self._stamp_ok("fix_velocity", msg, frames["gps"])
@@ -273,8 +280,7 @@ class Ros2Robot:
             self._heard("wheels", t)
 
     def _odometry(self, msg) -> None:
-        """nav_msgs/Odometry as encoder travel: the twist's forward speed and yaw rate over
-        the track, integrated (zero-order hold) into each wheel's distance."""
+        """nav_msgs/Odometry: its twist's forward speed and yaw rate are the wheels'."""
         t = self._stamp_ok("odom", msg, None)
         if t is None:
             return
@@ -282,20 +288,7 @@ class Ros2Robot:
         if not (math.isfinite(v) and math.isfinite(w)):
             self._reject("odom", "not_finite")
             return
-        if self.odom_state is None:
-            self.odom_state = (t, 0.0, 0.0, v, w)
-        else:
-            t0, left, right, v0, w0 = self.odom_state
-            dt = t - t0
-            if dt <= 0:
-                self._reject("odom", "out_of_order")
-                return
-            half = float(self.config["rover.track_m"]) / 2
-            left, right = left + (v0 - w0 * half) * dt, right + (v0 + w0 * half) * dt
-            self.odom_state = (t, left, right, v, w)
-        _, left, right, _, _ = self.odom_state
-        k = self.metres_per_tick
-        self.wheel_rows.append((t, round(left / k), round(right / k)))
+        self.odom_rows.append((t, v, w))
         self._heard("wheels", t)
 
     def _match_tilts(self) -> None:
@@ -375,6 +368,8 @@ class Ros2Robot:
             site_half_size_m=rc.half_size_m,
             start_xy=tuple(rc.start_xy),
             points={k: int(c[f"world.points_{k}"]) for k in CLASS_RGB},
+            wheel_odometry=rc.wheels == "odom",
+            imu_mount_ypr=tuple(rc.imu_mount_ypr),
         )
 
     def sense(self, until_s: float, *, timeout_s: float = 1.0) -> SensorFrame | None:
@@ -407,6 +402,11 @@ class Ros2Robot:
         )
         if "gps" not in self.fuse:
             gps = gps[:0]
+        odometry, quaternions = upto(self.odom_rows, 3), upto(self.imu_yaw_rows, 5)
+        imu_yaw = np.zeros((0, 2))
+        if len(quaternions):
+            yaw = base_yaw(quaternions[:, 1:], self.rc.imu_mount_ypr)
+            imu_yaw = np.column_stack([quaternions[:, 0], yaw])
         scans = sorted((s for s in self.scan_rows if s[0] <= until_s), key=lambda s: s[0])
         self.scan_rows = [s for s in self.scan_rows if s[0] > until_s]
         width = self.lidar_geometry[1] if self.lidar_geometry else 0
@@ -423,6 +423,8 @@ class Ros2Robot:
             if scans
             else np.zeros((0, width), np.float32),
             images=images,
+            odometry=odometry,
+            imu_yaw=imu_yaw,
         )
 
     def lost_streams(self) -> list[tuple[str, float]]:
@@ -617,7 +619,7 @@ def drive(
                 for topic, what in missing.items():
                     print(f"rascal drive: {topic}: nothing received: {what}", file=sys.stderr)
                 with_gps = with_gps and robot.health["fix"].messages > 0
-                nav = Navigator(config, robot.describe(), with_gps=with_gps)
+                nav = Navigator(config, robot.describe(), with_gps=with_gps, fuse=fuse)
                 nav.accepts_goals = all(
                     robot.health[k].messages > 0 for k in ("imu", "wheels")
                 ) and (robot.health["scan"].messages > 0 or bool(robot.scans))

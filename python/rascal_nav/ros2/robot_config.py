@@ -87,6 +87,9 @@ class RobotConfig:
     publish_static_tf: bool = True
     #: The robot has a collecting arm behind the collect topics.
     arm: bool = True
+    #: The base_link -> imu_link rotation (yaw, pitch, roll) [rad], as a static transform
+    #: gives it (an IMU's orientation and rates are turned into base_link's by it).
+    imu_mount_ypr: tuple = (0.0, 0.0, 0.0)
 
     def with_(self, **kw) -> RobotConfig:
         return replace(self, **kw)
@@ -144,10 +147,18 @@ def load(path: str | Path | None) -> RobotConfig:
         path,
         "drive",
         drive,
-        {"wheels": str, "cmd_stamped": bool, "publish_static_tf": bool, "arm": bool},
+        {
+            "wheels": str,
+            "cmd_stamped": bool,
+            "publish_static_tf": bool,
+            "arm": bool,
+            "imu_mount_ypr": list,
+        },
     )
     if drive.get("wheels", "joint_states") not in ("joint_states", "odom"):
         raise InvalidConfig(f"{path}: drive.wheels = {drive['wheels']!r}: joint_states or odom")
+    if "imu_mount_ypr" in drive:
+        drive["imu_mount_ypr"] = _numbers(path, "drive.imu_mount_ypr", drive["imu_mount_ypr"], 3)
     kw.update(drive)
     return replace(cfg, **kw)
 
