@@ -276,15 +276,13 @@ impl OdometryLocalizer {
                 self.report.started_at_s = Some(m.t_s);
                 self.odometry[2] = h;
             }
-            None => {}
-            Some(p) => {
-                if self.last_heading_update.is_none_or(|t0| m.t_s - t0 >= self.config.heading_interval_s) {
-                    let enu = wrap_angle(h + self.reference_offset);
-                    let ok = p.update_heading(enu, self.config.heading_sigma_rad).is_ok();
-                    self.last_heading_update = Some(m.t_s);
-                    self.refused(ok);
-                }
+            Some(p) if self.last_heading_update.is_none_or(|t0| m.t_s - t0 >= self.config.heading_interval_s) => {
+                let enu = wrap_angle(h + self.reference_offset);
+                let ok = p.update_heading(enu, self.config.heading_sigma_rad).is_ok();
+                self.last_heading_update = Some(m.t_s);
+                self.refused(ok);
             }
+            _ => {}
         }
     }
 
