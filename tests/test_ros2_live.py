@@ -266,3 +266,18 @@ def test_a_robots_bag_over_dds_ends_where_localize_puts_it(tmp_path):
     assert math.dist(live[-1, 1:3], expected) < 0.05, (live[-1, 1:3], expected)
     summary = json.loads((tmp_path / "live" / "summary.json").read_text())
     assert summary["rejected_messages"] == {} and summary["goals"] == []
+
+
+def test_lockstep_missions_are_the_same_at_any_rate(tmp_path):
+    """With --lockstep the robot's clock waits for each tick's command: a mission over
+    DDS is then deterministic, the same true path bit for bit at 8x and as fast as the
+    two processes go (messages of separate topics paired at the tick, deep readers)."""
+    paths = []
+    for rate in (8, 1000):
+        out = tmp_path / f"rate{rate}"
+        r = rascal("ros2-mission", "--duration", 20, "--rate", rate, "--lockstep", "--out", out,
+                   "--domain-id", _domain())  # fmt: skip
+        assert r.returncode == 0, r.stdout + r.stderr
+        paths.append(np.load(out / "robot" / "truth.npy"))
+    assert paths[0].shape == paths[1].shape and np.array_equal(paths[0], paths[1])
+    assert np.ptp(paths[0][:, 1]) + np.ptp(paths[0][:, 2]) > 1.0  # it drove

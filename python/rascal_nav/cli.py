@@ -290,6 +290,7 @@ def serve_ros2(args: argparse.Namespace) -> int:
         robot=rc,
         compressed_images=args.compressed_images,
         raw_log_images=args.raw_images,
+        lockstep=args.lockstep,
     )
     steps = int(round(args.duration / STEP_S))
     print(
@@ -362,6 +363,7 @@ def cmd_ros2_mission(args: argparse.Namespace) -> int:
         domain_id=args.domain_id,
         sets=args.set,
         quiet=args.quiet,
+        lockstep=args.lockstep,
     )
     a = s["audit"]
     print(
@@ -980,6 +982,12 @@ def parser() -> argparse.ArgumentParser:
         "--compressed-images", action="store_true", help="with --serve: JPEG CompressedImage"
     )
     sm.add_argument(
+        "--lockstep",
+        action="store_true",
+        help="with --serve: each navigator tick's clock waits for its command (synchronous "
+        "mode: the in-process mission at any rate)",
+    )
+    sm.add_argument(
         "--wait-for-navigator",
         action="store_true",
         help="with --serve: hold the clock at 0 until a first command arrives",
@@ -1025,6 +1033,9 @@ def parser() -> argparse.ArgumentParser:
         type=_number(int, 0, 232, what="a ROS 2 domain"),
         default=None,
         help="ROS 2 domain (default: one of 100-199 for this run)",
+    )
+    rm.add_argument(
+        "--lockstep", action="store_true", help="the robot waits for each tick's command"
     )
     rm.add_argument("--quiet", action="store_true")
     _add_set(rm)

@@ -32,7 +32,13 @@ def ensure_discovery() -> str:
     return os.environ["CYCLONEDDS_URI"]
 
 
-def qos(profile: str):
+#: A reader's queue for sensor streams: everything between two navigator ticks and more
+#: (100 Hz IMU over a slow tick); the drivers' writers keep 5, as SensorDataQoS does. A
+#: reader of depth 5 polled at 10 Hz would drop half the IMU.
+READER_DEPTH = 500
+
+
+def qos(profile: str, depth: int | None = None):
     """ROS 2's profiles: "sensor" (rclcpp's SensorDataQoS: best effort, keep last 5),
     "default" (reliable, keep last 10), "latched" (reliable, transient local, keep last
     1: /map, /tf_static, as Nav2's map_server and robot_state_publisher offer them),
@@ -41,7 +47,9 @@ def qos(profile: str):
 
     if profile == "sensor":
         return Qos(
-            Policy.Reliability.BestEffort, Policy.History.KeepLast(5), Policy.Durability.Volatile
+            Policy.Reliability.BestEffort,
+            Policy.History.KeepLast(depth or 5),
+            Policy.Durability.Volatile,
         )
     if profile == "default":
         return Qos(
@@ -96,7 +104,9 @@ class Node:
         from cyclonedds.sub import DataReader
 
         topic = self._topic(name, msgtype)
-        return Subscription(name, msgtype, DataReader(self.participant, topic, qos=qos(profile)))
+        depth = READER_DEPTH if profile == "sensor" else None
+        reader = DataReader(self.participant, topic, qos=qos(profile, depth))
+        return Subscription(name, msgtype, reader)
 
     def close(self) -> None:
         # The participant goes with its entities; Python's GC closes it otherwise.

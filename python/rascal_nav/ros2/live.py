@@ -90,12 +90,14 @@ class Ros2Robot:
         self.clock_wall = None  # wall time of the latest /clock
         self.rejected: dict[str, dict[str, int]] = {}
         self.imu_rows, self.wheel_rows, self.gps_rows, self.images = [], [], [], []
+        self.imu_paired = []  # IMU rows with their magnetometer columns
         self.scans = []  # (t, ranges) waiting for their tilt
         self.scan_rows = []  # (t, tilt, ranges)
         self.tilts_t, self.tilts = [], []
         self.mags = {}  # stamp (ns) -> body field [uT]
         self.mag_messages = 0
         self.velocities = []  # (t, message)
+        self.fixes = []  # (t, NavSatFix) waiting for their velocity
         self.goals = []  # operator goals (navigator.Goal)
         self.results = []
         self.static_frames = {}
@@ -176,8 +178,7 @@ class Ros2Robot:
             if not all(math.isfinite(v) for v in values):
                 self._reject("imu", "not_finite")
                 continue
-            mag = self.mags.pop(round(t * 1e9), (math.nan,) * 3)
-            self.imu_rows.append((t, *values, *mag))
+            self.imu_rows.append((t, *values))  # its field is paired in `sense`
             q = msg.orientation
             quaternion = (q.x, q.y, q.z, q.w)
             norm = math.sqrt(sum(c * c for c in quaternion))
@@ -188,7 +189,7 @@ class Ros2Robot:
             t = self._stamp_ok("fix_velocity", msg, frames["gps"])
             if t is not None:
                 self.velocities.append((t, msg))
-        del self.velocities[:-20]
+
         for msg in self.subs["fix"].take():
             t = self._stamp_ok("fix", msg, frames["gps"])
             if t is None:
@@ -198,9 +199,7 @@ class Ros2Robot:
             ):
                 self._reject("fix", "not_finite")
                 continue
-            velocity = min(self.velocities, key=lambda v: abs(v[0] - t), default=None)
-            near = velocity if velocity is not None and abs(velocity[0] - t) <= 0.1 else None
-            self.gps_rows.append(sensors.gps_row(msg, near[1] if near else None))
+            self.fixes.append((t, msg))  # its velocity is paired in `sense`
             self._heard("fix", t)
         for msg in self.subs["joint_states"].take():
             self._joint_state(msg)
@@ -331,12 +330,14 @@ class Ros2Robot:
 
     # The Robot protocol.
 
-    def describe(self) -> RobotDescription:
+    def describe(self, datum=None, magnetometer: bool = True) -> RobotDescription:
+        """The robot as robot.toml and the rover's keys give it; `datum` when robot.toml
+        has none (a first fix's), the magnetometer fused when it has one."""
         from rascal_nav.classifier import CLASS_RGB, Camera
 
         c, rc = self.config, self.rc
         field_ = None
-        if c["imu.magnetometer"] and self.mag_messages > 0:
+        if c["imu.magnetometer"] and magnetometer:
             field_ = tuple(
                 float(c[f"imu.mag_{k}"]) for k in ("field_ut", "inclination_deg", "declination_deg")
             )
@@ -347,10 +348,7 @@ class Ros2Robot:
         angles = (-fov / 2, step, float(c["lidar.range_min_m"]), float(c["lidar.range_max_m"]))
         if self.lidar_geometry is not None:
             angles = tuple(float(v) for v in self.lidar_geometry[0])
-        datum = rc.datum
-        if datum is None:
-            first = next((r for r in self.gps_rows if r[1] > 0), None)
-            datum = (first[2], first[3], first[4]) if first else (0.0, 0.0, 0.0)
+        datum = rc.datum or datum or (0.0, 0.0, 0.0)
         return RobotDescription(
             model=c.robot,
             datum=tuple(datum),
@@ -386,6 +384,7 @@ class Ros2Robot:
                 return None
             time.sleep(0.001 if self.use_sim_time else min(0.005, max(0.0, until_s - now)))
         o = self.origin_s
+        self._pair(until_s)
 
         def upto(rows, width):
             keep = [r for r in rows if r[0] > until_s]
@@ -396,7 +395,7 @@ class Ros2Robot:
             return arr
 
         imu, wheels, gps = (
-            upto(self.imu_rows, 10),
+            upto(self.imu_paired, 10),
             upto(self.wheel_rows, 3),
             upto(self.gps_rows, 10),
         )
@@ -426,6 +425,30 @@ class Ros2Robot:
             odometry=odometry,
             imu_yaw=imu_yaw,
         )
+
+    def _pair(self, until_s: float) -> None:
+        """Each IMU sample with its field, each fix with its velocity, up to `until_s`.
+        Done here, not as they arrive: topics are separate writers, and a sample's partner
+        may come a moment after it. The poll that saw the clock pass `until_s` took every
+        stream after the clock, so all that was published before that tick is here."""
+        keep = []
+        for row in self.imu_rows:
+            if row[0] > until_s:
+                keep.append(row)
+                continue
+            mag = self.mags.pop(round(row[0] * 1e9), (math.nan,) * 3)
+            self.imu_paired.append((*row, *mag))
+        self.imu_rows = keep
+        keep = []
+        for t, msg in self.fixes:
+            if t > until_s:
+                keep.append((t, msg))
+                continue
+            velocity = min(self.velocities, key=lambda v: abs(v[0] - t), default=None)
+            near = velocity if velocity is not None and abs(velocity[0] - t) <= 0.1 else None
+            self.gps_rows.append(sensors.gps_row(msg, near[1] if near else None))
+        self.fixes = keep
+        self.velocities = [v for v in self.velocities if v[0] > until_s - 1.0]
 
     def lost_streams(self) -> list[tuple[str, float]]:
         """Streams that spoke and are now silent past their timeout: (stream, seconds)."""
@@ -527,6 +550,11 @@ def missing_streams(robot: Ros2Robot) -> dict:
     return missing
 
 
+def _can_navigate(robot: Ros2Robot) -> bool:
+    heard = all(robot.health[k].messages > 0 for k in ("imu", "wheels"))
+    return heard and (robot.health["scan"].messages > 0 or bool(robot.scans))
+
+
 @dataclass
 class DriveResult:
     ticks: int = 0
@@ -549,7 +577,7 @@ def drive(
     """Runs the navigator on the robot until `duration_s` of robot time (None: until
     SIGINT/SIGTERM), or until the robot has been silent `give_up_after_s` of wall time."""
     from rascal_nav import outputs
-    from rascal_nav.navigator import Navigator
+    from rascal_nav.navigator import Cancel, Navigator
 
     node = Node(domain_id)
     robot = Ros2Robot(node, rc, config, use_sim_time=use_sim_time, fuse=fuse)
@@ -572,13 +600,14 @@ def drive(
         missing = None
         nav = None
         early = []  # frames before the navigator starts
+        datum = rc.datum
         with_gps = "gps" in fuse
         k = 0
         silent_since = None
         reported_silence = False
         while stop["signal"] is None:
             k += 1
-            until = origin + k * tick
+            until = round(origin + k * tick, 9)  # the clock's own steps, not k * 0.1 in binary
             if duration_s is not None and until - origin > duration_s + 1e-9:
                 break
             frame = robot.sense(until, timeout_s=max(1.0, 2 * tick))
@@ -608,25 +637,48 @@ def drive(
             silent_since, reported_silence = None, False
             received = time.perf_counter()
             if nav is None:
-                # The navigator starts once each stream has had STARTUP_S to speak: which
-                # it fuses (GPS, the magnetometer) is fixed when its filters are built.
-                # What came before is kept and stepped through first.
-                early.append(frame)
-                if frame.t < STARTUP_S:
-                    pubs.command(0.0, 0.0)
-                    continue
+                # The navigator starts at the first tick, fusing what the rover's keys
+                # say it has; without a datum in robot.toml it waits for a first fix.
+                if datum is None:
+                    good = [r for r in frame.gps if r[1] > 0 and math.isfinite(r[2])]
+                    if not good and with_gps and frame.t < STARTUP_S:
+                        early.append(frame)
+                        pubs.command(0.0, 0.0)
+                        continue
+                    datum = tuple(float(v) for v in good[0][2:5]) if good else (0.0, 0.0, 0.0)
+                magnetometer = bool(config["imu.magnetometer"])
+                nav = Navigator(config, robot.describe(datum, magnetometer), with_gps=with_gps,
+                                fuse=fuse)  # fmt: skip
+                pubs.static(robot, nav, origin)
+                for earlier in early:
+                    nav.step(earlier)
+                early.clear()
+            if missing is None and frame.t >= STARTUP_S:
+                # Each stream has had STARTUP_S to speak: say what a silent one disables,
+                # and start again without a GPS or magnetometer that never came (still
+                # calibrating: nothing is lost but the seconds so far).
                 missing = missing_streams(robot)
                 for topic, what in missing.items():
                     print(f"rascal drive: {topic}: nothing received: {what}", file=sys.stderr)
-                with_gps = with_gps and robot.health["fix"].messages > 0
-                nav = Navigator(config, robot.describe(), with_gps=with_gps, fuse=fuse)
-                nav.accepts_goals = all(
-                    robot.health[k].messages > 0 for k in ("imu", "wheels")
-                ) and (robot.health["scan"].messages > 0 or bool(robot.scans))
-                pubs.static(robot, nav, origin)
-                for earlier in early[:-1]:
-                    nav.step(earlier)
-                early.clear()
+                no_fix = with_gps and robot.health["fix"].messages == 0
+                no_mag = (
+                    nav.robot.magnetic_field is not None
+                    and robot.mag_messages == 0
+                    and not nav.robot.wheel_odometry
+                )
+                if no_fix or no_mag:
+                    with_gps = with_gps and not no_fix
+                    what = "GPS" if no_fix else "the magnetometer"
+                    print(
+                        f"rascal drive: the navigator starts again without {what}", file=sys.stderr
+                    )
+                    description = robot.describe(datum, robot.mag_messages > 0)
+                    nav = Navigator(config, description, with_gps=with_gps, fuse=fuse)
+                if not _can_navigate(robot) and nav.machine.goal is not None:
+                    nav.operator(Cancel())
+            if missing is None or frame.t <= STARTUP_S + tick:
+                # Goals only with a map to plan on: a LIDAR, the IMU and the wheels heard.
+                nav.accepts_goals = _can_navigate(robot)
             for goal in robot.goals:
                 if nav.accepts_goals:
                     nav.operator(goal)
@@ -673,6 +725,7 @@ def drive(
             "stopped_ticks_by_stream": result.stopped_for,
             "rejected_messages": robot.rejected,
             "undecodable_messages": {s.name: s.bad for s in robot.subs.values() if s.bad},
+            "messages_received": {s.name: s.received for s in robot.subs.values() if s.received},
             "missing_at_start": missing,
             **mine,
         }

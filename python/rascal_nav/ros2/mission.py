@@ -33,6 +33,7 @@ def run(
     domain_id: int | None = None,
     sets=(),
     quiet: bool = False,
+    lockstep: bool = False,
 ) -> dict:
     """Starts both processes, waits for the simulator's end, stops the navigator, audits."""
     domain = domain_id if domain_id is not None else 100 + os.getpid() % 100
@@ -55,6 +56,7 @@ def run(
         str(sim_dir),
         "--quiet",
         "--wait-for-navigator",
+        *(["--lockstep"] if lockstep else []),
         *common,
     ]
     drive_cmd = rascal + [
@@ -129,6 +131,7 @@ def audit_pair(sim_dir: Path, drive_dir: Path, out: Path, *, wall_s: float | Non
     trajectory[:, [0, 1, 2, 3, 7, 8]] = truth
     checked = audit.audit(world, config.values, trajectory, goals)
     result = {
+        "lockstep": robot["lockstep"],
         "scenario": robot["scenario"],
         "seed": robot["seed"],
         "rate": robot["rate"],

@@ -44,6 +44,7 @@ class SimServer:
         robot: robot_config.RobotConfig | None = None,
         compressed_images: bool = False,
         raw_log_images: bool = False,
+        lockstep: bool = False,
     ):
         from rascal_nav.recording import Recorder
         from rascal_nav.robot import SimRobot
@@ -106,6 +107,11 @@ class SimServer:
         self.stopping = False
         self.tick_s = float(config["mission.tick_s"])
         self.tick_sent, self.latencies = None, []
+        #: Lockstep (Gazebo's, Webots' synchronous mode): at each navigator tick the
+        #: clock waits for that tick's command, so the mission is the in-process one
+        #: whatever the rate and the machine's load.
+        self.lockstep = lockstep
+        self.lockstep_waits = 0
         self.write_robot_toml()
 
     def write_robot_toml(self) -> None:
@@ -150,6 +156,8 @@ class SimServer:
                 self.robot.sense(t)
                 batch = self.robot.last_batch
                 self._publish(batch, t)
+                if self.lockstep and self.tick_sent is not None:
+                    self._await_command(t)
                 self.recorder.write(batch)
                 self.recorder.log_cmd(t, *self.cmd)
                 self._record_truth(batch)
@@ -165,6 +173,17 @@ class SimServer:
                 signal.signal(sig, handler)
             self.recorder.close()
         return self._summary(duration_s, time.perf_counter() - wall0)
+
+    def _await_command(self, t: float) -> None:
+        """Lockstep: this tick's command, or after the command timeout (wall clock) none
+        (the watchdog then stops the rover as it would on a real one)."""
+        deadline = time.monotonic() + self.cmd_timeout
+        before = self.commands
+        while self.commands == before and time.monotonic() < deadline and not self.stopping:
+            self._take_commands(t)
+            if self.commands == before:
+                time.sleep(0.0002)
+        self.lockstep_waits += 1
 
     def _stop(self, signum, frame):
         self.stopping = True
@@ -270,6 +289,7 @@ class SimServer:
             "requested_s": duration_s,
             "wall_clock_s": wall_s,
             "rate": self.rate,
+            "lockstep": self.lockstep,
             "commands_received": self.commands,
             "watchdog_stops": self.watchdog_stops,
             "sensor_to_command_ms": _percentiles(self.latencies),
