@@ -18,6 +18,8 @@ import argparse
 import tempfile
 from pathlib import Path
 
+import numpy as np
+
 from rascal_nav import mission
 from rascal_nav.ros2 import mission as ros2_mission
 
@@ -35,28 +37,50 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--duration", type=float, default=45.0)
     ap.add_argument("--rates", type=float, nargs="+", default=[1.0, 2.0, 4.0, 8.0])
+    ap.add_argument("--lockstep-rates", type=float, nargs="+", default=[4.0, 1000.0])
     args = ap.parse_args()
     reference = outcome_in_process(args.duration)
     print(f"ROS 2 over loopback DDS, rockyard seed 1, {args.duration:g} s missions")
     print(f"in-process outcome: {reference}")
-    print("| rate | wall [s] | sensor -> command p50 / p99 [ms] | outcome as in-process | goals |")
-    print("|---|---|---|---|---|")
-    fastest = None
-    for rate in args.rates:
+    print(
+        "| rate | lockstep | wall [s] | sensor -> command p50 / p99 [ms] | as in-process | goals |"
+    )
+    print("|---|---|---|---|---|---|")
+    fastest, paths = None, {}
+    runs = [(r, False) for r in args.rates] + [(r, True) for r in args.lockstep_rates]
+    for rate, lockstep in runs:
         with tempfile.TemporaryDirectory() as tmp:
-            s = ros2_mission.run("rockyard", 1, args.duration, Path(tmp), rate=rate)
+            s = ros2_mission.run(
+                "rockyard", 1, args.duration, Path(tmp), rate=rate, lockstep=lockstep
+            )
+            if lockstep:
+                paths[rate] = np.load(Path(tmp) / "robot" / "truth.npy")
         got = {
             "goals": [(g["kind"], g["outcome"]) for g in s["goals"]],
             "rocks": s["rocks_collected"],
             "collisions": s["collisions"],
         }
         same = got == reference
-        if same:
+        if same and not lockstep:
             fastest = rate
         lat = s["sensor_to_command_ms"]
-        print(f"| {rate:g} | {s['wall_clock_s']:.0f} | {lat['p50']:.1f} / {lat['p99']:.1f} | "
-              f"{'yes' if same else 'no'} | {got['goals']} |")  # fmt: skip
-    print(f"fastest rate with the in-process outcome: {fastest if fastest else 'none of these'}")
+        cells = [
+            f"{rate:g}",
+            "yes" if lockstep else "no",
+            f"{s['wall_clock_s']:.0f}",
+            f"{lat['p50']:.1f} / {lat['p99']:.1f}",
+            "yes" if same else "no",
+            str(got["goals"]),
+        ]
+        print("| " + " | ".join(cells) + " |")
+    print(f"fastest free-running rate with the in-process outcome: {fastest or 'none of these'}")
+    if len(paths) > 1:
+        a, *rest = paths.values()
+        same = all(p.shape == a.shape and np.array_equal(p, a) for p in rest)
+        print(
+            f"lockstep at {', '.join(f'{r:g}x' for r in paths)}: the same true path bit for bit: "
+            f"{'yes' if same else 'no'}"
+        )
 
 
 if __name__ == "__main__":
