@@ -490,6 +490,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     )
     steps = int(round(args.duration / float(cfg["mission.tick_s"])))
     progress = Progress(f"mission {name}", steps, enabled=not args.quiet)
+    link = _live_link(args, cfg) if args.live else None
     try:
         result = mission.run(
             args.scenario,
@@ -501,9 +502,14 @@ def cmd_run(args: argparse.Namespace) -> int:
             operator_goals=args.goal,
             config=cfg,
             robot=robot,
+            rate=args.rate if args.rate else (1.0 if link is not None else None),
+            link=link,
+            allow_unsafe_teleop=args.allow_unsafe_teleop,
         )
     finally:
         recorder.close()
+        if link is not None:
+            link.close()
     m = result.mapper
     plot_mission(
         folder / "map.png", m.costmap, m.resolution, m.origin, result.trajectory, result.world,
@@ -527,6 +533,23 @@ def cmd_run(args: argparse.Namespace) -> int:
         f"-> {folder}/log.mcap, summary.json, map.png, states.png"
     )
     return 0
+
+
+def _live_link(args: argparse.Namespace, cfg):
+    """`--live [HOST:PORT]`: the operator's link (Foxglove WebSocket) and the web page on
+    PORT+1 (rascal_nav.station)."""
+    from rascal_nav.station import OperatorLink, serve_page
+    from rascal_nav.station.link import parse_address
+
+    host, port = parse_address(args.live)
+    link = OperatorLink(
+        host, port, allow_remote=args.allow_remote, deadman_s=args.deadman,
+        site_half_size_m=float(cfg["world.size_m"]) / 2, speed_limit_mps=cfg.robot.max_speed_mps,
+    )  # fmt: skip
+    serve_page(host, link.port + 1, link.port)
+    print(f"rascal: live on ws://{host}:{link.port} (Foxglove: open a connection there), "
+          f"ground station http://{host}:{link.port + 1}/", file=sys.stderr)  # fmt: skip
+    return link
 
 
 #: What each command writes into its output folder.
@@ -870,6 +893,40 @@ def _add_set(p) -> None:
     )  # fmt: skip
 
 
+def _add_live(p) -> None:
+    p.add_argument(
+        "--live",
+        nargs="?",
+        const="127.0.0.1:8765",
+        default=None,
+        metavar="HOST:PORT",
+        help="stream live over Foxglove's WebSocket and take operator input; the ground "
+        "station's page on PORT+1 (default 127.0.0.1:8765; docs/station.md)",
+    )
+    p.add_argument(
+        "--rate",
+        type=_positive,
+        default=None,
+        help="with --live: mission seconds per wall second (default 1)",
+    )
+    p.add_argument(
+        "--allow-remote",
+        action="store_true",
+        help="with --live: listen on an address beyond loopback",
+    )
+    p.add_argument(
+        "--allow-unsafe-teleop",
+        action="store_true",
+        help="with --live: the guard lets teleop commands into lethal cells",
+    )
+    p.add_argument(
+        "--deadman",
+        type=_positive,
+        default=0.5,
+        help="with --live: no teleop message for this long stops the rover [s]",
+    )
+
+
 def _add_domain(p) -> None:
     p.add_argument(
         "--domain-id", type=_number(int, 0, 232, what="a ROS 2 domain"),
@@ -1103,6 +1160,7 @@ def parser() -> argparse.ArgumentParser:
     rn.add_argument("--seed", type=_seed, default=1)
     rn.add_argument("--duration", type=_positive, default=600.0, help="mission clock [s]")
     rn.add_argument("--realtime", action="store_true", help="pace to the wall clock")
+    _add_live(rn)
     rn.add_argument(
         "--goal",
         type=_goal,

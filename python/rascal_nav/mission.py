@@ -64,10 +64,15 @@ def run(
     overrides: dict | None = None,
     config=None,
     robot: SimRobot | None = None,
+    rate: float | None = None,
+    link=None,
+    allow_unsafe_teleop: bool = False,
 ) -> MissionResult:
     """Runs one mission for `duration_s` of mission clock. `operator_goals`: (t, x, y) in
     the world frame; `overrides`: keys as `--set` gives them (or a whole `config`);
-    `robot`: the SimRobot of that config to drive (built here when not given)."""
+    `robot`: the SimRobot of that config to drive (built here when not given); `rate`:
+    mission seconds per wall second when paced (`realtime` is 1); `link`: a live
+    operator link (rascal_nav.station.OperatorLink) whose inputs are taken every tick."""
     from rascal_nav import sim
 
     if not (math.isfinite(duration_s) and duration_s > 0):
@@ -76,7 +81,14 @@ def run(
     robot = robot or SimRobot(config, seed)
     world = robot.world()
     nav = Navigator(config, robot.describe())
+    nav.allow_unsafe_teleop = allow_unsafe_teleop
     tick = nav.tick_s
+    pace = rate if rate is not None else (1.0 if realtime else None)
+    view = None
+    if link is not None:
+        from rascal_nav.station import StationView
+
+        view = StationView(link)
     # Truth and its measures: the harness's, never the navigator's.
     checker = _core.Guard(config.robot)
     pending_operator = sorted([*sim.operator_goals(scenario), *operator_goals])
@@ -115,6 +127,8 @@ def run(
         while pending_operator and pending_operator[0][0] <= t:
             _, gx, gy = pending_operator.pop(0)
             nav.operator(Goal(gx, gy))
+        if link is not None:
+            _operate(nav, link)
         out = nav.step(frame)
         for request in out.requests:
             nav.collected_result(robot.collect(request))
@@ -133,14 +147,19 @@ def run(
         if out.footprint_cells is not None:
             last_move = (out.state, nav.est[1:4], rover, nav.base_map, out.footprint_cells)
         if recorder is not None:
-            _record(recorder, t, out, nav)
+            _record(recorder, t, out, nav, link)
+        if link is not None:
+            link.report(out)
+            view.update(t, out, nav, sensed_wall=time.time() - (time.perf_counter() - sensed))
+            if frame.images:
+                view.image(t, frame.images[-1][1])
         if progress:
             progress(step + 1, steps)
-        if realtime:
-            ahead = t - (time.perf_counter() - wall0)
+        if pace:
+            ahead = t / pace - (time.perf_counter() - wall0)
             if ahead > 0:
                 time.sleep(ahead)
-            elif -ahead > tick:
+            elif -ahead > tick / pace:
                 missed += 1  # the command for this tick went out a tick or more late
     wall = time.perf_counter() - wall0
     traj = np.array(trajectory).reshape(-1, 12)
@@ -166,7 +185,7 @@ def run(
         "localization_error_m": _error_stats(traj[:, 1:3], traj[:, 4:6]),
         "map_frame_error_m": _error_stats(traj[:, 1:3], traj[:, 9:11]),
         "timings_ms": mine["timings_ms"],
-        "latency_ms": _latency(latencies, missed, realtime),
+        "latency_ms": _latency(latencies, missed, bool(pace)),
         "true_trajectory_sha256": hashlib.sha256(
             np.ascontiguousarray(traj[:, :4]).tobytes()
         ).hexdigest(),
@@ -182,7 +201,18 @@ def run(
     )  # fmt: skip
 
 
-def _record(recorder, t: float, out, nav) -> None:
+def _operate(nav, link) -> None:
+    """The live operator's inputs since the last tick, and the speed limit."""
+    limit = link.speed_limit_changed()
+    if limit is not None:
+        nav.set_speed_limit(limit)
+    for command in link.take():
+        nav.operator(command)
+
+
+def _record(recorder, t: float, out, nav, link=None) -> None:
+    import functools
+
     for tr in out.transitions:
         recorder.log_state(t, tr)
     for g in out.goals:
@@ -191,6 +221,20 @@ def _record(recorder, t: float, out, nav) -> None:
         recorder.log_costmap(t, out.costmap, nav.res, nav.origin)
     if out.plan is not None:
         recorder.log_path(t, out.plan)
+    if link is not None:
+        # A client that subscribes late gets the latest of these at once (logged again,
+        # so the recording holds them once more at that moment).
+        if out.costmap is not None:
+            relog = functools.partial(recorder.log_costmap, t, out.costmap, nav.res, nav.origin)
+            link.remember("/map/costmap", relog)
+        if out.plan is not None:
+            link.remember("/plan/path", functools.partial(recorder.log_path, t, out.plan))
+        if out.transitions:
+            link.remember(
+                "/mission/state", functools.partial(recorder.log_state, t, out.transitions[-1])
+            )
+        if out.goals:
+            link.remember("/mission/goal", functools.partial(recorder.log_goal, t, out.goals[-1]))
     recorder.log_cmd(t, *out.cmd)
     if out.pose is not None:
         recorder.log_estimate(t, out.pose[1], out.pose[2], out.pose[3])

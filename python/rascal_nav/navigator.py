@@ -255,6 +255,11 @@ class Navigator:
         self._operator = deque()
         self._out = None
         self.mode = "auto"
+        self.mode_log = []  # the operator's mode changes (see _set_mode)
+        self._mode_logged = 0
+        self.speed_limit = self.model.max_speed_mps
+        #: Teleop into lethal cells is let through (--allow-unsafe-teleop: the operator's call).
+        self.allow_unsafe_teleop = False
         self.teleop_cmd = (0.0, 0.0)
         self._logged = 0
         self.refused = []  # operator inputs the state machine could not take, and why
@@ -374,6 +379,8 @@ class Navigator:
     def _finish(self, out: Published) -> Published:
         if self.mode == "stopped":
             self.v, self.omega, self.motion = 0.0, 0.0, None
+        if abs(self.v) > self.speed_limit:
+            self.v = math.copysign(self.speed_limit, self.v)
         out.cmd = (self.v, self.omega)
         out.state = self.state
         out.mode = self.mode
@@ -383,6 +390,9 @@ class Navigator:
             out.map_in_world = (frame.x, frame.y, frame.heading)
         out.transitions = self.machine.log_since(self._logged)
         self._logged += len(out.transitions)
+        if len(self.mode_log) > self._mode_logged:
+            out.transitions = [*out.transitions, *self.mode_log[self._mode_logged :]]
+            self._mode_logged = len(self.mode_log)
         self.guard.commanded(self.v, self.omega, self.tick_s)
         return out
 
@@ -430,12 +440,30 @@ class Navigator:
 
     # Operator inputs.
 
+    def _set_mode(self, mode: str, reason: str) -> None:
+        """The operator's mode changes (auto, teleop, stopped), logged as a transition."""
+        if mode != self.mode:
+            self.mode_log.append({"t": self.t, "from": self.mode, "to": mode, "reason": reason,
+                                  "kind": "mode"})  # fmt: skip
+            self.mode = mode
+
+    def set_speed_limit(self, limit_mps: float) -> None:
+        """The operator's speed limit (a live parameter): the controller's rollouts and
+        every command keep under it, the robot model's limit at most."""
+        if not (math.isfinite(limit_mps) and limit_mps > 0):
+            raise ValueError(f"speed limit {limit_mps}: must be a positive number of m/s")
+        self.speed_limit = min(float(limit_mps), self.model.max_speed_mps)
+        self.controller = _core.Controller(
+            {**self.controller_config, "max_speed_mps": self.speed_limit}
+        )
+
     def _take_now(self, command) -> None:
         if isinstance(command, Stop):
-            self.mode, self.motion = "stopped", None
+            self.motion = None
+            self._set_mode("stopped", "operator e-stop")
         elif isinstance(command, Resume):
             if self.mode == "stopped":
-                self.mode = "auto"
+                self._set_mode("auto", "operator resume")
                 self._resume_goal()
         elif isinstance(command, Teleop):
             self.teleop_cmd = (float(command.v), float(command.omega))
@@ -451,10 +479,11 @@ class Navigator:
             self._post(Event.Cancel(), operator=True)
         elif isinstance(command, Takeover):
             if self.mode != "stopped":
-                self.mode, self.motion, self.teleop_cmd = "teleop", None, (0.0, 0.0)
+                self.motion, self.teleop_cmd = None, (0.0, 0.0)
+                self._set_mode("teleop", "operator takeover")
         elif isinstance(command, Release):
             if self.mode == "teleop":
-                self.mode = "auto"
+                self._set_mode("auto", "operator release")
                 self._resume_goal()
 
     def _resume_goal(self) -> None:
@@ -705,6 +734,8 @@ class Navigator:
         a lethal cell it is not on already."""
         if self.est is None or (self.v == 0.0 and self.omega == 0.0):
             return
+        if self.mode == "teleop" and self.allow_unsafe_teleop:
+            return
         if not self.guard.command_enters_lethal(self._pose3(), (self.v, self.omega), self.base_map):
             return
         state = self.state if self.mode == "auto" else "Teleop"
@@ -738,6 +769,7 @@ class Navigator:
             },
             "goals_abandoned": self.abandoned,
             "operator_inputs_refused": self.refused,
+            "operator_modes": self.mode_log,
             "localizer_rejected": self.localizer.rejected,
             "goals": list(self.goals.values()),
         }

@@ -446,6 +446,12 @@ impl PyLocalizer {
         self.inner.started()
     }
 
+    /// The pose's covariance now (xx, xy, xh, yy, yh, hh), None before the start.
+    #[getter]
+    fn covariance(&self) -> Option<[f64; 6]> {
+        self.inner.estimate(0.0).map(|e| e.cov)
+    }
+
     /// Messages rejected so far, by reason (plausibility and stamp checks).
     #[getter]
     fn rejected(&self) -> std::collections::BTreeMap<&'static str, u64> {
