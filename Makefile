@@ -8,7 +8,7 @@ DEPS_STAMP := $(VENV)/.deps-installed
 EXT_STAMP := $(VENV)/.extension-built
 RUST_SOURCES := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml Cargo.lock pyproject.toml
 
-.PHONY: help build run evaluate ros2-mission test test-rust test-python bench lint clean
+.PHONY: help build run evaluate ros2-mission test test-rust test-python browser bench lint clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-12s %s\n", $$1, $$2}'
@@ -41,7 +41,15 @@ test: build test-rust test-python ## every test, Rust and Python
 test-rust:
 	cargo test --release --workspace --exclude rascal-py --quiet
 
-test-python: build
+# The ground station's page is tested in Debian's chromium (tests/test_station_page.py):
+# installed when missing; without it (no apt, no root) those tests skip and say so.
+browser:
+	@command -v chromium >/dev/null && command -v chromedriver >/dev/null || \
+	  (export DEBIAN_FRONTEND=noninteractive; apt-get install -y -qq chromium chromium-driver >/dev/null 2>&1 || \
+	   (apt-get update -qq >/dev/null 2>&1 && apt-get install -y -qq chromium chromium-driver >/dev/null 2>&1)) || \
+	  echo "make: chromium could not be installed: the web page's tests will skip"
+
+test-python: build browser
 	$(PY) -m pytest -q
 
 bench: build ## benchmarks: planner, simulator, localization, mapping, control, missions
