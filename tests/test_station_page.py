@@ -87,7 +87,8 @@ def test_a_click_sends_a_goal_the_navigator_takes(page):
         const f = frame(), r = station.rover, c = document.getElementById('map');
         const [px, py] = f.toPx(r.x + 3, r.y);
         const rect = c.getBoundingClientRect();
-        return [px * rect.width / c.width - rect.width / 2, py * rect.height / c.height - rect.height / 2];
+        return [px * rect.width / c.width - rect.width / 2,
+                py * rect.height / c.height - rect.height / 2];
     """)  # fmt: skip
     ActionChains(b).move_to_element_with_offset(canvas, *offset).click().perform()
     page["watcher"].wait_for(lambda: (rover(page)["goal"] or {}).get("source") == "operator", 5,
