@@ -78,8 +78,9 @@ class CmdWatcher:
         self.seen = []
 
     def poll(self):
+        """(when it was written [s, wall clock], v, omega) of every command so far."""
         for m in self.sub.take():
-            self.seen.append((time.monotonic(), m.linear.x, m.angular.z))
+            self.seen.append((m.sample_info.source_timestamp * 1e-9, m.linear.x, m.angular.z))
         return self.seen
 
 
@@ -101,7 +102,7 @@ def test_killing_the_simulator_stops_drive_and_it_says_so(tmp_path):
         assert _wait_moving(watcher), "the navigator never drove"
         sim.kill()
         sim.communicate()
-        killed = time.monotonic()
+        killed = time.time()
         time.sleep(3.0)
         watcher.poll()
         after = [v for t, v, _ in watcher.seen if t > killed + 1.5]

@@ -329,6 +329,7 @@ def cmd_drive(args: argparse.Namespace) -> int:
         f"{', sim time from ' + rc.topics['clock'] if args.use_sim_time else ''}",
         file=sys.stderr,
     )
+    link = _live_link(args, cfg, rc.half_size_m) if args.live else None
     s = drive(
         rc,
         cfg,
@@ -339,7 +340,11 @@ def cmd_drive(args: argparse.Namespace) -> int:
         duration_s=args.duration,
         quiet=args.quiet,
         give_up_after_s=args.give_up_after,
+        link=link,
+        allow_unsafe_teleop=args.allow_unsafe_teleop,
     )
+    if link is not None:
+        link.close()
     lat = s["tick_latency_ms"] or {}
     print(
         f"drove {s['ticks']} ticks ({s['ended']}): {s.get('rocks_collected', 0)} rocks, tick p99 "
@@ -535,7 +540,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _live_link(args: argparse.Namespace, cfg):
+def _live_link(args: argparse.Namespace, cfg, half_size_m: float | None = None):
     """`--live [HOST:PORT]`: the operator's link (Foxglove WebSocket) and the web page on
     PORT+1 (rascal_nav.station)."""
     from rascal_nav.station import OperatorLink, serve_page
@@ -544,7 +549,8 @@ def _live_link(args: argparse.Namespace, cfg):
     host, port = parse_address(args.live)
     link = OperatorLink(
         host, port, allow_remote=args.allow_remote, deadman_s=args.deadman,
-        site_half_size_m=float(cfg["world.size_m"]) / 2, speed_limit_mps=cfg.robot.max_speed_mps,
+        site_half_size_m=half_size_m or float(cfg["world.size_m"]) / 2,
+        speed_limit_mps=cfg.robot.max_speed_mps,
     )  # fmt: skip
     serve_page(host, link.port + 1, link.port)
     print(f"rascal: live on ws://{host}:{link.port} (Foxglove: open a connection there), "
@@ -563,7 +569,7 @@ WRITES = {
     "run": ("log.mcap", "summary.json", "map.png", "states.png"),
     "localize": ("trajectory.tum", "metrics.json", "trajectory.png"),
     "serve": ("log.mcap", "summary.json", "truth.npy", "robot.toml"),
-    "drive": ("summary.json", "trajectory.npy"),
+    "drive": ("summary.json", "trajectory.npy", "log.mcap"),
     "ros2-mission": ("summary.json", "robot.log", "navigator.log"),
 }  # fmt: skip
 
@@ -893,7 +899,7 @@ def _add_set(p) -> None:
     )  # fmt: skip
 
 
-def _add_live(p) -> None:
+def _add_live(p, rate: bool = True) -> None:
     p.add_argument(
         "--live",
         nargs="?",
@@ -903,12 +909,13 @@ def _add_live(p) -> None:
         help="stream live over Foxglove's WebSocket and take operator input; the ground "
         "station's page on PORT+1 (default 127.0.0.1:8765; docs/station.md)",
     )
-    p.add_argument(
-        "--rate",
-        type=_positive,
-        default=None,
-        help="with --live: mission seconds per wall second (default 1)",
-    )
+    if rate:
+        p.add_argument(
+            "--rate",
+            type=_positive,
+            default=None,
+            help="with --live: mission seconds per wall second (default 1)",
+        )
     p.add_argument(
         "--allow-remote",
         action="store_true",
@@ -1074,6 +1081,7 @@ def parser() -> argparse.ArgumentParser:
     )
     dr.add_argument("--out", default="runs/drive", help="output folder (summary.json)")
     dr.add_argument("--quiet", action="store_true")
+    _add_live(dr, rate=False)
     _add_domain(dr)
     _add_set(dr)
     _add_force(dr)

@@ -342,29 +342,30 @@ class Recorder:
         if robot is not None:
             # The one robot model the run was sized by (footprint, clearance, limits).
             self.writer.write_metadata("robot", {k: repr(v) for k, v in robot.items()})
-        self.writer.attach(
-            log_time=EPOCH_NS,
-            create_time=EPOCH_NS,
-            name="world.json",
-            media_type="application/json",
-            data=json.dumps(world_json(world)).encode(),
-        )
-        buf = io.BytesIO()
-        np.savez_compressed(
-            buf,
-            heightmap=world["heightmap"],
-            rocks=world["rocks"],
-            craters=world["craters"],
-            heightmap_origin=np.array(world["heightmap_origin"]),
-            heightmap_resolution=np.array(world["heightmap_resolution"]),
-        )
-        self.writer.attach(
-            log_time=EPOCH_NS,
-            create_time=EPOCH_NS,
-            name="world.npz",
-            media_type="application/x-npz",
-            data=buf.getvalue(),
-        )
+        if "heightmap" in world:  # a simulated world (a robot's log has only its datum)
+            self.writer.attach(
+                log_time=EPOCH_NS,
+                create_time=EPOCH_NS,
+                name="world.json",
+                media_type="application/json",
+                data=json.dumps(world_json(world)).encode(),
+            )
+            buf = io.BytesIO()
+            np.savez_compressed(
+                buf,
+                heightmap=world["heightmap"],
+                rocks=world["rocks"],
+                craters=world["craters"],
+                heightmap_origin=np.array(world["heightmap_origin"]),
+                heightmap_resolution=np.array(world["heightmap_resolution"]),
+            )
+            self.writer.attach(
+                log_time=EPOCH_NS,
+                create_time=EPOCH_NS,
+                name="world.npz",
+                media_type="application/x-npz",
+                data=buf.getvalue(),
+            )
         self.mount = world["lidar_mount"]
         self.angles = world["lidar_angles"]
 

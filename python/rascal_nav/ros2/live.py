@@ -550,6 +550,17 @@ def missing_streams(robot: Ros2Robot) -> dict:
     return missing
 
 
+def _batch(frame: SensorFrame, ticks_per_rev: int) -> dict:
+    """A sensor frame in the recorder's batch layout (a robot has no truth)."""
+    imu = frame.imu
+    return {
+        "truth": np.zeros((0, 13)), "imu": imu, "wheels": frame.wheels, "gps": frame.gps,
+        "imu_has_mag": bool(len(imu)) and bool(np.isfinite(imu[:, 7:10]).all()),
+        "ticks_per_rev": ticks_per_rev, "scan_t": frame.scan_t, "scan_tilt": frame.scan_tilt,
+        "scan_ranges": frame.scan_ranges, "images": frame.images, "events": [],
+    }  # fmt: skip
+
+
 def _can_navigate(robot: Ros2Robot) -> bool:
     heard = all(robot.health[k].messages > 0 for k in ("imu", "wheels"))
     return heard and (robot.health["scan"].messages > 0 or bool(robot.scans))
@@ -573,11 +584,17 @@ def drive(
     duration_s: float | None = None,
     quiet: bool = False,
     give_up_after_s: float | None = None,
+    link=None,
+    allow_unsafe_teleop: bool = False,
 ) -> dict:
     """Runs the navigator on the robot until `duration_s` of robot time (None: until
-    SIGINT/SIGTERM), or until the robot has been silent `give_up_after_s` of wall time."""
-    from rascal_nav import outputs
+    SIGINT/SIGTERM), or until the robot has been silent `give_up_after_s` of wall time.
+    It records what it took and published to out/log.mcap (Foxglove schemas, as `rascal
+    run` does); `link` (rascal_nav.station.OperatorLink) streams it live and takes the
+    operator's inputs."""
+    from rascal_nav import mission, outputs
     from rascal_nav.navigator import Cancel, Navigator
+    from rascal_nav.recording import Recorder
 
     node = Node(domain_id)
     robot = Ros2Robot(node, rc, config, use_sim_time=use_sim_time, fuse=fuse)
@@ -592,6 +609,11 @@ def drive(
         signal.signal(sig, on_signal)
     result = DriveResult()
     summary = {}
+    recorder = view = nav = None
+    if link is not None:
+        from rascal_nav.station import StationView
+
+        view = StationView(link)
     try:
         wait_until_ready(robot, quiet=quiet, timeout_s=None if give_up_after_s is None else 60.0)
         pubs.command(0.0, 0.0)  # a navigator starts by holding the rover still
@@ -649,9 +671,20 @@ def drive(
                 magnetometer = bool(config["imu.magnetometer"])
                 nav = Navigator(config, robot.describe(datum, magnetometer), with_gps=with_gps,
                                 fuse=fuse)  # fmt: skip
+                nav.allow_unsafe_teleop = allow_unsafe_teleop
                 pubs.static(robot, nav, origin)
+                d = nav.robot
+                where = {
+                    "datum": d.datum,
+                    "lidar_mount": d.lidar_mount,
+                    "lidar_angles": d.lidar_angles,
+                }
+                recorder = Recorder(
+                    out / "log.mcap", where, config.rows, robot=config.robot.as_dict()
+                )
                 for earlier in early:
-                    nav.step(earlier)
+                    recorder.write(_batch(earlier, d.ticks_per_rev))
+                    mission._record(recorder, earlier.t, nav.step(earlier), nav, link)
                 early.clear()
             if missing is None and frame.t >= STARTUP_S:
                 # Each stream has had STARTUP_S to speak: say what a silent one disables,
@@ -685,6 +718,8 @@ def drive(
                 else:
                     robot._reject("goal", "no_map_no_goals")
             robot.goals.clear()
+            if link is not None:
+                mission._operate(nav, link)
             out_ = nav.step(frame)
             for request in out_.requests:
                 nav.collected_result(robot.collect(request, pubs.collect))
@@ -697,6 +732,13 @@ def drive(
             pubs.command(v, omega)
             result.latencies_ms.append(1e3 * (time.perf_counter() - received))
             pubs.outputs(out_, nav, origin, lost)
+            recorder.write(_batch(frame, nav.robot.ticks_per_rev))
+            mission._record(recorder, frame.t, out_, nav, link)
+            if link is not None:
+                link.report(out_)
+                view.update(frame.t, out_, nav, sensed_wall=time.time())
+                if frame.images:
+                    view.image(frame.t, frame.images[-1][1])
             result.ticks += 1
         summary.setdefault("ended", f"signal {stop['signal']}" if stop["signal"] else "duration")
     finally:
@@ -706,6 +748,8 @@ def drive(
             time.sleep(0.01)
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+        if recorder is not None:
+            recorder.close()
     lat = np.asarray(result.latencies_ms)
     mine = nav.summary() if nav is not None else {}
     summary.update(
