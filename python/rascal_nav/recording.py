@@ -315,7 +315,12 @@ class Recorder:
         # Written under a temporary name, renamed into place when closed (finalized):
         # what a crash leaves is the .part file, never a half log under the real name.
         self.part = self.destination.with_name(f".{self.destination.name}.part")
-        self.writer = foxglove.open_mcap(str(self.part), allow_overwrite=True)
+        # The ground station's own view (/station/*, rascal_nav.station) is for the live
+        # link only: everything it shows is recorded under its own topics already.
+        self.writer = foxglove.open_mcap(
+            str(self.part), allow_overwrite=True,
+            channel_filter=lambda channel: not channel.topic.startswith("/station/"),
+        )  # fmt: skip
         self.batches = 0
         self.imu = _json_channel("/imu", "rascal.Imu", IMU_SCHEMA)
         self.wheels = _json_channel("/wheels", "rascal.WheelEncoders", WHEELS_SCHEMA)

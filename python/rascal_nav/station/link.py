@@ -311,73 +311,91 @@ class OperatorLink:
 
 
 class StationView:
-    """JSON channels the web page draws (and the recording keeps): `/station/rover`
-    every tick, `/station/map` (a PNG of the costmap) and `/station/plan` when they
-    change, `/station/rocks`, `/station/camera` (JPEG) at the camera's rate."""
+    """JSON channels the web page draws, for the live link only (the recording leaves
+    /station/* out: it holds the same under its own topics): `/station/rover` every
+    tick, `/station/map` (a PNG of the costmap) and `/station/plan` when they change,
+    `/station/rocks`, `/station/camera` (JPEG) at the camera's rate. Nothing is encoded
+    for a channel no client subscribes to; a client that subscribes late gets the
+    latest at once."""
 
     def __init__(self, link: OperatorLink | None = None):
         import foxglove
 
         self.link = link
-        self.rover = foxglove.Channel("/station/rover", message_encoding="json")
-        self.map = foxglove.Channel("/station/map", message_encoding="json")
-        self.plan = foxglove.Channel("/station/plan", message_encoding="json")
-        self.rocks = foxglove.Channel("/station/rocks", message_encoding="json")
-        self.camera = foxglove.Channel("/station/camera", message_encoding="json")
-        self._latest = {}
-        self.sensed_wall = None
+        self.channels = {
+            topic: foxglove.Channel(topic, message_encoding="json")
+            for topic in (
+                "/station/rover",
+                "/station/map",
+                "/station/plan",
+                "/station/rocks",
+                "/station/camera",
+            )  # fmt: skip
+        }
+        self._latest: dict = {}  # topic -> a function that makes its latest message
+        self._reason = ""
         if link is not None:
-            for topic in ("/station/map", "/station/plan", "/station/rover", "/station/rocks"):
+            for topic in self.channels:
                 link.remember(topic, functools.partial(self._relog, topic))
 
-    def _log(self, topic: str, channel, message: dict) -> None:
-        self._latest[topic] = (channel, message)
-        channel.log(message)
+    def _offer(self, topic: str, make) -> None:
+        """`make()` is the topic's latest message: logged now if anyone listens."""
+        self._latest[topic] = make
+        if self.channels[topic].has_sinks():
+            self.channels[topic].log(make())
 
     def _relog(self, topic: str) -> None:
         if topic in self._latest:
-            channel, message = self._latest[topic]
-            channel.log(message)
+            self.channels[topic].log(self._latest[topic]())
 
     def update(self, t: float, out, nav, *, sensed_wall: float | None = None) -> None:
         """One tick of the navigator: `out` (Published), `nav` (the Navigator)."""
         pose = out.map_pose
         goal = nav.machine.goal
-        reason = out.transitions[-1]["reason"] if out.transitions else None
-        if reason is not None:
-            self._reason = reason
-        covariance = getattr(nav.localizer, "covariance", None)
-        self._log("/station/rover", self.rover, {
+        if out.transitions:
+            self._reason = out.transitions[-1]["reason"]
+        rover = {
             "t": t, "x": pose[0] if pose else None, "y": pose[1] if pose else None,
             "heading": pose[2] if pose else None, "v": out.cmd[0], "omega": out.cmd[1],
-            "state": out.state, "mode": out.mode, "reason": getattr(self, "_reason", ""),
-            "guard": out.guard, "sigma_m": _sigma(covariance),
+            "state": out.state, "mode": out.mode, "reason": self._reason, "guard": out.guard,
+            "sigma_m": _sigma(getattr(nav.localizer, "covariance", None)),
             "goal": None if goal is None else {"id": goal.id, "x": goal.x, "y": goal.y,
                                                "source": goal.source},
             "sent_wall": time.time(), "sensed_wall": sensed_wall,
             "collected": len(nav.collected),
-        })  # fmt: skip
+        }  # fmt: skip
+        self._offer("/station/rover", lambda: rover)
         if out.costmap is not None:
-            self._log("/station/map", self.map, {
-                "t": t, "resolution": nav.res, "origin": [float(v) for v in nav.origin],
-                "width": int(out.costmap.shape[1]), "height": int(out.costmap.shape[0]),
-                "png": base64.b64encode(_costmap_png(out.costmap)).decode(),
-            })  # fmt: skip
+            costmap, res, origin = out.costmap, nav.res, [float(v) for v in nav.origin]
+
+            @functools.cache
+            def map_message():
+                return {
+                    "t": t, "resolution": res, "origin": origin,
+                    "width": int(costmap.shape[1]), "height": int(costmap.shape[0]),
+                    "png": base64.b64encode(_costmap_png(costmap)).decode(),
+                }  # fmt: skip
+
+            self._offer("/station/map", map_message)
         if out.plan is not None:
-            self._log("/station/plan", self.plan, {"t": t, "xy": np.round(out.plan, 2).tolist()})
+            plan = {"t": t, "xy": np.round(out.plan, 2).tolist()}
+            self._offer("/station/plan", lambda: plan)
         if out.detections or out.requests:
             rocks = [{"x": tr.x, "y": tr.y, "colour": tr.colour, "state": tr.state}
                      for tr in nav.tracker.tracks if tr.sightings >= 2]  # fmt: skip
-            self._log("/station/rocks", self.rocks, {"t": t, "rocks": rocks})
+            message = {"t": t, "rocks": rocks}
+            self._offer("/station/rocks", lambda: message)
 
     def image(self, t: float, rgb) -> None:
-        if not self.camera.has_sinks():
+        if not self.channels["/station/camera"].has_sinks():
             return
         from PIL import Image
 
         buf = io.BytesIO()
         Image.fromarray(np.ascontiguousarray(rgb, np.uint8)).save(buf, format="JPEG", quality=70)
-        self.camera.log({"t": t, "jpeg": base64.b64encode(buf.getvalue()).decode()})
+        self.channels["/station/camera"].log(
+            {"t": t, "jpeg": base64.b64encode(buf.getvalue()).decode()}
+        )
 
 
 def _sigma(covariance) -> float | None:
@@ -387,19 +405,16 @@ def _sigma(covariance) -> float | None:
     return float(math.sqrt(max(covariance[0], covariance[3], 0.0)))
 
 
-#: Costmap values to grey levels for the page: free light, lethal black, unknown blue-grey.
 def _costmap_png(costs: np.ndarray) -> bytes:
+    """The costmap's own values (Nav2's: 0 free .. 254 lethal, 255 unknown) as an 8-bit
+    grey PNG, north up; the page colours them (an RGB PNG took twelve times as long)."""
     from PIL import Image
 
-    c = np.asarray(costs, np.uint8)
-    rgb = np.empty((*c.shape, 3), np.uint8)
-    level = 235 - (c.astype(np.int32) * 200 // 254)
-    rgb[...] = level[..., None].clip(0, 255).astype(np.uint8)
-    rgb[c >= 253] = (30, 30, 30)
-    rgb[c == 255] = (120, 130, 150)
     buf = io.BytesIO()
     # Row 0 is the map's south edge: the image's top row is its north.
-    Image.fromarray(rgb[::-1]).save(buf, format="PNG", optimize=False, compress_level=1)
+    Image.fromarray(np.ascontiguousarray(costs[::-1], np.uint8)).save(
+        buf, format="PNG", compress_level=1
+    )
     return buf.getvalue()
 
 

@@ -8,7 +8,7 @@ const SPEED = 0.5, TURN = 0.8;  // m/s, rad/s at full deflection
 const S = {
   ws: null, channels: {}, subs: {}, services: {}, nextId: 1, calls: {},
   clientChannels: {}, map: null, mapImage: null, rover: null, plan: [], rocks: [],
-  drive: { v: 0, omega: 0, active: false }, keys: new Set(), tookOver: false,
+  drive: { v: 0, omega: 0, active: false }, keys: new Set(), tookOver: false, latencies: [],
 };
 window.station = S;  // for tests and the console
 
@@ -83,13 +83,17 @@ function handle(topic, m) {
     set("speed", m.v.toFixed(2));
     set("sigma", m.sigma_m == null ? "-" : m.sigma_m.toFixed(2));
     set("collected", m.collected);
-    if (m.sensed_wall) set("latency", Math.max(0, Date.now() - m.sensed_wall * 1000).toFixed(0));
+    if (m.sensed_wall) {
+      const ms = Math.max(0, Date.now() - m.sensed_wall * 1000);
+      set("latency", ms.toFixed(0));
+      S.latencies.push(ms);  // sensor frame taken -> drawn here (benches/station.py reads them)
+      if (S.latencies.length > 20000) S.latencies.shift();
+    }
     document.getElementById("stop").classList.toggle("latched", m.mode === "stopped");
     draw();
   } else if (topic === "/station/map") {
-    S.map = m;
     const img = new Image();
-    img.onload = () => { S.mapImage = img; draw(); };
+    img.onload = () => { S.mapImage = colour(img); S.map = m; draw(); };
     img.src = "data:image/png;base64," + m.png;
   } else if (topic === "/station/plan") {
     S.plan = m.xy; draw();
@@ -101,6 +105,29 @@ function handle(topic, m) {
 }
 
 function set(id, value) { document.getElementById(id).textContent = value; }
+
+// The map's PNG holds the costs themselves (Nav2's values); colour them once per map:
+// free light, rising cost darker, inscribed and lethal near black, unknown blue-grey.
+const PALETTE = (() => {
+  const p = new Uint8ClampedArray(256 * 4);
+  for (let c = 0; c < 256; c++) {
+    let rgb = [235 - Math.floor(c * 200 / 254), 235 - Math.floor(c * 200 / 254), 235 - Math.floor(c * 200 / 254)];
+    if (c >= 253) rgb = [30, 30, 30];
+    if (c === 255) rgb = [120, 130, 150];
+    p.set([...rgb, 255], c * 4);
+  }
+  return p;
+})();
+function colour(img) {
+  const c = document.createElement("canvas");
+  c.width = img.width; c.height = img.height;
+  const g = c.getContext("2d");
+  g.drawImage(img, 0, 0);
+  const data = g.getImageData(0, 0, c.width, c.height), px = data.data;
+  for (let k = 0; k < px.length; k += 4) px.set(PALETTE.subarray(px[k] * 4, px[k] * 4 + 4), k);
+  g.putImageData(data, 0, 0);
+  return c;
+}
 
 // The map: canvas pixels <-> the navigator's map frame (odom), north up.
 function frame() {
