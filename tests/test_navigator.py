@@ -180,7 +180,9 @@ def test_operator_stop_takeover_teleop_and_release():
         nav.operator("stop")
 
 
-def test_the_guard_vetoes_teleop_into_a_lethal_cell():
+@pytest.mark.parametrize("unsafe", [False, True])
+def test_the_guard_vetoes_teleop_into_a_lethal_cell(unsafe):
+    """Unless --allow-unsafe-teleop: then the operator's command goes through."""
     cfg = mission.mission_config("rockyard")
     robot = SimRobot(cfg, seed=1)
     nav = Navigator(cfg, robot.describe())
@@ -198,10 +200,15 @@ def test_the_guard_vetoes_teleop_into_a_lethal_cell():
     frame = robot.sense(40.1)
     nav.operator(Takeover())
     nav.step(frame)
+    nav.allow_unsafe_teleop = unsafe
     nav.operator(Teleop(0.5, 0.0))
     out = nav.step(robot.sense(40.2))
+    if unsafe:
+        assert out.cmd == (0.5, 0.0) and out.guard is None
+        return
     assert out.cmd == (0.0, 0.0) and out.guard and "lethal" in out.guard
     assert nav.guard_stops.get("Teleop") == 1
+    assert [tr["to"] for tr in nav.mode_log] == ["teleop"]  # the mode change, with its reason
 
 
 def test_the_api_and_the_cli_give_the_same_mission(tmp_path):

@@ -197,3 +197,24 @@ def test_a_remote_address_needs_allow_remote(tmp_path):
         capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert r.returncode != 0 and "--allow-remote" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_guard_veto_of_teleop_is_said_to_the_client():
+    from types import SimpleNamespace
+
+    from rascal_nav.station import OperatorLink
+
+    port = _free_port()
+    link = OperatorLink("127.0.0.1", port)
+    client = FoxgloveClient(f"ws://127.0.0.1:{port}")
+    try:
+        client.wait_for(lambda: client.services, 10, "services")
+        link.report(
+            SimpleNamespace(mode="teleop", guard="the guard: the command enters a lethal cell")
+        )
+        client.wait_for(lambda: any("teleop refused" in s["message"] for s in client.status), 5,
+                        "the veto's status")  # fmt: skip
+        assert "lethal" in client.status[-1]["message"]
+    finally:
+        client.close()
+        link.close()
