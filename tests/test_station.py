@@ -190,6 +190,26 @@ def test_bad_input_gets_an_error_and_changes_nothing(live):
     del wrong
 
 
+def test_the_speed_limit_is_a_live_parameter(live):
+    c = live["client"]
+    before = len(c.status)
+    c.set_parameter("max_speed_mps", 99.0)  # beyond the rover's own: refused
+    c.set_parameter("max_speed_mps", 0.2)
+    c.wait_for(lambda: c.parameters and c.parameters[-1][0]["value"] == 0.2, 5, "the new value")
+    assert any("max_speed_mps" in s["message"] for s in c.status[before:])
+    c.call("release")  # (in case a test left it taken over)
+    goal = c.advertise("/goal_pose", "geometry_msgs/msg/PoseStamped")
+    time.sleep(0.3)
+    x, y = true_xy(c)
+    c.publish(goal, pose_stamped(x - 4.0, y + 1.0))
+    c.wait_for(lambda: rover(c)["v"] > 0.05, 60, "driving")
+    start = len(c.messages["/station/rover"])
+    time.sleep(3.0)
+    speeds = [m["v"] for _, m in c.messages["/station/rover"][start:]]
+    assert max(speeds) <= 0.2 + 1e-9 and max(speeds) > 0.05
+    c.set_parameter("max_speed_mps", 0.5)
+
+
 def test_a_remote_address_needs_allow_remote(tmp_path):
     r = subprocess.run(
         [sys.executable, "-m", "rascal_nav.cli", "run", "--live", "0.0.0.0:18999", "--duration",
