@@ -191,3 +191,47 @@ def test_the_map_anchor_follows_the_filter_by_bounded_steps_about_the_rover():
     here_map, here_world = (0.0, 1.0, 2.0, math.pi / 2), (0.0, -4.0, 0.5, 0.0)
     assert _carried((1.0, 4.0), here_map, here_world) == pytest.approx((-2.0, 0.5))
     assert _carried((-2.0, 0.5), here_world, here_map) == pytest.approx((1.0, 4.0))
+
+
+def test_every_frame_in_a_mission_log_resolves_on_tf(tmp_path):
+    """REP-105 from belief, truth apart: map -> odom -> base_link from the navigator,
+    the truth as truth/base_link, the sensors' mounts on /tf_static, the laser through
+    its tilt joint; every frame_id a message names reaches map through /tf and
+    /tf_static."""
+    from mcap.reader import make_reader
+    from mcap_protobuf.decoder import DecoderFactory
+
+    r = rascal("run", "--duration", 20, "--out", tmp_path / "run", "--quiet")
+    assert r.returncode == 0, r.stderr
+    parents, used = {}, {}
+    with open(tmp_path / "run" / "log.mcap", "rb") as f:
+        reader = make_reader(f)
+        decode = {}
+        for schema, channel, message in reader.iter_messages():
+            if channel.message_encoding != "protobuf":
+                continue
+            if channel.id not in decode:
+                decode[channel.id] = DecoderFactory().decoder_for("protobuf", schema)
+            decoded = decode[channel.id](message.data)
+            for tr in getattr(decoded, "transforms", []):
+                parents[tr.child_frame_id] = tr.parent_frame_id
+            frames = [getattr(decoded, "frame_id", "")]
+            frames += [e.frame_id for e in getattr(decoded, "entities", [])]
+            for frame in frames:
+                if frame:
+                    used.setdefault(frame, channel.topic)
+
+    def root(frame):
+        seen = set()
+        while frame in parents and frame not in seen:
+            seen.add(frame)
+            frame = parents[frame]
+        return frame
+
+    assert parents["base_link"] == "odom" and parents["odom"] == "map"
+    assert parents["truth/base_link"] == "map" and parents["lidar_link"] == "lidar_tilt_link"
+    for child in ("imu_link", "gps_link", "lidar_tilt_link", "camera"):
+        assert parents[child] == "base_link"
+    assert {"camera_optical", "lidar_link", "odom", "base_link", "map"} <= set(used)
+    unresolved = {f: topic for f, topic in used.items() if root(f) != "map"}
+    assert unresolved == {}

@@ -491,8 +491,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     robot = SimRobot(cfg, args.seed)
     world = robot.world()
     recorder = Recorder(
-        folder / "log.mcap", world, cfg.rows, robot=cfg.robot.as_dict(), raw_images=args.raw_images
-    )
+        folder / "log.mcap", world, cfg.rows, robot=cfg.robot.as_dict(),
+        raw_images=args.raw_images, belief=True,
+    )  # fmt: skip
     steps = int(round(args.duration / float(cfg["mission.tick_s"])))
     progress = Progress(f"mission {name}", steps, enabled=not args.quiet)
     link = _live_link(args, cfg) if args.live else None

@@ -89,6 +89,9 @@ def run(
         from rascal_nav.station import StationView
 
         view = StationView(link)
+        if recorder is not None:
+            static = recorder.static_transforms
+            link.remember("/tf_static", lambda: recorder.tf_static.log(static))
     # Truth and its measures: the harness's, never the navigator's.
     checker = _core.Guard(config.robot)
     pending_operator = sorted([*sim.operator_goals(scenario), *operator_goals])
@@ -236,10 +239,35 @@ def _record(recorder, t: float, out, nav, link=None) -> None:
         if out.goals:
             link.remember("/mission/goal", functools.partial(recorder.log_goal, t, out.goals[-1]))
     recorder.log_cmd(t, *out.cmd)
+    if out.map_pose is not None:
+        roll, pitch = (out.pose[4], out.pose[5]) if out.pose is not None else (0.0, 0.0)
+        recorder.log_base(t, *out.map_pose, roll, pitch)
+    if out.goals or out.transitions or out.detections or out.requests:
+        goals = [{**g, "x": g["x"], "y": g["y"]} for g in _map_goals(nav)]
+        rocks = [{"x": tr.x, "y": tr.y, "colour": tr.colour, "state": tr.state}
+                 for tr in nav.tracker.tracks if tr.sightings >= 2]  # fmt: skip
+        recorder.log_markers(t, goals, rocks)
     if out.pose is not None:
         recorder.log_estimate(t, out.pose[1], out.pose[2], out.pose[3])
     if out.map_in_world is not None:
         recorder.log_odom(t, *out.map_in_world)
+
+
+def _map_goals(nav) -> list:
+    """The navigator's goals in its map frame (odom), with their outcomes."""
+    active = nav.machine.goal
+    out = []
+    for record in nav.goals.values():
+        gx, gy = record["x"], record["y"]
+        if nav.est is not None and nav.filtered is not None:
+            from rascal_nav.navigator import _carried
+
+            gx, gy = _carried((gx, gy), nav.filtered, nav.est)
+        if active is not None and active.id == record["id"]:
+            gx, gy = active.x, active.y
+        out.append({"id": record["id"], "x": gx, "y": gy, "source": record["source"],
+                    "outcome": record["outcome"]})  # fmt: skip
+    return out
 
 
 def _error_stats(truth_xy: np.ndarray, xy: np.ndarray) -> dict:

@@ -31,6 +31,7 @@ from pathlib import Path
 import foxglove
 import numpy as np
 from foxglove.channels import (
+    CameraCalibrationChannel,
     CompressedImageChannel,
     FrameTransformsChannel,
     GridChannel,
@@ -40,9 +41,13 @@ from foxglove.channels import (
     PoseInFrameChannel,
     PosesInFrameChannel,
     RawImageChannel,
+    SceneUpdateChannel,
 )
 from foxglove.messages import (
+    CameraCalibration,
+    Color,
     CompressedImage,
+    CubePrimitive,
     FrameTransform,
     FrameTransforms,
     Grid,
@@ -57,11 +62,15 @@ from foxglove.messages import (
     PosesInFrame,
     Quaternion,
     RawImage,
+    SceneEntity,
+    SceneUpdate,
+    SpherePrimitive,
     Timestamp,
     Vector2,
     Vector3,
 )
 
+from rascal_nav.classifier import CLASS_RGB
 from rascal_nav.outputs import OutputError, atomic
 from rascal_nav.rotations import quaternion_from_rpy
 
@@ -308,6 +317,7 @@ class Recorder:
         robot: dict | None = None,
         *,
         raw_images: bool = False,
+        belief: bool = False,
     ):
         self.destination = Path(path)
         if self.destination.is_symlink():
@@ -373,6 +383,50 @@ class Recorder:
             )
         self.mount = world["lidar_mount"]
         self.angles = world["lidar_angles"]
+        # REP-105. With a navigator (`belief`), base_link is where it believes the rover
+        # is (odom -> base_link, logged by log_base) and the truth is truth/base_link;
+        # a simulator log alone has no belief, and its base_link is the truth.
+        self.belief = belief
+        self.truth_frame = "truth/base_link" if belief else "base_link"
+        self.params = {p["key"]: p["value"] for p in scenario_params}
+        self.robot = robot or {}
+        self.tf_static = FrameTransformsChannel("/tf_static")
+        self.calibration = CameraCalibrationChannel("/camera/calibration")
+        self.static_transforms = self._static_transforms()
+        self.tf_static.log(self.static_transforms, log_time=_ns(0.0))
+
+    def _static_transforms(self) -> FrameTransforms:
+        """The sensors' mounts on base_link: the IMU and GPS at its origin, the LIDAR's
+        tilt axis (the laser turns about it: lidar_tilt_link -> lidar_link on /tf), the
+        camera (pitched down) and its optical frame (x right, y down, z forward)."""
+        p = self.params
+        mount_x, mount_z, _ = self.mount
+        cam_x, cam_z = float(p.get("camera.mount_x_m", 0.4)), float(p.get("camera.mount_z_m", 0.7))
+        pitch = math.radians(float(p.get("camera.pitch_deg", 20.0)))
+
+        def tf(parent, child, x=0.0, z=0.0, roll=0.0, pitch_=0.0, yaw=0.0):
+            return FrameTransform(
+                timestamp=_stamp(0.0), parent_frame_id=parent, child_frame_id=child,
+                translation=Vector3(x=x, y=0.0, z=z), rotation=_quaternion(roll, pitch_, yaw),
+            )  # fmt: skip
+
+        return FrameTransforms(transforms=[
+            tf("base_link", "imu_link"),
+            tf("base_link", "gps_link"),
+            tf("base_link", "lidar_tilt_link", mount_x, mount_z),
+            tf("base_link", "camera", cam_x, cam_z, pitch_=pitch),
+            tf("camera", "camera_optical", roll=-math.pi / 2, yaw=-math.pi / 2),
+        ])  # fmt: skip
+
+    def _camera_calibration(self, t: float, width: int, height: int) -> CameraCalibration:
+        fov = math.radians(float(self.params.get("camera.fov_deg", 60.0)))
+        f = width / 2 / math.tan(fov / 2)
+        cx, cy = width / 2, height / 2
+        return CameraCalibration(
+            timestamp=_stamp(t), frame_id="camera_optical", width=width, height=height,
+            distortion_model="plumb_bob", D=[0.0] * 5, K=[f, 0, cx, 0, f, cy, 0, 0, 1],
+            R=[1, 0, 0, 0, 1, 0, 0, 0, 1], P=[f, 0, cx, 0, 0, f, cy, 0, 0, 0, 1, 0],
+        )  # fmt: skip
 
     def write(self, batch: dict) -> None:
         self.batches += 1
@@ -394,7 +448,7 @@ class Recorder:
                         FrameTransform(
                             timestamp=_stamp(t),
                             parent_frame_id="map",
-                            child_frame_id="base_link",
+                            child_frame_id=self.truth_frame,
                             translation=Vector3(x=x, y=y, z=z),
                             rotation=_quaternion(roll, pitch, yaw),
                         )
@@ -436,7 +490,7 @@ class Recorder:
                     log_time=_ns(t),
                 )
         angle_min, increment = self.angles[0], self.angles[1]
-        mount_x, mount_z, offset_z = self.mount
+        _, _, offset_z = self.mount
         for t, tilt, ranges in zip(
             batch["scan_t"], batch["scan_tilt"], batch["scan_ranges"], strict=True
         ):
@@ -446,12 +500,10 @@ class Recorder:
                     transforms=[
                         FrameTransform(
                             timestamp=_stamp(t),
-                            parent_frame_id="base_link",
+                            parent_frame_id="lidar_tilt_link",
                             child_frame_id="lidar_link",
                             translation=Vector3(
-                                x=mount_x + offset_z * math.sin(tilt),
-                                y=0.0,
-                                z=mount_z + offset_z * math.cos(tilt),
+                                x=offset_z * math.sin(tilt), y=0.0, z=offset_z * math.cos(tilt)
                             ),
                             rotation=_quaternion(0.0, tilt, 0.0),
                         )
@@ -472,19 +524,23 @@ class Recorder:
             )
             self.tilt.log({"t": t, "tilt_rad": tilt}, log_time=_ns(t))
         for t, image in batch["images"]:
+            h, w, _ = image.shape
+            self.calibration.log(self._camera_calibration(t, w, h), log_time=_ns(t))
             if not self.raw_images:
                 self.image.log(
                     CompressedImage(
-                        timestamp=_stamp(t), frame_id="camera", data=jpeg(image), format="jpeg"
+                        timestamp=_stamp(t),
+                        frame_id="camera_optical",
+                        data=jpeg(image),
+                        format="jpeg",
                     ),
                     log_time=_ns(t),
                 )
                 continue
-            h, w, _ = image.shape
             self.image.log(
                 RawImage(
                     timestamp=_stamp(t),
-                    frame_id="camera",
+                    frame_id="camera_optical",
                     width=w,
                     height=h,
                     encoding="rgb8",
@@ -507,6 +563,17 @@ class Recorder:
         self.state = _json_channel("/mission/state", "rascal.MissionState", STATE_SCHEMA)
         self.goal = _json_channel("/mission/goal", "rascal.MissionGoal", GOAL_SCHEMA)
         self.cmd = _json_channel("/cmd_vel", "rascal.CmdVel", CMD_SCHEMA)
+        self.markers = SceneUpdateChannel("/mission/markers")
+        length, width = self.robot.get("length_m", 0.9), self.robot.get("width_m", 0.6)
+        footprint = SceneEntity(
+            timestamp=_stamp(0.0), frame_id="base_link", id="footprint", frame_locked=True,
+            cubes=[CubePrimitive(
+                pose=Pose(position=Vector3(x=0.0, y=0.0, z=0.15),
+                          orientation=Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)),
+                size=Vector3(x=length, y=width, z=0.3), color=Color(r=0.2, g=0.8, b=0.2, a=0.4),
+            )],
+        )  # fmt: skip
+        self.markers.log(SceneUpdate(entities=[footprint]), log_time=_ns(0.0))
 
     def log_estimate(self, t: float, x: float, y: float, heading: float) -> None:
         self._mission_channels()
@@ -524,6 +591,59 @@ class Recorder:
             translation=Vector3(x=x, y=y, z=0.0), rotation=_quaternion(0.0, 0.0, heading),
         )  # fmt: skip
         self.tf.log(FrameTransforms(transforms=[transform]), log_time=_ns(t))
+
+    def log_base(self, t: float, x: float, y: float, heading: float, roll: float = 0.0,
+                 pitch: float = 0.0) -> None:  # fmt: skip
+        """The transform odom -> base_link: where the navigator believes the rover is."""
+        transform = FrameTransform(
+            timestamp=_stamp(t), parent_frame_id="odom", child_frame_id="base_link",
+            translation=Vector3(x=x, y=y, z=0.0), rotation=_quaternion(roll, pitch, heading),
+        )  # fmt: skip
+        self.tf.log(FrameTransforms(transforms=[transform]), log_time=_ns(t))
+
+    def log_markers(self, t: float, goals: list, rocks: list) -> None:
+        """Goals (dicts of id, x, y, source, outcome) and rocks (dicts of x, y, colour,
+        state) in the odom frame as Foxglove scene entities: goals magenta, operator
+        goals cyan, rocks in their colour, collected ones ringed in white."""
+        self._mission_channels()
+        ident = Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)
+
+        def sphere(x, y, size, rgba):
+            return SpherePrimitive(
+                pose=Pose(position=Vector3(x=x, y=y, z=0.2), orientation=ident),
+                size=Vector3(x=size, y=size, z=size),
+                color=Color(**rgba),
+            )
+
+        entities = []
+        for g in goals:
+            done = g.get("outcome") not in (None, "active")
+            rgba = (
+                {"r": 0.0, "g": 0.9, "b": 1.0}
+                if g.get("source") == "operator"
+                else {"r": 1.0, "g": 0.25, "b": 0.5}
+            ) | {"a": 0.3 if done else 0.8}
+            entities.append(
+                SceneEntity(
+                    timestamp=_stamp(t),
+                    frame_id="odom",
+                    id=f"goal-{g['id']}",
+                    spheres=[sphere(g["x"], g["y"], 0.35, rgba)],
+                )
+            )
+        for k, r in enumerate(rocks):
+            rgb = CLASS_RGB.get(r["colour"], (0.5, 0.5, 0.5))
+            spheres = [
+                sphere(r["x"], r["y"], 0.25, {"r": rgb[0], "g": rgb[1], "b": rgb[2], "a": 1.0})
+            ]
+            if r["state"] == "collected":
+                spheres.append(
+                    sphere(r["x"], r["y"], 0.6, {"r": 1.0, "g": 1.0, "b": 1.0, "a": 0.35})
+                )
+            entities.append(
+                SceneEntity(timestamp=_stamp(t), frame_id="odom", id=f"rock-{k}", spheres=spheres)
+            )
+        self.markers.log(SceneUpdate(entities=entities), log_time=_ns(t))
 
     def log_costmap(self, t: float, cells: np.ndarray, resolution: float, origin) -> None:
         self._mission_channels()

@@ -20,6 +20,7 @@ thing published on /cmd_vel is a zero twist.
 from __future__ import annotations
 
 import bisect
+import functools
 import json
 import math
 import signal
@@ -680,8 +681,11 @@ def drive(
                     "lidar_angles": d.lidar_angles,
                 }
                 recorder = Recorder(
-                    out / "log.mcap", where, config.rows, robot=config.robot.as_dict()
+                    out / "log.mcap", where, config.rows, robot=config.robot.as_dict(), belief=True
                 )
+                if link is not None:
+                    relog = functools.partial(recorder.tf_static.log, recorder.static_transforms)
+                    link.remember("/tf_static", relog)
                 for earlier in early:
                     recorder.write(_batch(earlier, d.ticks_per_rev))
                     mission._record(recorder, earlier.t, nav.step(earlier), nav, link)

@@ -155,7 +155,9 @@ def stamp(t: float):
 
 
 def seconds(time_msg) -> float:
-    return time_msg.sec + time_msg.nanosec * 1e-9
+    """A Time in seconds, as the simulator computes its own (whole nanoseconds x 1e-9):
+    a stamp that went out as `stamp(t)` comes back as the same float."""
+    return (time_msg.sec * 1_000_000_000 + time_msg.nanosec) * 1e-9
 
 
 def header(t: float, frame_id: str):
