@@ -75,7 +75,7 @@ def planners(cells):
 
     return {
         "rascal-nav": lambda: rascal_nav.plan(costmap, (0, 0), (n, n)),
-        "rascal-nav, 1 thread": lambda: rascal_nav.plan(costmap, (0, 0), (n, n), threads=1),
+        "rascal-nav, 2 threads": lambda: rascal_nav.plan(costmap, (0, 0), (n, n), threads=2),
         "rascal-nav one-way": lambda: rascal_nav.plan(costmap, (0, 0), (n, n), bidirectional=False),
         "pyastar2d": lambda: pyastar2d.astar_path(weights, (0, 0), (n, n), allow_diagonal=True),
         "scikit-image MCP_Geometric": skimage_mcp,
@@ -92,6 +92,33 @@ def time_interleaved(funcs: dict, repeats: int) -> dict:
             f()
             times[name].append(time.perf_counter() - t0)
     return {name: float(np.median(t)) * 1e3 for name, t in times.items()}
+
+
+def wall_and_cpu(cells, repeats: int, busy: bool) -> dict:
+    """The default (one thread) and two threads: median wall and CPU time [ms] per plan,
+    quiet or with another process spinning on a core (as on a rover's computer)."""
+    n = cells.shape[0] - 1
+    costmap = rascal_nav.Costmap(cells)
+    spinner = None
+    if busy:
+        spinner = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+        time.sleep(0.5)
+    try:
+        out = {}
+        for threads in (1, 2):
+            rascal_nav.plan(costmap, (0, 0), (n, n), threads=threads)
+            wall, cpu = [], []
+            for _ in range(repeats):
+                w0, c0 = time.perf_counter(), time.process_time()
+                rascal_nav.plan(costmap, (0, 0), (n, n), threads=threads)
+                wall.append(time.perf_counter() - w0)
+                cpu.append(time.process_time() - c0)
+            out[threads] = (1e3 * float(np.median(wall)), 1e3 * float(np.median(cpu)))
+        return out
+    finally:
+        if spinner is not None:
+            spinner.kill()
+            spinner.wait()
 
 
 def boston(sample: int):
@@ -183,6 +210,12 @@ def main() -> int:
             + ", ".join(f"{k} {v:.2f} ms" for k, v in boston_ms.items())
             + f" (ratio {boston_ms['pyastar2d'] / boston_ms['rascal-nav']:.2f}x).",
         ]
+    grid = uniform_grid()
+    lines += ["", "Threads, uniform 1000x1000 (median wall / CPU per plan):", "",
+              "| | 1 thread (default) [ms] | 2 threads [ms] |", "|---|---|---|"]  # fmt: skip
+    for label, busy in (("quiet", False), ("another process on a core", True)):
+        t = wall_and_cpu(grid, args.repeats, busy)
+        lines.append(f"| {label} | {t[1][0]:.1f} / {t[1][1]:.1f} | {t[2][0]:.1f} / {t[2][1]:.1f} |")
     table = "\n".join(lines)
     print(table)
     out = Path(args.out)

@@ -84,7 +84,7 @@ def plan(
     diagonal: bool = True,
     corner_cutting: bool = False,
     bidirectional: bool | None = None,
-    threads: int = 2,
+    threads: int = 1,
     shorten: bool = False,
 ) -> Plan:
     """The least-cost path from ``start`` to ``goal``, both ``(row, col)``.
@@ -96,9 +96,10 @@ def plan(
     ``bidirectional``: True searches from both ends at once, False is the paper's
     one-directional A*, None (default) searches both ways where costs vary (the
     heuristic is then weak) or start and goal are at least 200 cells apart, else
-    one way. All three return a least-cost path. ``threads``: a long bidirectional
-    search runs its two directions on two threads; the result is the same, bit for
-    bit, with 1.
+    one way. All three return a least-cost path. ``threads=2`` runs a long bidirectional
+    search's two directions on two threads, in rounds that wait for each other: faster
+    on an idle machine (1.5x), slower when another process holds a core (it stalls at
+    each round), so one thread is the default; the result is the same, bit for bit.
     ``shorten`` adds a line-of-sight shortened path that crosses no blocked cell and
     costs no more.
 
@@ -145,7 +146,7 @@ class Planner:
         diagonal: bool = True,
         corner_cutting: bool = False,
         bidirectional: bool | None = None,
-        threads: int = 2,
+        threads: int = 1,
     ):
         self._core = _core.Planner(
             cost_weight, lethal, unknown_cost, diagonal, corner_cutting, bidirectional, threads

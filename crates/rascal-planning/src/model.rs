@@ -51,7 +51,7 @@ impl Default for PlannerConfig {
             diagonal: true,
             corner_cutting: false,
             search: Search::Auto,
-            threads: 2,
+            threads: 1,
         }
     }
 }

@@ -106,7 +106,7 @@ fn run<'py>(
 ///
 /// Exact A* from `start` to `goal` (`(row, col)`), GIL released while searching.
 #[pyfunction]
-#[pyo3(signature = (costmap, start, goal, cost_weight = 1.0, lethal = 253, unknown_cost = Some(128), diagonal = true, corner_cutting = false, bidirectional = None, threads = 2, shorten = false))]
+#[pyo3(signature = (costmap, start, goal, cost_weight = 1.0, lethal = 253, unknown_cost = Some(128), diagonal = true, corner_cutting = false, bidirectional = None, threads = 1, shorten = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn plan<'py>(
     py: Python<'py>,
@@ -143,7 +143,7 @@ pub struct PyPlanner {
 #[pymethods]
 impl PyPlanner {
     #[new]
-    #[pyo3(signature = (cost_weight = 1.0, lethal = 253, unknown_cost = Some(128), diagonal = true, corner_cutting = false, bidirectional = None, threads = 2))]
+    #[pyo3(signature = (cost_weight = 1.0, lethal = 253, unknown_cost = Some(128), diagonal = true, corner_cutting = false, bidirectional = None, threads = 1))]
     fn new(
         cost_weight: f64,
         lethal: i64,
