@@ -450,6 +450,10 @@ def cmd_map(args: argparse.Namespace) -> int:
             title=f"{Path(args.log).name}: {what} ({len(run.sweeps)} sweeps)",
         )
     save_costmap(Costmap(m.costmap, resolution=res, origin=origin), folder / "costmap.npy")
+    # The same map as Nav2's map_server reads it (map_saver's trinary PGM and YAML).
+    from rascal_nav import nav2_map
+
+    nav2_map.write(m.costmap, res, origin, folder / "map.yaml")
     world = read_world(args.log)
     if world is not None:
         truth = mapping.Truth.of(world)
@@ -565,7 +569,7 @@ WRITES = {
     "sim": ("log.mcap", "world.png", "camera.png", "summary.json"),
     "map": (
         "log.mcap", "summary.json", "points.png", "costmap.png", "inflated.png",
-        "costmap.npy", "costmap.json",
+        "costmap.npy", "costmap.json", "map.yaml", "map.pgm",
     ),
     "run": ("log.mcap", "summary.json", "map.png", "states.png"),
     "localize": ("trajectory.tum", "metrics.json", "trajectory.png"),
@@ -969,7 +973,9 @@ def parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     pl = sub.add_parser("plan", help="plan a least-cost path on a costmap file")
-    pl.add_argument("map", help="costmap: MovingAI .map, uint8 .npy, or 8-bit grayscale .png")
+    pl.add_argument(
+        "map", help="costmap: Nav2 map_server .yaml, MovingAI .map, uint8 .npy, or 8-bit .png"
+    )
     pl.add_argument("--start", type=_cell, required=True, help="start cell ROW,COL")
     pl.add_argument("--goal", type=_cell, required=True, help="goal cell ROW,COL")
     pl.add_argument("--out", required=True, help="output folder (plan.png, plan.json)")

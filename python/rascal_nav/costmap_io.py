@@ -1,4 +1,5 @@
-"""Reading costmaps from files: MovingAI ``.map``, numpy ``.npy``, grayscale ``.png``.
+"""Reading costmaps from files: Nav2 map_server ``.yaml`` (+ its PGM or PNG; see
+rascal_nav.nav2_map), MovingAI ``.map``, numpy ``.npy``, grayscale ``.png``.
 
 Orientation: a costmap's row 0 is its southern edge (rows run north, as in Nav2 and
 Foxglove). A PNG is an image, row 0 at the top, so it is flipped on reading and
@@ -18,7 +19,11 @@ from rascal_nav.errors import BadFile
 from rascal_nav.outputs import atomic, write_json
 from rascal_nav.planning import Costmap
 
-SUFFIXES = (".map", ".npy", ".png")
+SUFFIXES = (".yaml", ".map", ".npy", ".png")
+#: The three shades map_saver's trinary images hold (occupied, unknown, free): an image
+#: of its grey and its white and nothing else is taken for one (a costmap has a 253 ring
+#: round every 254 and graded costs).
+MAP_SAVER_SHADES = {0, 205, 254}
 #: The first eight bytes of every PNG file.
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -34,6 +39,13 @@ def load_costmap(path: str | Path, resolution: float | None = None, origin=None)
     if not path.exists():
         raise BadFile(f"{path}: no such file")
     suffix = path.suffix.lower()
+    if suffix in (".yaml", ".yml"):
+        from rascal_nav import nav2_map
+
+        m = nav2_map.read(path)
+        resolution = m.resolution if resolution is None else float(resolution)
+        origin = m.origin[:2] if origin is None else tuple(origin)
+        return Costmap(np.ascontiguousarray(m.costs()), resolution, origin)
     meta = path.with_suffix(".json")
     stored_resolution, stored_origin = 1.0, (0.0, 0.0)
     if suffix in (".npy", ".png") and meta.exists():
@@ -80,6 +92,13 @@ def load_costmap(path: str | Path, resolution: float | None = None, origin=None)
                 cells = np.asarray(image.convert("L"), dtype=np.uint8)
         except (UnidentifiedImageError, OSError) as e:
             raise BadFile(f"{path}: not a readable PNG: {e}") from None
+        shades = set(np.unique(cells).tolist())
+        if shades <= MAP_SAVER_SHADES and {205, 254} <= shades and not meta.exists():
+            # Read as costs, map_saver's free (254) would be lethal and its walls free.
+            raise BadFile(
+                f"{path}: holds only map_saver's shades (0, 205, 254): a Nav2 map image, not "
+                "costs; give its .yaml (map_server's), or a costmap PNG with its .json"
+            )
         return Costmap(np.ascontiguousarray(cells[::-1]), resolution, origin)
     raise BadFile(
         f"{path}: unknown costmap format {suffix!r}; expected one of {', '.join(SUFFIXES)}"
