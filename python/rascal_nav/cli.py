@@ -798,6 +798,28 @@ def localize_gnss(args: argparse.Namespace, fuse: tuple) -> int:
     return 0
 
 
+def _installed() -> set:
+    import importlib.util
+
+    return {name for name in ("cyclonedds",) if importlib.util.find_spec(name) is not None}
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    """`rascal export ros2 LOG --out DIR`: a rascal log as a ROS 2 bag (MCAP storage)."""
+    from rascal_nav.ros2.export import export
+
+    out = Path(args.out)
+    if out.exists() and not args.force:
+        raise CliError(f"{out}: exists (a bag folder is written whole; --force replaces it)")
+    if out.exists():
+        import shutil
+
+        shutil.rmtree(out)
+    counts = export(args.log, out)
+    print(f"{sum(counts.values())} messages on {len(counts)} topics -> {out}")
+    return 0
+
+
 def cmd_localize(args: argparse.Namespace) -> int:
     from rascal_nav import evaluation as ev
     from rascal_nav.geodesy import enu_from_geodetic
@@ -810,14 +832,21 @@ def cmd_localize(args: argparse.Namespace) -> int:
     from rascal_nav.logs import mcap_profile
 
     ros2_mcap = Path(args.log).suffix == ".mcap" and mcap_profile(args.log) == "ros2"
+    log = None
     if Path(args.log).suffix in (".bag", ".db3") or Path(args.log).is_dir() or ros2_mcap:
-        return localize_bag(args, fuse)
-    if Path(args.log).suffix in GNSS_SUFFIXES:
+        from rascal_nav.ros2.export import read_encoder_bag
+
+        # A bag `rascal export ros2` wrote carries the encoders and the rover: it is read
+        # back into the simulator log's pipeline (the same result as on its source).
+        log = read_encoder_bag(args.log) if "cyclonedds" in _installed() else None
+        if log is None:
+            return localize_bag(args, fuse)
+    elif Path(args.log).suffix in GNSS_SUFFIXES:
         return localize_gnss(args, fuse)
     if fuse not in FUSE_SETS:
         choices = "; ".join(",".join(f) for f in sorted(FUSE_SETS))
         raise CliError(f"--fuse {args.fuse}: on a simulator log, one of {choices}")
-    log = read_sim_mcap(args.log)
+    log = log or read_sim_mcap(args.log)
     batch = log.batch()
     if "gps" not in fuse:
         batch["gps"] = batch["gps"][:0]
@@ -1169,6 +1198,13 @@ def parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     _add_force(lz)
     lz.set_defaults(run=cmd_localize)
+
+    ex = sub.add_parser("export", help="a rascal log in another format")
+    ex.add_argument("format", choices=("ros2",), help="ros2: a rosbag2 folder, MCAP storage")
+    ex.add_argument("log", help="log.mcap from rascal sim or rascal run")
+    ex.add_argument("--out", required=True, help="the bag folder to write")
+    ex.add_argument("--force", action="store_true", help="replace an existing folder")
+    ex.set_defaults(run=cmd_export)
 
     rn = sub.add_parser("run", help="the main job: a full autonomous mission, recorded")
     rn.add_argument("--scenario", default="rockyard", help="rockyard, mars, moon or a .toml")

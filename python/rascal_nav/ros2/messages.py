@@ -160,6 +160,10 @@ def seconds(time_msg) -> float:
     return (time_msg.sec * 1_000_000_000 + time_msg.nanosec) * 1e-9
 
 
+def stamp_ns(time_msg) -> int:
+    return time_msg.sec * 1_000_000_000 + time_msg.nanosec
+
+
 def header(t: float, frame_id: str):
     return idl("std_msgs/msg/Header")(stamp=stamp(t), frame_id=frame_id)
 
