@@ -195,3 +195,50 @@ def test_several_fitting_topics_are_named_and_one_can_be_chosen(tmp_path):
     assert "/odometry/filtered, /wheel/odom; using /odometry/filtered" in r.stderr
     chosen = localize(bag, tmp_path / "b", "--topic", "odom=/wheel/odom")
     assert chosen["final_xy"][0] == pytest.approx(5.0, abs=0.1)
+
+
+def test_the_imu_mount_is_read_from_tf_static(tmp_path):
+    """test1.bag (the Husky, its IMU mounted yaw -pi/2, roll pi/2) as a ROS 2 bag with
+    robot_state_publisher's /tf_static beside it: without --imu-mount the mount comes
+    from the bag, and the trajectory is the one --imu-mount gives."""
+    from pathlib import Path
+
+    from rosbags.convert import convert
+    from rosbags.highlevel import AnyReader
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    from rascal_nav.rotations import quaternion_from_rpy
+
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    converted = tmp_path / "converted"
+    convert([Path(data_dir("ros_bags") / "test1.bag")], converted, "mcap", 8, None, "file", ts,
+            None, [], [], [], [])  # fmt: skip
+    with_tf = tmp_path / "with_tf"
+    T = ts.types
+    writer = Writer(with_tf, version=8, storage_plugin=StoragePlugin.MCAP)
+    with AnyReader([converted]) as reader, writer as w:
+        imu = next(c for c in reader.connections if c.msgtype == "sensor_msgs/msg/Imu")
+        frame = next(reader.deserialize(raw, c.msgtype).header.frame_id
+                     for c, _t, raw in reader.messages([imu]))  # fmt: skip
+        x, y, z, qw = quaternion_from_rpy(math.pi / 2, 0.0, -math.pi / 2)
+        stamp = T["builtin_interfaces/msg/Time"](sec=0, nanosec=0)
+        transform = T["geometry_msgs/msg/TransformStamped"](
+            header=T["std_msgs/msg/Header"](stamp=stamp, frame_id="base_link"),
+            child_frame_id=frame,
+            transform=T["geometry_msgs/msg/Transform"](
+                translation=T["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.2),
+                rotation=T["geometry_msgs/msg/Quaternion"](x=x, y=y, z=z, w=qw),
+            ),
+        )
+        static = w.add_connection("/tf_static", "tf2_msgs/msg/TFMessage", typestore=ts)
+        message = T["tf2_msgs/msg/TFMessage"](transforms=[transform])
+        w.write(static, reader.start_time, ts.serialize_cdr(message, "tf2_msgs/msg/TFMessage"))
+        out = {c.id: w.add_connection(c.topic, c.msgtype, typestore=ts) for c in reader.connections}
+        for c, t, raw in reader.messages():
+            w.write(out[c.id], t, raw)
+    given = localize(data_dir("ros_bags") / "test1.bag", tmp_path / "given", HUSKY_MOUNT)
+    found = localize(with_tf, tmp_path / "found")
+    assert "/tf_static" in found["imu_mount_from"]
+    assert found["imu_mount_ypr"] == pytest.approx([-math.pi / 2, 0.0, math.pi / 2], abs=1e-9)
+    assert found["final_xy"] == pytest.approx(given["final_xy"], abs=1e-6)

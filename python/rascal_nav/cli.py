@@ -695,7 +695,7 @@ def localize_bag(args: argparse.Namespace, fuse: tuple) -> int:
     if fuse not in BAG_FUSE_SETS:
         choices = "; ".join(",".join(f) for f in sorted(BAG_FUSE_SETS))
         raise CliError(f"--fuse {args.fuse}: on a bag, one of {choices}")
-    mount = args.imu_mount or (0.0, 0.0, 0.0)
+    mount = args.imu_mount  # None: from the bag's /tf_static when it has the IMU's frame
     topics = _bag_topics(args.topic)
     log = read_ros_bag(
         args.log, imu_mount_ypr=mount, imu_topic=topics.get("imu"),
@@ -728,7 +728,8 @@ def localize_bag(args: argparse.Namespace, fuse: tuple) -> int:
         "fuse": list(fuse),
         "frame": "enu" if "gps" in fuse else "odom (axes of the IMU yaw)",
         "datum": datum,
-        "imu_mount_ypr": list(mount),
+        "imu_mount_ypr": list(log.imu_mount_ypr),
+        "imu_mount_from": log.imu_mount_source,
         "estimates": int(len(est)),
         "started_at_s": out["started_at"],
         "final_xy": [float(est[-1, 1]), float(est[-1, 2])],
@@ -1155,7 +1156,8 @@ def parser() -> argparse.ArgumentParser:
         "--imu-mount",
         type=_three,
         default=None,
-        help="base_link -> imu_link rotation YAW,PITCH,ROLL [rad] (bags)",
+        help="base_link -> imu_link rotation YAW,PITCH,ROLL [rad] (bags; default: the "
+        "bag's /tf_static, else none)",
     )
     lz.add_argument(
         "--heading-sigma",

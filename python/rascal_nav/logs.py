@@ -259,6 +259,9 @@ class OdometryLog:
     yaw_rates: np.ndarray  # (M, 2): t, base_link yaw rate from the IMU gyro [rad/s]
     gps: np.ndarray  # (K, 6): t, lat, lon, alt [deg, deg, m], NavSatFix status, sigma [m]
     skipped: dict = field(default_factory=dict)
+    #: The base_link -> IMU rotation used (yaw, pitch, roll) [rad], and where it came from.
+    imu_mount_ypr: tuple = (0.0, 0.0, 0.0)
+    imu_mount_source: str = "given"
 
     def good_fixes(self) -> np.ndarray:
         """Fixes with a position (status >= STATUS_FIX) and finite values."""
@@ -272,14 +275,15 @@ def read_ros_bag(
     imu_topic: str | None = None,
     odom_topic: str | None = None,
     gps_topic: str | None = None,
-    imu_mount_ypr=(0.0, 0.0, 0.0),
+    imu_mount_ypr=None,
     gps_sigma_m: float = 1.5,
 ) -> OdometryLog:
     """sensor_msgs/Imu, nav_msgs/Odometry and (when there is one) sensor_msgs/NavSatFix
     from a ROS 1 or 2 bag (read by rosbags, no ROS).
 
-    `imu_mount_ypr` is the base_link -> imu_link rotation (yaw, pitch, roll) [rad], as a
-    static transform gives it; the heading is that of base_link:
+    `imu_mount_ypr` is the base_link -> imu_link rotation (yaw, pitch, roll) [rad]; None:
+    the bag's /tf_static chain to the IMU's frame, when it has one, else none. The
+    heading is that of base_link:
     `R_base = R_imu * R_mount^T`, and the yaw rate is the z of `R_mount * gyro`. Topics
     default to the bag's only Imu, Odometry and NavSatFix ones. A fix's sigma is the root
     of its larger horizontal covariance, or `gps_sigma_m` when the covariance is unknown.
@@ -322,11 +326,20 @@ def read_ros_bag(
             has_fix = any(c.msgtype == "sensor_msgs/msg/NavSatFix" for c in reader.connections)
             fix_c = pick("sensor_msgs/msg/NavSatFix", gps_topic) if has_fix or gps_topic else []
             quats, gyros, imu_t, twist, fixes = [], [], [], [], []
+            statics = [c for c in reader.connections if c.topic == "/tf_static"]
+            static = {}  # child -> (parent, (x, y, z, w))
+            # (an empty list of connections would read every message)
+            for connection, _t, raw in reader.messages(connections=statics) if statics else ():
+                for tr in reader.deserialize(raw, connection.msgtype).transforms:
+                    q = tr.transform.rotation
+                    static[tr.child_frame_id] = (tr.header.frame_id, (q.x, q.y, q.z, q.w))
+            imu_frame = None
             for connection, _t, raw in reader.messages(connections=imu_c + odom_c + fix_c):
                 try:
                     m = reader.deserialize(raw, connection.msgtype)
                     stamp = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
                     if connection in imu_c:
+                        imu_frame = imu_frame or m.header.frame_id
                         o, w = m.orientation, m.angular_velocity
                         quats.append((o.x, o.y, o.z, o.w))
                         gyros.append((w.x, w.y, w.z))
@@ -347,6 +360,12 @@ def read_ros_bag(
         raise BadFile(f"{path}: not a readable bag: {e}") from None
     if not quats or not twist:
         raise BadFile(f"{path}: needs both IMU orientation and odometry messages")
+    mount_source = "given"
+    if imu_mount_ypr is None:
+        imu_mount_ypr, mount_source = (0.0, 0.0, 0.0), "none (the IMU taken as base_link)"
+        if imu_frame in static:
+            imu_mount_ypr = _mount_from_static(static, imu_frame)
+            mount_source = f"/tf_static ({static[imu_frame][0]} -> {imu_frame})"
     headings = base_yaw(quats, imu_mount_ypr)
     rates = base_yaw_rate(gyros, imu_mount_ypr)
     return OdometryLog(
@@ -356,4 +375,20 @@ def read_ros_bag(
         headings=np.column_stack([np.array(imu_t), headings]),
         yaw_rates=np.column_stack([np.array(imu_t), rates]),
         gps=np.array(fixes, float).reshape(-1, 6),
+        imu_mount_ypr=tuple(float(v) for v in imu_mount_ypr),
+        imu_mount_source=mount_source,
     )
+
+
+def _mount_from_static(static: dict, frame: str) -> tuple:
+    """The rotation of `frame` in the root of its /tf_static chain (base_link, as a
+    robot's robot_state_publisher gives it): yaw, pitch, roll [rad]."""
+    from scipy.spatial.transform import Rotation
+
+    rotation, seen = Rotation.identity(), set()
+    while frame in static and frame not in seen:
+        seen.add(frame)
+        parent, q = static[frame]
+        rotation = Rotation.from_quat(q) * rotation
+        frame = parent
+    return tuple(float(v) for v in rotation.as_euler("ZYX"))
