@@ -513,15 +513,16 @@ def test_every_json_the_cli_writes_is_strict(sim_log, tmp_path):
     _strict(rascal("config", "--json").stdout)
 
 
-def test_a_closed_pipe_ends_quietly():
+@pytest.mark.parametrize("args", [["config", "--json"], ["config", "--scenario", "moon"]])
+def test_a_closed_pipe_ends_quietly(args):
     proc = subprocess.Popen(
-        [sys.executable, "-m", "rascal_nav.cli", "config", "--json"],
+        [sys.executable, "-m", "rascal_nav.cli", *args],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE,
     )  # fmt: skip
     proc.stdout.read(10)
     proc.stdout.close()
     _, err = proc.communicate(timeout=30)
-    assert b"Traceback" not in err and b"BrokenPipe" not in err, err
+    assert err == b"" and proc.returncode == 0, err
 
 
 def test_camera_frames_are_jpeg_unless_raw_is_asked_for(tmp_path):

@@ -1282,14 +1282,15 @@ def main(argv: list[str] | None = None) -> int:
     except (RascalError, BadFile, CliError) as e:
         print(f"rascal: error: {e}", file=sys.stderr)
         return EXIT_FAILED if not isinstance(e, (BadFile, CliError)) else EXIT_USAGE
-    except (ValueError, TypeError, OSError) as e:
-        print(f"rascal: error: {e}", file=sys.stderr)
-        return EXIT_USAGE
     except BrokenPipeError:
-        # The reader went away (`rascal config --json | head`): end quietly.
+        # The reader went away (`rascal config | head`): end quietly (before OSError,
+        # of which it is one).
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 0
+    except (ValueError, TypeError, OSError) as e:
+        print(f"rascal: error: {e}", file=sys.stderr)
+        return EXIT_USAGE
     except KeyboardInterrupt as e:
         what = "terminated" if isinstance(e, Terminated) else "interrupted"
         print(f"rascal: {what}; the outputs written so far are finalized", file=sys.stderr)

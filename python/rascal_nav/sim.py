@@ -26,7 +26,8 @@ import numpy as np
 from rascal_nav import _core
 from rascal_nav.errors import BadFile, InvalidConfig
 
-SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
+#: The built-in scenarios ship inside the package (an installed wheel finds them).
+SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 
 
 def scenario_names() -> list[str]:
