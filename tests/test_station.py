@@ -64,8 +64,14 @@ def test_every_channel_streams_and_decodes(live):
                   "/estimate/pose", "/map/costmap", "/plan/path", "/mission/state",
                   "/cmd_vel", "/ground_truth/pose"):  # fmt: skip
         assert topic in c.topics()
-    c.wait_for(lambda: all(c.messages.get(t) for t in c.topics() if t != "/sim/events"), 30,
-               "a message on every channel")  # fmt: skip
+
+    def missing():
+        return sorted(t for t in c.topics() if t != "/sim/events" and not c.messages.get(t))
+
+    try:
+        c.wait_for(lambda: not missing(), 30, "a message on every channel")
+    except TimeoutError:
+        raise AssertionError(f"nothing on {missing()} in 30 s") from None
     assert c.undecodable == {}
     grid = c.latest("/map/costmap")
     assert grid.column_count > 100 and len(grid.data) % grid.row_stride == 0

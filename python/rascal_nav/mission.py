@@ -247,6 +247,10 @@ def _record(recorder, t: float, out, nav, link=None) -> None:
         rocks = [{"x": tr.x, "y": tr.y, "colour": tr.colour, "state": tr.state}
                  for tr in nav.tracker.tracks if tr.sightings >= 2]  # fmt: skip
         recorder.log_markers(t, goals, rocks)
+        if link is not None:
+            link.remember(
+                "/mission/markers", functools.partial(recorder.log_markers, t, goals, rocks)
+            )
     if out.pose is not None:
         recorder.log_estimate(t, out.pose[1], out.pose[2], out.pose[3])
     if out.map_in_world is not None:

@@ -573,6 +573,7 @@ class Recorder:
                 size=Vector3(x=length, y=width, z=0.3), color=Color(r=0.2, g=0.8, b=0.2, a=0.4),
             )],
         )  # fmt: skip
+        self.footprint = footprint
         self.markers.log(SceneUpdate(entities=[footprint]), log_time=_ns(0.0))
 
     def log_estimate(self, t: float, x: float, y: float, heading: float) -> None:
@@ -643,7 +644,8 @@ class Recorder:
             entities.append(
                 SceneEntity(timestamp=_stamp(t), frame_id="odom", id=f"rock-{k}", spheres=spheres)
             )
-        self.markers.log(SceneUpdate(entities=entities), log_time=_ns(t))
+        # The footprint with each update: a client that joins late gets all of it at once.
+        self.markers.log(SceneUpdate(entities=[self.footprint, *entities]), log_time=_ns(t))
 
     def log_costmap(self, t: float, cells: np.ndarray, resolution: float, origin) -> None:
         self._mission_channels()
