@@ -218,7 +218,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
     world = simulator.world()
     recorder = Recorder(
         out / "log.mcap", world, cfg.rows, robot=cfg.robot.as_dict(), raw_images=args.raw_images
-    )
+    ).in_background()
     progress = Progress(
         f"sim {args.scenario}", int(round(args.duration * 10)), enabled=not args.quiet
     )
@@ -236,22 +236,23 @@ def cmd_sim(args: argparse.Namespace) -> int:
             if frame is None and batch["images"] and t >= min(2.0, args.duration / 2):
                 frame = batch["images"][0][1]
             progress(k + 1, steps)
+        # Drawn while the recorder's thread writes the last batches.
+        path_xy = np.concatenate(path)
+        fixes = np.concatenate(gps)
+        good = fixes[fixes[:, 1] > 0]
+        gps_xy = enu_from_geodetic(good[:, 2], good[:, 3], good[:, 4], *world["datum"])[:, :2]
+        plot_world(
+            out / "world.png",
+            world,
+            path_xy=path_xy,
+            gps_xy=gps_xy,
+            title=f"{args.scenario}, seed {args.seed}: "
+            f"{simulator.odometer:.1f} m in {args.duration:g} s",
+        )
+        if frame is not None:
+            save_rgb(out / "camera.png", frame)
     finally:
         recorder.close()
-    path_xy = np.concatenate(path)
-    fixes = np.concatenate(gps)
-    good = fixes[fixes[:, 1] > 0]
-    gps_xy = enu_from_geodetic(good[:, 2], good[:, 3], good[:, 4], *world["datum"])[:, :2]
-    plot_world(
-        out / "world.png",
-        world,
-        path_xy=path_xy,
-        gps_xy=gps_xy,
-        title=f"{args.scenario}, seed {args.seed}: "
-        f"{simulator.odometer:.1f} m in {args.duration:g} s",
-    )
-    if frame is not None:
-        save_rgb(out / "camera.png", frame)
     summary = {
         "scenario": str(args.scenario),
         "seed": args.seed,
@@ -497,7 +498,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     recorder = Recorder(
         folder / "log.mcap", world, cfg.rows, robot=cfg.robot.as_dict(),
         raw_images=args.raw_images, belief=True,
-    )  # fmt: skip
+    ).in_background()  # fmt: skip
     steps = int(round(args.duration / float(cfg["mission.tick_s"])))
     progress = Progress(f"mission {name}", steps, enabled=not args.quiet)
     link = _live_link(args, cfg) if args.live else None

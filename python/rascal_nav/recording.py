@@ -428,7 +428,36 @@ class Recorder:
             R=[1, 0, 0, 0, 1, 0, 0, 0, 1], P=[f, 0, cx, 0, 0, f, cy, 0, 0, 0, 1, 0],
         )  # fmt: skip
 
+    def in_background(self, depth: int = 8) -> Recorder:
+        """Sensor batches (`write`) are encoded on a thread of their own: the simulator
+        releases the GIL while it runs, so the two overlap on two cores. An error there
+        (a full disk) is raised by the next `write` or by `close`."""
+        import queue
+        import threading
+
+        self._queue = queue.Queue(maxsize=depth)
+        self._error = None
+        self._thread = threading.Thread(target=self._drain, daemon=True, name="recorder")
+        self._thread.start()
+        return self
+
+    def _drain(self) -> None:
+        while (batch := self._queue.get()) is not None:
+            if self._error is None:
+                try:
+                    self._write(batch)
+                except BaseException as e:  # noqa: BLE001 - handed to the caller's thread
+                    self._error = e
+
     def write(self, batch: dict) -> None:
+        if getattr(self, "_queue", None) is not None:
+            if self._error is not None:
+                raise self._error
+            self._queue.put(batch)
+            return
+        self._write(batch)
+
+    def _write(self, batch: dict) -> None:
         self.batches += 1
         if self.batches % DISK_CHECK_EVERY == 0:
             check_disk(self.part)
@@ -517,7 +546,9 @@ class Recorder:
                     frame_id="lidar_link",
                     start_angle=angle_min,
                     end_angle=angle_min + increment * (n - 1),
-                    ranges=ranges.astype(float).tolist(),
+                    # To 1/1024 m (under a millimetre against the LIDAR's 10 mm noise):
+                    # binary fractions, which compress to a third of the raw doubles.
+                    ranges=(np.round(ranges.astype(float) * 1024.0) / 1024.0).tolist(),
                     intensities=[],
                 ),
                 log_time=_ns(t),
@@ -675,5 +706,11 @@ class Recorder:
 
     def close(self) -> None:
         """Finalizes the file (its summary and index) and puts it in place."""
+        if getattr(self, "_queue", None) is not None:
+            self._queue.put(None)
+            self._thread.join()
+            self._queue = None
         self.writer.close()
         os.replace(self.part, self.destination)
+        if getattr(self, "_error", None) is not None:
+            raise self._error
