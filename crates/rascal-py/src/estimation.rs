@@ -254,6 +254,18 @@ pub fn localize_odometry<'py>(
 /// (t, x, y, heading, roll, pitch).
 type Estimate = (f64, f64, f64, f64, f64, f64);
 
+/// The live form of the merge's stamp check on one stream: Ok to take `t`, else the
+/// reason it is rejected (counted by the caller).
+fn admitted(clock: &mut rascal_estimation::merge::StreamClock, t: f64) -> Result<(), &'static str> {
+    use rascal_estimation::merge::Verdict;
+    match clock.admit(t) {
+        Verdict::Take => Ok(()),
+        Verdict::Late => Err("late"),
+        Verdict::Future => Err("future_stamp"),
+        Verdict::BadStamp => Err("bad_stamp"),
+    }
+}
+
 type Streams = (Vec<rascal_core::Imu>, Vec<rascal_core::WheelEncoders>, Vec<rascal_core::GpsFix>);
 
 /// Arrays in the `rascal_nav.sim` batch layout -> messages.
@@ -403,21 +415,9 @@ impl PyLocalizer {
         events.extend(gps.iter().enumerate().map(|(i, m)| (m.t_s, 2, i)));
         events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         for (t, stream, i) in events {
-            use rascal_estimation::merge::Verdict;
-            match self.clocks[stream].admit(t) {
-                Verdict::Take => {}
-                Verdict::Late => {
-                    self.inner.count_rejected("late");
-                    continue;
-                }
-                Verdict::Future => {
-                    self.inner.count_rejected("future_stamp");
-                    continue;
-                }
-                Verdict::BadStamp => {
-                    self.inner.count_rejected("bad_stamp");
-                    continue;
-                }
+            if let Err(reason) = admitted(&mut self.clocks[stream], t) {
+                self.inner.count_rejected(reason);
+                continue;
             }
             match stream {
                 0 => self.inner.imu(&imu[i]),
@@ -516,7 +516,6 @@ impl PyOdometryLocalizer {
         headings: numpy::PyReadonlyArray2<'py, f64>,
         gps: numpy::PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Option<Estimate>> {
-        use rascal_estimation::merge::Verdict;
         use rascal_estimation::odometry::{EnuFix, Heading, Twist, YawRate};
         let arrays = [twist.as_array(), yaw_rates.as_array(), headings.as_array(), gps.as_array()];
         let need = [3, 2, 2, 4];
@@ -536,20 +535,9 @@ impl PyOdometryLocalizer {
         }
         events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         for (t, stream, i) in events {
-            match self.clocks[stream].admit(t) {
-                Verdict::Take => {}
-                Verdict::Late => {
-                    self.inner.count_rejected("late");
-                    continue;
-                }
-                Verdict::Future => {
-                    self.inner.count_rejected("future_stamp");
-                    continue;
-                }
-                Verdict::BadStamp => {
-                    self.inner.count_rejected("bad_stamp");
-                    continue;
-                }
+            if let Err(reason) = admitted(&mut self.clocks[stream], t) {
+                self.inner.count_rejected(reason);
+                continue;
             }
             let r = arrays[stream].row(i);
             match stream {
