@@ -917,6 +917,7 @@ def cmd_localize(args: argparse.Namespace) -> int:
         dead_reckoning=dr if "gps" in fuse else None,
         truth=log.truth if "gps" in fuse else None,
         title=f"{Path(args.log).name}: fused {','.join(fuse)}",
+        ate_m=metrics["ate_m"]["rmse"] if "ate_m" in metrics else None,
     )
     summary = (
         f"ATE RMSE {metrics['ate_m']['rmse']:.2f} m" if "ate_m" in metrics else f"{len(est)} poses"

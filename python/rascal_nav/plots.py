@@ -31,6 +31,18 @@ def costmap_colors() -> ListedColormap:
     return ListedColormap(np.vstack([graded, extra]))
 
 
+def cost_key(fig, ax, image) -> None:
+    """A colour key for Nav2's cost values beside a costmap image."""
+    bar = fig.colorbar(image, ax=ax, fraction=0.035, pad=0.02, boundaries=np.arange(0, 253))
+    bar.set_ticks([0, 64, 128, 192, 252])
+    bar.set_ticklabels(["0 free", "64", "128", "192", "252"], fontsize=7)
+    bar.set_label("cost (graded)", fontsize=8)
+    # The three special values, too thin to read on the bar, as legend keys.
+    colours = costmap_colors()
+    for value, name in ((253, "253 inscribed"), (254, "254 lethal"), (255, "255 unknown")):
+        ax.fill([], [], color=colours(value), label=name)
+
+
 def plot_costmap_path(
     out: str | Path,
     cells: np.ndarray,
@@ -54,7 +66,7 @@ def plot_costmap_path(
     fig, ax = plt.subplots(figsize=(8, 8 * rows / max(cols, 1) + 0.6), dpi=110)
     if rows_down:
         extent, to_xy = None, lambda rc: (rc[..., 1], rc[..., 0])
-        ax.imshow(cells, cmap=costmap_colors(), vmin=0, vmax=255, interpolation="nearest")
+        image = ax.imshow(cells, cmap=costmap_colors(), vmin=0, vmax=255, interpolation="nearest")
         ax.set_xlabel("column")
         ax.set_ylabel("row")
     else:
@@ -64,7 +76,7 @@ def plot_costmap_path(
         def to_xy(rc):
             return (x0 + (rc[..., 1] + 0.5) * resolution, y0 + (rc[..., 0] + 0.5) * resolution)
 
-        ax.imshow(
+        image = ax.imshow(
             cells,
             cmap=costmap_colors(),
             vmin=0,
@@ -75,6 +87,7 @@ def plot_costmap_path(
         )
         ax.set_xlabel("x east [m]")
         ax.set_ylabel("y north [m]")
+    cost_key(fig, ax, image)
     if path_cells is not None and len(path_cells):
         x, y = to_xy(np.asarray(path_cells, dtype=float))
         ax.plot(x, y, color="red", linewidth=1.6, label="A* path")
@@ -171,9 +184,18 @@ def save_rgb(out, image: np.ndarray) -> Path:
 
 
 def plot_trajectories(
-    out: str | Path, *, ukf, gps_enu=None, dead_reckoning=None, truth=None, title: str = ""
+    out: str | Path,
+    *,
+    ukf,
+    gps_enu=None,
+    dead_reckoning=None,
+    truth=None,
+    title: str = "",
+    ate_m: float | None = None,
 ) -> Path:
-    """Like the paper's figures: raw GPS red, UKF blue, dead reckoning green, truth black."""
+    """Like the paper's figures: raw GPS red, UKF blue, dead reckoning green, truth black;
+    the filter's start (where the calibration drive ended) marked, the ATE written on it
+    where there is truth."""
     fig, ax = plt.subplots(figsize=(8, 8), dpi=110)
     if gps_enu is not None and len(gps_enu):
         ax.plot(gps_enu[:, 0], gps_enu[:, 1], ".", color="red", markersize=2, label="raw GPS")
@@ -188,7 +210,16 @@ def plot_trajectories(
     if truth is not None:
         ax.plot(truth[:, 1], truth[:, 2], color="black", linewidth=1.2, label="ground truth")
     ax.plot(ukf[:, 1], ukf[:, 2], color="tab:blue", linewidth=1.4, label="UKF")
-    ax.set_aspect("equal")
+    if len(ukf):
+        ax.plot(ukf[0, 1], ukf[0, 2], "D", color="tab:blue", markeredgecolor="k",
+                label=f"filter started (t = {ukf[0, 0]:.1f} s)")  # fmt: skip
+    if ate_m is not None:
+        box = {"facecolor": "white", "alpha": 0.8, "edgecolor": "0.7"}
+        ax.text(0.02, 0.98, f"ATE RMSE {ate_m:.2f} m", transform=ax.transAxes, va="top",
+                fontsize=9, bbox=box)  # fmt: skip
+    # Equal scales, the axes fitted to the tracks (no empty canvas round a long one).
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.margins(0.05)
     ax.set_xlabel("x east [m]")
     ax.set_ylabel("y north [m]")
     ax.set_title(title)
@@ -234,10 +265,11 @@ def plot_mission(out, costmap, resolution, origin, trajectory, world, collected,
     rows, cols = costmap.shape
     fig, ax = plt.subplots(figsize=(9, 9 * rows / max(cols, 1) + 0.5), dpi=110)
     extent = (origin[0], origin[0] + cols * resolution, origin[1], origin[1] + rows * resolution)
-    ax.imshow(
+    image = ax.imshow(
         costmap, cmap=costmap_colors(), vmin=0, vmax=255, origin="lower", extent=extent,
         interpolation="nearest",
     )  # fmt: skip
+    cost_key(fig, ax, image)
     known = trajectory[np.isfinite(trajectory[:, 9])] if len(trajectory) else trajectory
     # The world into the mission's frame by the last true and map-frame poses.
     identity = Rigid2(0.0, 0.0, 0.0)
@@ -255,6 +287,11 @@ def plot_mission(out, costmap, resolution, origin, trajectory, world, collected,
         ax.plot(x, y, "o", color=ROCK_RGB[colour], markersize=7, markeredgecolor="k")
         if k in got:
             ax.plot(x, y, "o", markersize=14, fillstyle="none", color="lime")
+    # The legend's keys for the rocks (one marker per kind, not per rock).
+    ax.plot(
+        [], [], "o", color=ROCK_RGB["red"], markeredgecolor="k", label="target rock (its colour)"
+    )
+    ax.plot([], [], "o", markersize=14, fillstyle="none", color="lime", label="collected")
     ax.set_xlabel("x [m], the mission's map frame")
     ax.set_ylabel("y [m]")
     ax.set_title(title)
