@@ -800,6 +800,16 @@ def localize_gnss(args: argparse.Namespace, fuse: tuple) -> int:
     return 0
 
 
+def _calibration_xy(started_at, truth, fixes, fixes_enu):
+    """Where the rover drove before the filter started (the paper's calibration drive):
+    the true path there when the log has it, else the GPS fixes."""
+    if started_at is None:
+        return None
+    if truth is not None:
+        return truth[truth[:, 0] <= started_at, 1:3]
+    return fixes_enu[fixes[:, 0] <= started_at, :2]
+
+
 def _installed() -> set:
     import importlib.util
 
@@ -918,6 +928,9 @@ def cmd_localize(args: argparse.Namespace) -> int:
         truth=log.truth if "gps" in fuse else None,
         title=f"{Path(args.log).name}: fused {','.join(fuse)}",
         ate_m=metrics["ate_m"]["rmse"] if "ate_m" in metrics else None,
+        calibration_xy=_calibration_xy(out["started_at"], log.truth, good, gps_enu)
+        if "gps" in fuse
+        else None,
     )
     summary = (
         f"ATE RMSE {metrics['ate_m']['rmse']:.2f} m" if "ate_m" in metrics else f"{len(est)} poses"

@@ -192,10 +192,11 @@ def plot_trajectories(
     truth=None,
     title: str = "",
     ate_m: float | None = None,
+    calibration_xy=None,
 ) -> Path:
     """Like the paper's figures: raw GPS red, UKF blue, dead reckoning green, truth black;
-    the filter's start (where the calibration drive ended) marked, the ATE written on it
-    where there is truth."""
+    the calibration drive (`calibration_xy`, before the filter started) orange, the
+    filter's start marked, the ATE written on it where there is truth."""
     fig, ax = plt.subplots(figsize=(8, 8), dpi=110)
     if gps_enu is not None and len(gps_enu):
         ax.plot(gps_enu[:, 0], gps_enu[:, 1], ".", color="red", markersize=2, label="raw GPS")
@@ -209,6 +210,9 @@ def plot_trajectories(
         )
     if truth is not None:
         ax.plot(truth[:, 1], truth[:, 2], color="black", linewidth=1.2, label="ground truth")
+    if calibration_xy is not None and len(calibration_xy) > 1:
+        ax.plot(calibration_xy[:, 0], calibration_xy[:, 1], color="orange", linewidth=4,
+                alpha=0.6, label="calibration drive", zorder=1)  # fmt: skip
     ax.plot(ukf[:, 1], ukf[:, 2], color="tab:blue", linewidth=1.4, label="UKF")
     if len(ukf):
         ax.plot(ukf[0, 1], ukf[0, 2], "D", color="tab:blue", markeredgecolor="k",
@@ -244,7 +248,12 @@ def plot_sweep_points(out, points: np.ndarray, point_class: np.ndarray, sensor_x
     side.set_ylabel("z [m]")
     side.set_title(title or "3D points of one tilt sweep (side)")
     top.scatter(points[:, 0], points[:, 1], s=0.3, c=colours, linewidths=0)
-    top.plot(*sensor_xy, marker="^", color="lime", markeredgecolor="black", markersize=10)
+    top.plot(*sensor_xy, marker="^", color="lime", markeredgecolor="black", markersize=10,
+             linestyle="none", label="the robot")  # fmt: skip
+    for colour, name in (("tab:blue", "ground"), ("red", "lethal (rock, step, slope, hole)"),
+                         ("0.6", "unclassified (outside the sweep's cells)")):  # fmt: skip
+        top.plot([], [], "o", color=colour, markersize=5, label=name)
+    top.legend(loc="upper right", fontsize=8, framealpha=0.8)
     top.set_aspect("equal")
     top.set_xlabel("x east [m]")
     top.set_ylabel("y north [m]")
