@@ -524,7 +524,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     m = result.mapper
     plot_mission(
         folder / "map.png", m.costmap, m.resolution, m.origin, result.trajectory, result.world,
-        result.collected,
+        result.collected, goals=result.summary["goals"],
         title=f"{name}: {result.summary['rocks_collected']} rocks, "
         f"{result.summary['points']} points in {args.duration:.0f} s",
     )  # fmt: skip

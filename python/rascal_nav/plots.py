@@ -264,7 +264,8 @@ def plot_sweep_points(out, points: np.ndarray, point_class: np.ndarray, sensor_x
     return out
 
 
-def plot_mission(out, costmap, resolution, origin, trajectory, world, collected, title=""):
+def plot_mission(out, costmap, resolution, origin, trajectory, world, collected, title="",
+                 goals=()):  # fmt: skip
     """The mission's map in its own frame (MissionResult.trajectory's last columns), with
     the rover's path in it (blue) and, carried into it by the last true pose, the true
     path (black), the target rocks (their colours; collected ones ringed). The true path
@@ -296,6 +297,18 @@ def plot_mission(out, costmap, resolution, origin, trajectory, world, collected,
         ax.plot(x, y, "o", color=ROCK_RGB[colour], markersize=7, markeredgecolor="k")
         if k in got:
             ax.plot(x, y, "o", markersize=14, fillstyle="none", color="lime")
+    # Goals (given in the world, carried into the map as the rocks are): reached, still
+    # active, or given up (abandoned or replaced).
+    marks = {"reached": ("P", "lime"), "active": ("X", "white"), "given up": ("X", "magenta")}
+    kinds = set()
+    for g in goals:
+        kind = g.get("outcome") if g.get("outcome") in ("reached", "active") else "given up"
+        kinds.add(kind)
+        marker, colour = marks[kind]
+        ax.plot(*to_map(g["x"], g["y"]), marker, color=colour, markeredgecolor="k", markersize=8)
+    for kind, (marker, colour) in marks.items():
+        if kind in kinds:
+            ax.plot([], [], marker, color=colour, markeredgecolor="k", label=f"goal {kind}")
     # The legend's keys for the rocks (one marker per kind, not per rock).
     ax.plot(
         [], [], "o", color=ROCK_RGB["red"], markeredgecolor="k", label="target rock (its colour)"
