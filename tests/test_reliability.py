@@ -515,10 +515,15 @@ def test_every_json_the_cli_writes_is_strict(sim_log, tmp_path):
 
 @pytest.mark.parametrize("args", [["config", "--json"], ["config", "--scenario", "moon"]])
 def test_a_closed_pipe_ends_quietly(args):
+    import fcntl
+
     proc = subprocess.Popen(
         [sys.executable, "-m", "rascal_nav.cli", *args],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE,
     )  # fmt: skip
+    # A pipe of one page, so that the output cannot all fit before the reader goes (with
+    # Linux's 64 KiB the whole listing did, and the pipe never broke).
+    fcntl.fcntl(proc.stdout.fileno(), 1031, 4096)  # F_SETPIPE_SZ
     proc.stdout.read(10)
     proc.stdout.close()
     _, err = proc.communicate(timeout=30)

@@ -173,7 +173,7 @@ def test_bad_input_gets_an_error_and_changes_nothing(live):
     goal = c.advertise("/goal_pose", "geometry_msgs/msg/PoseStamped")
     teleop = c.advertise("/cmd_vel/teleop", "geometry_msgs/msg/Twist")
     unknown = c.advertise("/launch_missiles", "std_msgs/msg/Empty")
-    wrong = c.advertise("/cmd_vel/teleop", "geometry_msgs/msg/Pose")
+    c.advertise("/cmd_vel/teleop", "geometry_msgs/msg/Pose")  # a wrong schema
     time.sleep(0.3)
     goal_before = rover(c)["goal"]
     c.publish(goal, b"{not json")
@@ -193,7 +193,6 @@ def test_bad_input_gets_an_error_and_changes_nothing(live):
     assert rover(c)["goal"] == goal_before
     assert rover(c)["t"] > t0 + 1.0, "the mission carries on"
     assert live["proc"].poll() is None
-    del wrong
 
 
 def test_the_speed_limit_is_a_live_parameter(live):

@@ -810,10 +810,11 @@ def _calibration_xy(started_at, truth, fixes, fixes_enu):
     return fixes_enu[fixes[:, 0] <= started_at, :2]
 
 
-def _installed() -> set:
+def _has(module: str) -> bool:
+    """An optional dependency is installed (cyclonedds: the ros2 extra)."""
     import importlib.util
 
-    return {name for name in ("cyclonedds",) if importlib.util.find_spec(name) is not None}
+    return importlib.util.find_spec(module) is not None
 
 
 def cmd_export(args: argparse.Namespace) -> int:
@@ -850,7 +851,7 @@ def cmd_localize(args: argparse.Namespace) -> int:
 
         # A bag `rascal export ros2` wrote carries the encoders and the rover: it is read
         # back into the simulator log's pipeline (the same result as on its source).
-        log = read_encoder_bag(args.log) if "cyclonedds" in _installed() else None
+        log = read_encoder_bag(args.log) if _has("cyclonedds") else None
         if log is None:
             return localize_bag(args, fuse)
     elif Path(args.log).suffix in GNSS_SUFFIXES:

@@ -243,7 +243,7 @@ def _record(recorder, t: float, out, nav, link=None) -> None:
         roll, pitch = (out.pose[4], out.pose[5]) if out.pose is not None else (0.0, 0.0)
         recorder.log_base(t, *out.map_pose, roll, pitch)
     if out.goals or out.transitions or out.detections or out.requests:
-        goals = [{**g, "x": g["x"], "y": g["y"]} for g in _map_goals(nav)]
+        goals = _map_goals(nav)
         rocks = [{"x": tr.x, "y": tr.y, "colour": tr.colour, "state": tr.state}
                  for tr in nav.tracker.tracks if tr.sightings >= 2]  # fmt: skip
         recorder.log_markers(t, goals, rocks)
@@ -259,13 +259,13 @@ def _record(recorder, t: float, out, nav, link=None) -> None:
 
 def _map_goals(nav) -> list:
     """The navigator's goals in its map frame (odom), with their outcomes."""
+    from rascal_nav.navigator import _carried
+
     active = nav.machine.goal
     out = []
     for record in nav.goals.values():
-        gx, gy = record["x"], record["y"]
+        gx, gy = record["x"], record["y"]  # in the world, by the filter
         if nav.est is not None and nav.filtered is not None:
-            from rascal_nav.navigator import _carried
-
             gx, gy = _carried((gx, gy), nav.filtered, nav.est)
         if active is not None and active.id == record["id"]:
             gx, gy = active.x, active.y

@@ -396,26 +396,16 @@ class Recorder:
         self.tf_static.log(self.static_transforms, log_time=_ns(0.0))
 
     def _static_transforms(self) -> FrameTransforms:
-        """The sensors' mounts on base_link: the IMU and GPS at its origin, the LIDAR's
-        tilt axis (the laser turns about it: lidar_tilt_link -> lidar_link on /tf), the
-        camera (pitched down) and its optical frame (x right, y down, z forward)."""
-        p = self.params
-        mount_x, mount_z, _ = self.mount
-        cam_x, cam_z = float(p.get("camera.mount_x_m", 0.4)), float(p.get("camera.mount_z_m", 0.7))
-        pitch = math.radians(float(p.get("camera.pitch_deg", 20.0)))
-
-        def tf(parent, child, x=0.0, z=0.0, roll=0.0, pitch_=0.0, yaw=0.0):
-            return FrameTransform(
-                timestamp=_stamp(0.0), parent_frame_id=parent, child_frame_id=child,
-                translation=Vector3(x=x, y=0.0, z=z), rotation=_quaternion(roll, pitch_, yaw),
-            )  # fmt: skip
+        """The sensors' mounts on base_link (rascal_nav.robot.sensor_mounts); the laser
+        turns about lidar_tilt_link (lidar_tilt_link -> lidar_link on /tf)."""
+        from rascal_nav.robot import sensor_mounts
 
         return FrameTransforms(transforms=[
-            tf("base_link", "imu_link"),
-            tf("base_link", "gps_link"),
-            tf("base_link", "lidar_tilt_link", mount_x, mount_z),
-            tf("base_link", "camera", cam_x, cam_z, pitch_=pitch),
-            tf("camera", "camera_optical", roll=-math.pi / 2, yaw=-math.pi / 2),
+            FrameTransform(
+                timestamp=_stamp(0.0), parent_frame_id=parent, child_frame_id=child,
+                translation=Vector3(x=x, y=0.0, z=z), rotation=_quaternion(roll, pitch, yaw),
+            )
+            for parent, child, x, z, roll, pitch, yaw in sensor_mounts(self.params)
         ])  # fmt: skip
 
     def _camera_calibration(self, t: float, width: int, height: int) -> CameraCalibration:

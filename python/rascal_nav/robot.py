@@ -190,6 +190,31 @@ class SimRobot:
         return self._world
 
 
+#: The sensors' frames by role, as ROS names them by default (robot.toml renames them).
+SENSOR_FRAMES = {
+    "base": "base_link", "imu": "imu_link", "gps": "gps_link", "tilt": "lidar_tilt_link",
+    "camera": "camera", "camera_optical": "camera_optical",
+}  # fmt: skip
+
+
+def sensor_mounts(params: dict, frames: dict | None = None) -> list[tuple]:
+    """The sensors' mounts as static transforms (parent, child, x, z, roll, pitch, yaw) [m,
+    rad] from the rover's keys: the IMU and GPS at base_link's origin, the LIDAR's tilt
+    axis (the laser turns about it), the camera pitched down and its optical frame (x
+    right, y down, z forward)."""
+    f = {**SENSOR_FRAMES, **(frames or {})}
+    g = lambda key, default: float(params.get(key, default))  # noqa: E731
+    return [
+        (f["base"], f["imu"], 0.0, 0.0, 0.0, 0.0, 0.0),
+        (f["base"], f["gps"], 0.0, 0.0, 0.0, 0.0, 0.0),
+        (f["base"], f["tilt"], g("lidar.mount_x_m", 0.35), g("lidar.mount_z_m", 0.45),
+         0.0, 0.0, 0.0),
+        (f["base"], f["camera"], g("camera.mount_x_m", 0.4), g("camera.mount_z_m", 0.7), 0.0,
+         math.radians(g("camera.pitch_deg", 20.0)), 0.0),
+        (f["camera"], f["camera_optical"], 0.0, 0.0, -math.pi / 2, 0.0, -math.pi / 2),
+    ]  # fmt: skip
+
+
 def nearest_target(world: dict, colour: str, rover_xy):
     """The present target rock of `colour` nearest the rover: (id, distance) or None."""
     names = list(world["rock_columns"])

@@ -64,7 +64,7 @@ def export(log_path: str | Path, out: str | Path) -> dict:
         robot = {"datum": list(log.datum), "scenario": {k: scenario[k] for k in ROBOT_KEYS
                                                         if k in scenario}}  # fmt: skip
         put("/rascal/robot", "std_msgs/msg/String", 0.0, M.string(json.dumps(robot)))
-        _sensors(log, put)
+        _sensors(log, put, float(scenario.get("lidar.rate_hz", 40.0)))
         _mission(contents, put, DecoderFactory())
     except BaseException:
         writer.close()
@@ -73,7 +73,7 @@ def export(log_path: str | Path, out: str | Path) -> dict:
     return counts
 
 
-def _sensors(log, put) -> None:
+def _sensors(log, put, lidar_hz: float) -> None:
     tpr = log.ticks_per_rev
     for row in log.imu:
         put(
@@ -115,8 +115,8 @@ def _sensors(log, put) -> None:
         for t, tilt, ranges in zip(log.scan_t, log.scan_tilt, log.scan_ranges, strict=True):
             put("/joint_states", "sensor_msgs/msg/JointState", t,
                 sensors.joint_state(t, ("lidar_tilt_joint",), (tilt,)))  # fmt: skip
-            put("/lidar/scan", "sensor_msgs/msg/LaserScan", t,
-                sensors.laser_scan(t, ranges, log.lidar_angles, "lidar_link", 40.0))  # fmt: skip
+            scan = sensors.laser_scan(t, ranges, log.lidar_angles, "lidar_link", lidar_hz)
+            put("/lidar/scan", "sensor_msgs/msg/LaserScan", t, scan)
 
 
 def _odometry(t, frame, x, y, h, v, omega):

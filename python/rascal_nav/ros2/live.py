@@ -61,6 +61,9 @@ class Ros2Robot:
         self, node: Node, rc, config, *, use_sim_time: bool = False, fuse=("gps", "imu", "wheels")
     ):
         self.node, self.rc, self.config = node, rc, config
+        #: What the robot is told: /cmd_vel and the arm's request (and what the navigator
+        #: publishes beside them).
+        self.publishers = Publishers(node, rc)
         self.use_sim_time = use_sim_time
         self.fuse = tuple(fuse)
         t, sub = rc.topics, node.subscription
@@ -127,7 +130,8 @@ class Ros2Robot:
 
     # Taking messages.
 
-    def _reject(self, stream: str, reason: str) -> None:
+    def reject(self, stream: str, reason: str) -> None:
+        """Counts a message of `stream` rejected for `reason` (said once per stream)."""
         by = self.rejected.setdefault(stream, {})
         by[reason] = by.get(reason, 0) + 1
         if sum(by.values()) == 1:
@@ -140,14 +144,14 @@ class Ros2Robot:
     def _stamp_ok(self, stream: str, msg, frame: str | None) -> float | None:
         t = M.seconds(msg.header.stamp)
         if frame is not None and msg.header.frame_id != frame:
-            self._reject(stream, "wrong_frame")
+            self.reject(stream, "wrong_frame")
             return None
         now = self.clock()
         if not math.isfinite(t) or (math.isfinite(now) and t < now - STALE_S):
-            self._reject(stream, "stale_stamp")
+            self.reject(stream, "stale_stamp")
             return None
         if math.isfinite(now) and t > now + FUTURE_S:
-            self._reject(stream, "future_stamp")
+            self.reject(stream, "future_stamp")
             return None
         return t
 
@@ -166,7 +170,7 @@ class Ros2Robot:
                 self.mags[round(t * 1e9)] = (f.x * 1e6, f.y * 1e6, f.z * 1e6)
                 self.mag_messages += 1
             elif t is not None:
-                self._reject("mag", "not_finite")
+                self.reject("mag", "not_finite")
         if len(self.mags) > 500:  # fields whose IMU sample never came
             for k in sorted(self.mags)[:-100]:
                 del self.mags[k]
@@ -177,7 +181,7 @@ class Ros2Robot:
             w, a = msg.angular_velocity, msg.linear_acceleration
             values = (w.x, w.y, w.z, a.x, a.y, a.z)
             if not all(math.isfinite(v) for v in values):
-                self._reject("imu", "not_finite")
+                self.reject("imu", "not_finite")
                 continue
             self.imu_rows.append((t, *values))  # its field is paired in `sense`
             q = msg.orientation
@@ -198,7 +202,7 @@ class Ros2Robot:
             if msg.status.status >= 0 and not (
                 math.isfinite(msg.latitude) and math.isfinite(msg.longitude)
             ):
-                self._reject("fix", "not_finite")
+                self.reject("fix", "not_finite")
                 continue
             self.fixes.append((t, msg))  # its velocity is paired in `sense`
             self._heard("fix", t)
@@ -215,7 +219,7 @@ class Ros2Robot:
             if self.lidar_geometry is None:
                 self.lidar_geometry = (geometry, len(msg.ranges))
             if (geometry, len(msg.ranges)) != self.lidar_geometry:
-                self._reject("scan", "geometry_changed")
+                self.reject("scan", "geometry_changed")
                 continue
             self.scans.append((t, np.asarray(msg.ranges, np.float32)))
         self._match_tilts()
@@ -226,7 +230,7 @@ class Ros2Robot:
                     continue
                 rgb = sensors.rgb_of(msg)
                 if rgb is None:
-                    self._reject("image", "undecodable")
+                    self.reject("image", "undecodable")
                     continue
                 self.images.append((t, rgb))
                 self._heard("image", t)
@@ -236,7 +240,7 @@ class Ros2Robot:
             try:
                 self.results.append(json.loads(msg.data))
             except ValueError:
-                self._reject("collect_result", "not_json")
+                self.reject("collect_result", "not_json")
         for msg in self.subs["tf_static"].take():
             for tr in msg.transforms:
                 self.static_frames[tr.child_frame_id] = tr.header.frame_id
@@ -257,7 +261,7 @@ class Ros2Robot:
         joints = self.rc.joints
         names = list(msg.name)
         if len(msg.position) < len(names):
-            self._reject("joint_states", "no_positions")
+            self.reject("joint_states", "no_positions")
             return
         position = dict(zip(names, msg.position, strict=False))
         if joints["tilt"] in position:
@@ -266,14 +270,14 @@ class Ros2Robot:
                 self.tilts_t.append(t)
                 self.tilts.append(tilt)
             elif not math.isfinite(tilt):
-                self._reject("joint_states", "not_finite")
+                self.reject("joint_states", "not_finite")
         if self.rc.wheels == "joint_states" and joints["left_wheel"] in position:
             left, right = (
                 position[joints["left_wheel"]],
                 position.get(joints["right_wheel"], math.nan),
             )
             if not (math.isfinite(left) and math.isfinite(right)):
-                self._reject("joint_states", "not_finite")
+                self.reject("joint_states", "not_finite")
                 return
             k = self.ticks_per_rev / sensors.TAU
             self.wheel_rows.append((t, round(left * k), round(right * k)))
@@ -286,7 +290,7 @@ class Ros2Robot:
             return
         v, w = msg.twist.twist.linear.x, msg.twist.twist.angular.z
         if not (math.isfinite(v) and math.isfinite(w)):
-            self._reject("odom", "not_finite")
+            self.reject("odom", "not_finite")
             return
         self.odom_rows.append((t, v, w))
         self._heard("wheels", t)
@@ -305,7 +309,7 @@ class Ros2Robot:
             else:
                 now = self.clock()
                 if math.isfinite(now) and now - t > TILT_WAIT_S:
-                    self._reject("scan", "no_tilt")
+                    self.reject("scan", "no_tilt")
                 else:
                     waiting.append((t, ranges))
                 continue
@@ -321,11 +325,11 @@ class Ros2Robot:
         frames = self.rc.frames
         p = msg.pose.position
         if not (math.isfinite(p.x) and math.isfinite(p.y)):
-            self._reject("goal", "not_finite")
+            self.reject("goal", "not_finite")
             return
         frame = {frames["map"]: "world", frames["odom"]: "map"}.get(msg.header.frame_id)
         if frame is None:
-            self._reject("goal", "wrong_frame")
+            self.reject("goal", "wrong_frame")
             return
         self.goals.append(Goal(float(p.x), float(p.y), frame))
 
@@ -471,12 +475,12 @@ class Ros2Robot:
         return out
 
     def command(self, v: float, omega: float) -> None:
-        raise NotImplementedError("drive() publishes the command")  # the loop owns /cmd_vel
+        self.publishers.command(v, omega)
 
-    def collect(self, request, publisher=None, timeout_s: float = 5.0) -> CollectResult:
-        if not self.rc.arm or publisher is None:
+    def collect(self, request, timeout_s: float = 5.0) -> CollectResult:
+        if not self.rc.arm:
             return CollectResult(request, False, reason="no arm")
-        publisher.publish(
+        self.publishers.collect.publish(
             M.string(
                 json.dumps(
                     {
@@ -599,7 +603,7 @@ def drive(
 
     node = Node(domain_id)
     robot = Ros2Robot(node, rc, config, use_sim_time=use_sim_time, fuse=fuse)
-    pubs = Publishers(node, rc)
+    pubs = robot.publishers
     stop = {"signal": None}
 
     def on_signal(signum, frame):
@@ -617,7 +621,7 @@ def drive(
         view = StationView(link)
     try:
         wait_until_ready(robot, quiet=quiet, timeout_s=None if give_up_after_s is None else 60.0)
-        pubs.command(0.0, 0.0)  # a navigator starts by holding the rover still
+        robot.command(0.0, 0.0)  # a navigator starts by holding the rover still
         tick = float(config["mission.tick_s"])
         robot.origin_s = origin = math.floor(robot.clock() / tick) * tick
         missing = None
@@ -636,7 +640,7 @@ def drive(
             frame = robot.sense(until, timeout_s=max(1.0, 2 * tick))
             if frame is None:
                 # The robot's clock stopped (a simulator gone, a bag ended): stop, say so.
-                pubs.command(0.0, 0.0)
+                robot.command(0.0, 0.0)
                 silent_since = silent_since or time.monotonic()
                 if not reported_silence:
                     what = rc.topics["clock"] if use_sim_time else "the sensors"
@@ -666,14 +670,14 @@ def drive(
                     good = [r for r in frame.gps if r[1] > 0 and math.isfinite(r[2])]
                     if not good and with_gps and frame.t < STARTUP_S:
                         early.append(frame)
-                        pubs.command(0.0, 0.0)
+                        robot.command(0.0, 0.0)
                         continue
                     datum = tuple(float(v) for v in good[0][2:5]) if good else (0.0, 0.0, 0.0)
                 magnetometer = bool(config["imu.magnetometer"])
                 nav = Navigator(config, robot.describe(datum, magnetometer), with_gps=with_gps,
                                 fuse=fuse)  # fmt: skip
                 nav.allow_unsafe_teleop = allow_unsafe_teleop
-                pubs.static(robot, nav, origin)
+                pubs.static(robot, origin)
                 d = nav.robot
                 where = {
                     "datum": d.datum,
@@ -720,20 +724,20 @@ def drive(
                 if nav.accepts_goals:
                     nav.operator(goal)
                 else:
-                    robot._reject("goal", "no_map_no_goals")
+                    robot.reject("goal", "no_map_no_goals")
             robot.goals.clear()
             if link is not None:
                 mission._operate(nav, link)
             out_ = nav.step(frame)
             for request in out_.requests:
-                nav.collected_result(robot.collect(request, pubs.collect))
+                nav.collected_result(robot.collect(request))
             lost = [name for name, _ in robot.lost_streams() if name in ESSENTIAL]
             v, omega = out_.cmd
             if lost:
                 v, omega = 0.0, 0.0
                 for name in lost:
                     result.stopped_for[name] = result.stopped_for.get(name, 0) + 1
-            pubs.command(v, omega)
+            robot.command(v, omega)
             result.latencies_ms.append(1e3 * (time.perf_counter() - received))
             pubs.outputs(out_, nav, origin, lost)
             recorder.write(_batch(frame, nav.robot.ticks_per_rev))
@@ -748,7 +752,7 @@ def drive(
     finally:
         # Whatever ended the loop (a signal, a crash), the last command is zero.
         for _ in range(3):
-            pubs.command(0.0, 0.0)
+            robot.command(0.0, 0.0)
             time.sleep(0.01)
         for sig, handler in previous.items():
             signal.signal(sig, handler)
@@ -813,19 +817,17 @@ class Publishers:
             )
         self.cmd.publish(twist)
 
-    def static(self, robot: Ros2Robot, nav, origin: float) -> None:
+    def static(self, robot: Ros2Robot, origin: float) -> None:
+        """The sensors' mounts (rascal_nav.robot.sensor_mounts, robot.toml's frame names)
+        on /tf_static, but those another node already publishes there."""
+        from rascal_nav.robot import sensor_mounts
+
         if not self.rc.publish_static_tf:
             return
-        c, f = robot.config, self.rc.frames
-        mounts = [
-            (f["imu"], 0.0, 0.0, 0.0),
-            (f["gps"], 0.0, 0.0, 0.0),
-            (f["tilt"], float(c["lidar.mount_x_m"]), 0.0, float(c["lidar.mount_z_m"])),
-            (f["camera"], float(c["camera.mount_x_m"]), 0.0, float(c["camera.mount_z_m"])),
-        ]
+        frames = {**self.rc.frames, "camera_optical": self.rc.frames["camera"] + "_optical"}
         transforms = [
-            M.transform(origin, f["base"], child, x, 0.0, z, 0.0)
-            for child, x, _, z in mounts
+            M.transform(origin, parent, child, x, 0.0, z, yaw, roll, pitch)
+            for parent, child, x, z, roll, pitch, yaw in sensor_mounts(robot.config.values, frames)
             if child not in robot.static_frames
         ]
         if transforms:

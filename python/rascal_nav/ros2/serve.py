@@ -131,9 +131,8 @@ class SimServer:
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline and not self.stopping:
             self.pub["clock"].publish(M.idl("rosgraph_msgs/msg/Clock")(clock=M.stamp(0.0)))
-            for msg in self.cmd_sub.take():
-                twist = msg.twist if self.rc.cmd_stamped else msg
-                self.cmd, self.cmd_at = (float(twist.linear.x), float(twist.angular.z)), 0.0
+            self._take_commands(0.0)
+            if self.commands:
                 return True
             time.sleep(0.05)
         return False

@@ -40,8 +40,9 @@ GOAL_FRAMES = {"map": "world", "world": "world", "odom": "map"}
 
 
 def is_loopback(host: str) -> bool:
-    if host in ("localhost", ""):
-        return host == "localhost"
+    """Only this machine can reach `host` ("" binds every interface)."""
+    if host == "":
+        return False
     try:
         return ipaddress.ip_address(host).is_loopback
     except ValueError:
@@ -255,7 +256,7 @@ class OperatorLink:
     def _goal(self, message: dict) -> Goal:
         header = message.get("header") or {}
         stamp = header.get("stamp") or {}
-        if stamp and not ("nsec" in stamp or "nanosec" in stamp or not stamp):
+        if stamp and not {"nsec", "nanosec"} & stamp.keys():
             raise ValueError("header.stamp needs sec and nsec (ROS 1) or nanosec (ROS 2)")
         frame = header.get("frame_id", "map") or "map"
         if frame not in GOAL_FRAMES:
