@@ -100,6 +100,12 @@ params! {
         arm_reach_m: f64 = 0.45, "m", 0.0, 5.0;
         /// A command older than this is dropped and the rover stops.
         cmd_timeout_s: f64 = 1.0, "s", 0.01, 60.0;
+        /// Fault: extra longitudinal slip in a window (loose sand, a spinning wheel).
+        slip_extra: f64 = 0.0, "-", 0.0, 0.9;
+        /// Fault: when the extra slip starts.
+        slip_from_s: f64 = 0.0, "s", 0.0, 1e6;
+        /// Fault: how long the extra slip lasts (0: never).
+        slip_for_s: f64 = 0.0, "s", 0.0, 1e6;
     }
 }
 
@@ -130,6 +136,10 @@ params! {
         mag_inclination_deg: f64 = 58.0, "deg", -90.0, 90.0;
         /// Declination, east of true north.
         mag_declination_deg: f64 = 2.5, "deg", -180.0, 180.0;
+        /// Fault: a step added to the gyro bias of every axis (0: none).
+        gyro_bias_jump_radps: f64 = 0.0, "rad/s", -1.0, 1.0;
+        /// Fault: when the gyro bias jumps.
+        gyro_bias_jump_at_s: f64 = 0.0, "s", 0.0, 1e6;
     }
 }
 
@@ -146,6 +156,10 @@ params! {
         right_radius_scale: f64 = 0.996, "-", 0.5, 1.5;
         /// Effective track width over nominal (skid steering widens it).
         track_scale: f64 = 1.05, "-", 0.5, 3.0;
+        /// Fault: when the left encoder dies (its count freezes).
+        left_dead_from_s: f64 = 0.0, "s", 0.0, 1e6;
+        /// Fault: how long it stays dead (0: never dies).
+        left_dead_for_s: f64 = 0.0, "s", 0.0, 1e6;
     }
 }
 
@@ -177,6 +191,12 @@ params! {
         multipath_m: f64 = 5.0, "m", 0.0, 100.0;
         /// Length of a multipath jump.
         multipath_s: f64 = 3.0, "s", 0.0, 600.0;
+        /// Fault: when the fix degrades (fewer satellites, poor geometry).
+        degraded_from_s: f64 = 0.0, "s", 0.0, 1e6;
+        /// Fault: how long it stays degraded (0: never).
+        degraded_for_s: f64 = 0.0, "s", 0.0, 1e6;
+        /// Fault: white noise per horizontal axis while degraded (the fix reports it).
+        degraded_sigma_m: f64 = 5.0, "m", 0.0, 100.0;
         /// Satellites in view.
         satellites: u32 = 12, "-", 0, 64;
     }
@@ -214,6 +234,18 @@ params! {
         threads: u32 = 1, "-", 1, 64;
         /// Fitted at all.
         enabled: bool = true, "-", 0, 1;
+        /// Fault: mean dropouts per minute, no scan published (0: none).
+        dropout_per_min: f64 = 0.0, "1/min", 0.0, 60.0;
+        /// Fault: length of a dropout.
+        dropout_s: f64 = 3.0, "s", 0.0, 600.0;
+        /// Fault: share of rays that return a spurious short range (dust, glints).
+        spurious_fraction: f64 = 0.0, "-", 0.0, 1.0;
+        /// Fault: farthest spurious return.
+        spurious_max_m: f64 = 5.0, "m", 0.0, 200.0;
+        /// Fault: when the tilt servo sticks (holding the tilt it had).
+        tilt_stuck_from_s: f64 = 0.0, "s", 0.0, 1e6;
+        /// Fault: how long it stays stuck (0: never).
+        tilt_stuck_for_s: f64 = 0.0, "s", 0.0, 1e6;
     }
 }
 
@@ -236,6 +268,10 @@ params! {
         pitch_deg: f64 = 20.0, "deg", -60.0, 89.0;
         /// Farthest ground drawn.
         range_max_m: f64 = 40.0, "m", 1.0, 500.0;
+        /// Fault: when the camera is blinded (sun glare: a white frame).
+        blind_from_s: f64 = 0.0, "s", 0.0, 1e6;
+        /// Fault: how long it stays blind (0: never).
+        blind_for_s: f64 = 0.0, "s", 0.0, 1e6;
         /// Fitted at all.
         enabled: bool = true, "-", 0, 1;
     }

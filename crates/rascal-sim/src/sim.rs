@@ -168,6 +168,7 @@ impl Simulator {
                 IMU => SimMessage::Imu(self.imu.sample(t, r)),
                 WHEELS => SimMessage::Wheels(self.encoders.sample(t, r)),
                 GPS => SimMessage::Gps(self.gps.sample(t, r)),
+                LIDAR if self.lidar.dropped(t) => continue,
                 LIDAR => SimMessage::Scan(self.lidar.scan(t, r, &self.world)),
                 _ => match self.camera.as_mut() {
                     Some(camera) => SimMessage::Image(camera.render(t, r, &self.world)),

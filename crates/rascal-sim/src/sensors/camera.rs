@@ -6,7 +6,8 @@
 //! ground sample exactly (the classic height-field renderer): exact for the centre
 //! column, a small skew towards the edges when the camera is pitched, and the rover's
 //! roll is ignored for the ground. Light comes from a fixed sun; pixels get a little
-//! uniform noise from the camera's own random stream.
+//! uniform noise from the camera's own random stream. Blinded (fault `blind_*`), a frame
+//! is saturated white.
 
 use super::stream;
 use crate::config::CameraConfig;
@@ -86,6 +87,10 @@ impl CameraModel {
 
     pub fn render(&mut self, t_s: f64, rover: &Rover, world: &World) -> Image {
         let (w, h) = (self.config.width as usize, self.config.height as usize);
+        if super::fault_active(t_s, self.config.blind_from_s, self.config.blind_for_s) {
+            // Blinded (sun glare on the lens): a saturated frame, nothing to see in it.
+            return Image { t_s, width: w as u32, height: h as u32, rgb: vec![255; w * h * 3] };
+        }
         let (centre, r) = self.pose(rover);
         let f = self.focal_px;
         let (cx, cy) = (w as f64 / 2.0, h as f64 / 2.0);

@@ -3,9 +3,11 @@
 //! (`white_sigma_m`) + multipath jumps when enabled; vertical error scaled by
 //! `vertical_scale`. Ground speed and course come from the true velocity plus white
 //! noise (`velocity_sigma_mps`) per axis, so the course error grows as speed falls and
-//! is meaningless when stopped or spinning. Dropouts report NoFix with NaN position.
+//! is meaningless when stopped or spinning. Dropouts report NoFix with NaN position. A
+//! degraded fix (fault `degraded_*`) has white noise `degraded_sigma_m` and says so in
+//! its accuracy.
 
-use super::{normal, stream};
+use super::{fault_active, normal, stream};
 use crate::config::GpsConfig;
 use crate::rover::Rover;
 use rand::Rng;
@@ -64,15 +66,17 @@ impl GpsModel {
             let a = self.rng.random_range(0.0..std::f64::consts::TAU);
             self.multipath = [c.multipath_m * a.cos(), c.multipath_m * a.sin()];
         }
+        let degraded = fault_active(t_s, c.degraded_from_s, c.degraded_for_s);
+        let white_sigma = if degraded { c.degraded_sigma_m } else { c.white_sigma_m };
         let white: [f64; 3] = [
-            c.white_sigma_m * normal(&mut self.rng),
-            c.white_sigma_m * normal(&mut self.rng),
-            c.white_sigma_m * c.vertical_scale * normal(&mut self.rng),
+            white_sigma * normal(&mut self.rng),
+            white_sigma * normal(&mut self.rng),
+            white_sigma * c.vertical_scale * normal(&mut self.rng),
         ];
         let jump = if t_s < self.multipath_until { self.multipath } else { [0.0; 2] };
         let ve = rover.velocity[0] + c.velocity_sigma_mps * normal(&mut self.rng);
         let vn = rover.velocity[1] + c.velocity_sigma_mps * normal(&mut self.rng);
-        let h_acc = self.sigma_m();
+        let h_acc = if degraded { c.bias_sigma_m.hypot(white_sigma) } else { self.sigma_m() };
         if t_s < self.dropout_until {
             return GpsFix {
                 t_s,

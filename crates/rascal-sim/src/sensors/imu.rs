@@ -3,6 +3,7 @@
 //! `gyro = omega_body + b_g + n`, `n ~ N(0, gyro_noise)`, `b_g += gyro_bias_walk * sqrt(dt) * N(0, 1)`;
 //! `accel = R^T (a_world - g) + b_a + n` (specific force: +9.81 up at rest);
 //! `mag = R^T m_world + n`, `m_world` from the field's strength, dip and declination.
+//! A bias jump (fault `gyro_bias_jump_*`) adds a step to every gyro axis's bias once.
 
 use super::{normal, stream};
 use crate::config::ImuConfig;
@@ -20,6 +21,7 @@ pub struct ImuModel {
     gyro_bias: [f64; 3],
     accel_bias: [f64; 3],
     last_t: Option<f64>,
+    jumped: bool,
 }
 
 impl ImuModel {
@@ -27,7 +29,7 @@ impl ImuModel {
         let mut rng = stream(seed, 1);
         let gyro_bias = std::array::from_fn(|_| config.gyro_bias_radps * normal(&mut rng));
         let accel_bias = std::array::from_fn(|_| config.accel_bias_mps2 * normal(&mut rng));
-        Self { config: config.clone(), rng, gyro_bias, accel_bias, last_t: None }
+        Self { config: config.clone(), rng, gyro_bias, accel_bias, last_t: None, jumped: false }
     }
 
     pub fn biases(&self) -> ([f64; 3], [f64; 3]) {
@@ -41,6 +43,10 @@ impl ImuModel {
         for i in 0..3 {
             self.gyro_bias[i] += c.gyro_bias_walk * dt.sqrt() * normal(&mut self.rng);
             self.accel_bias[i] += c.accel_bias_walk * dt.sqrt() * normal(&mut self.rng);
+        }
+        if !self.jumped && c.gyro_bias_jump_radps != 0.0 && t_s >= c.gyro_bias_jump_at_s {
+            self.jumped = true;
+            self.gyro_bias.iter_mut().for_each(|b| *b += c.gyro_bias_jump_radps);
         }
         let r = rpy_to_matrix(rover.roll, rover.pitch, rover.yaw);
         let a = rover.acceleration;
