@@ -405,6 +405,19 @@ def test_an_nmea_gga_before_the_first_rmc_is_dated_by_it(tmp_path):
     assert all(f[0] > 1.7e9 for f in fixes), fixes[:, 0]  # 2026, not 1970
 
 
+def stored_missions(folder) -> int:
+    """Missions committed to a campaign's store so far."""
+    import sqlite3
+
+    if not (folder / "campaign.sqlite").exists():
+        return 0
+    with sqlite3.connect(folder / "campaign.sqlite") as db:
+        try:
+            return db.execute("select count(*) from missions").fetchone()[0]
+        except sqlite3.OperationalError:  # the table not made yet
+            return 0
+
+
 def test_ctrl_c_on_evaluate_stops_the_queue_and_keeps_the_finished(tmp_path):
     out = tmp_path / "e"
     argv = [sys.executable, "-m", "rascal_nav.cli", "evaluate", "--scenarios", "moon"]
@@ -412,15 +425,14 @@ def test_ctrl_c_on_evaluate_stops_the_queue_and_keeps_the_finished(tmp_path):
     proc = subprocess.Popen(argv, stderr=subprocess.PIPE, text=True)
     results = out / "results.json"
     deadline = time.perf_counter() + 120
-    while not results.exists() and time.perf_counter() < deadline:
+    while not stored_missions(out) and time.perf_counter() < deadline:
         time.sleep(0.2)
-    assert results.exists()
     proc.send_signal(signal.SIGINT)
     t0 = time.perf_counter()
     _, err = proc.communicate(timeout=30)
     assert time.perf_counter() - t0 < 5 and proc.returncode == 130, err
-    done = json.loads(results.read_text())
-    assert 1 <= len(done) < 4
+    done = json.loads(results.read_text())  # written from the store as it stopped
+    assert 1 <= len(done) < 4 and len(done) == stored_missions(out)
     # Run again: it resumes, nothing finished is run twice.
     r = subprocess.run(argv[:-1], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr

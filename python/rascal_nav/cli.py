@@ -19,7 +19,10 @@ from pathlib import Path
 import numpy as np
 
 from rascal_nav import outputs
+from rascal_nav.campaign.faults import FAULTS
 from rascal_nav.errors import BadFile, RascalError
+
+FAULT_NAMES = tuple(FAULTS)
 
 EXIT_USAGE = 2
 EXIT_FAILED = 1
@@ -598,26 +601,50 @@ def _check_duration(duration: float) -> None:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
-    """Seeded missions per scenario, audited against the true world."""
+    """A campaign of seeded missions, audited against the truth: from a campaign file,
+    from flags, or both (flags win); or two campaigns compared (--compare)."""
     from rascal_nav import campaign, config
+    from rascal_nav.campaign import spec
 
-    _check_duration(args.duration)
-    if args.seeds < 1:
-        raise CliError(f"--seeds must be at least 1, got {args.seeds}")
-    overrides = config.parse_sets(args.set)
-    for scenario in args.scenarios:  # every key checked before any mission runs
-        config.load(scenario, overrides)
+    if args.compare:
+        return _compare(args)
+    c = spec.load(args.campaign) if args.campaign else spec.Campaign()
+    if args.scenarios:
+        c.scenarios = list(dict.fromkeys(args.scenarios))
+    if args.duration is not None:
+        _check_duration(args.duration)
+        c.duration_s = float(args.duration)
+    if args.seeds is not None or args.first_seed is not None:
+        count = args.seeds if args.seeds is not None else len(c.seeds)
+        first = args.first_seed if args.first_seed is not None else (c.seeds[0] if c.seeds else 1)
+        if count < 1:
+            raise CliError(f"--seeds must be at least 1, got {count}")
+        c.seeds = list(range(first, first + count))
+    c.sets = {**c.sets, **config.parse_sets(args.set)}
+    if args.fault:
+        c.faults = list(dict.fromkeys(args.fault))
+    c.check()  # every key of every mission, before any runs
     # The folder checked first (an unwritable one found after the missions loses them);
     # an existing one is resumed.
-    folder = outputs.prepare(args.out, resume=True)
-    seeds = range(args.first_seed, args.first_seed + args.seeds)
-    results = campaign.run(
-        args.scenarios, seeds, args.duration, jobs=args.jobs, progress=not args.quiet,
-        overrides=overrides, folder=folder,
+    folder = outputs.prepare(args.out or "runs/evaluation", resume=True)
+    results = campaign.run_campaign(
+        c, folder, jobs=args.jobs, ray=args.ray, progress=not args.quiet,
+        retry_failed=args.retry_failed,
     )  # fmt: skip
-    campaign.write(results, folder)
     print(campaign.table(results))
-    print(f"-> {folder}/results.json, table.md")
+    print(f"-> {folder}/campaign.sqlite, results.json, table.md")
+    failed = sum(r.get("status") != "done" for r in results)
+    return 1 if failed else 0
+
+
+def _compare(args: argparse.Namespace) -> int:
+    from rascal_nav.campaign import compare
+
+    a, b = (Path(p) for p in args.compare)
+    folder = outputs.prepare(args.out or f"runs/compare-{a.name}-{b.name}", force=True)
+    text = compare.write(a, b, folder)
+    print(text)
+    print(f"-> {folder}/compare.md, compare.png")
     return 0
 
 
@@ -1245,14 +1272,40 @@ def parser() -> argparse.ArgumentParser:
     _add_raw_images(rn)
     rn.set_defaults(run=cmd_run)
 
-    ev = sub.add_parser("evaluate", help="seeded missions per scenario, audited against the truth")
-    ev.add_argument("--scenarios", nargs="+", default=["rockyard", "mars", "moon"])
-    ev.add_argument("--seeds", type=_count, default=20, help="missions per scenario")
-    ev.add_argument("--first-seed", type=_seed, default=1)
-    ev.add_argument("--duration", type=_positive, default=600.0, help="mission clock [s]")
+    ev = sub.add_parser(
+        "evaluate",
+        help="a campaign of seeded missions, audited against the truth (docs/campaigns.md)",
+    )
+    ev.add_argument("campaign", nargs="?", default=None, help="campaign file (TOML)")
+    ev.add_argument("--scenarios", nargs="+", default=None, help="default rockyard mars moon")
+    ev.add_argument("--seeds", type=_count, default=None, help="missions per cell (default 20)")
+    ev.add_argument("--first-seed", type=_seed, default=None, help="default 1")
+    ev.add_argument(
+        "--duration", type=_positive, default=None, help="mission clock [s], default 600"
+    )
+    ev.add_argument(
+        "--fault", action="append", default=None, metavar="NAME",
+        help="a fault axis (repeatable; 'none' is the fault-free mission): "
+        + ", ".join(FAULT_NAMES),
+    )  # fmt: skip
     ev.add_argument("--jobs", type=_count, default=None, help="parallel missions (default: cores)")
-    ev.add_argument("--out", default="runs/evaluation", help="folder for results.json, table.md")
-    ev.add_argument("--quiet", action="store_true", help="no line per finished mission")
+    ev.add_argument(
+        "--ray", default=None, metavar="auto|ADDRESS",
+        help="run each mission as a Ray task (pip install 'rascal-nav[ray]'); auto: "
+        "RAY_ADDRESS or the running local cluster (never starts one)",
+    )  # fmt: skip
+    ev.add_argument(
+        "--retry-failed", action="store_true", help="run again the missions that failed"
+    )
+    ev.add_argument(
+        "--compare", nargs=2, metavar=("DIR_A", "DIR_B"), default=None,
+        help="compare two campaigns' folders into --out (compare.md, compare.png)",
+    )  # fmt: skip
+    ev.add_argument(
+        "--out", default=None,
+        help="folder for campaign.sqlite, results.json, table.md (default runs/evaluation)",
+    )  # fmt: skip
+    ev.add_argument("--quiet", action="store_true", help="no progress on stderr")
     _add_set(ev)
     ev.set_defaults(run=cmd_evaluate)
 
