@@ -26,6 +26,7 @@ def connect(address: str):
             "--ray needs Ray, the optional extra: pip install 'rascal-nav[ray]'"
         ) from None
     target = (os.environ.get("RAY_ADDRESS") or "auto") if address == "auto" else address
+    _reachable(address, target)
     try:
         ray.init(
             address=target, log_to_driver=False, logging_level="ERROR", configure_logging=False
@@ -48,6 +49,33 @@ def connect(address: str):
             f"--ray {address}: could not connect ({type(e).__name__}: {text})"
         ) from None
     return ray
+
+
+def _reachable(address: str, target: str, timeout_s: float = 5.0) -> None:
+    """The cluster's head answers, checked before ray.init: it retries an address that
+    nobody serves for minutes. `auto` is resolved as Ray resolves it (RAY_ADDRESS, then
+    the cluster last started on this machine)."""
+    import socket
+
+    try:
+        from ray._private.services import canonicalize_bootstrap_address
+
+        resolved = canonicalize_bootstrap_address(target)
+    except Exception:  # noqa: BLE001 - Ray's private helper moved or failed: let init say
+        return
+    if resolved is None:
+        raise InvalidConfig(
+            f"--ray {address}: no Ray cluster is running here; start one (ray start --head) "
+            "or set RAY_ADDRESS: --ray auto never starts a cluster"
+        )
+    host, _, port = str(resolved).rpartition(":")
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except (OSError, ValueError) as e:
+        raise InvalidConfig(
+            f"--ray {address}: no Ray head answers at {resolved} ({e}); start one "
+            "(ray start --head) or set RAY_ADDRESS: --ray auto never starts a cluster"
+        ) from None
 
 
 def run(todo: list, keep: tuple, address: str, finished) -> None:
