@@ -195,6 +195,7 @@ def run(
         "localizer_rejected": mine["localizer_rejected"],
         "operator_inputs_refused": mine["operator_inputs_refused"],
         "goals_abandoned": mine["goals_abandoned"],
+        "degraded": mine["degraded"],
         "goals": mine["goals"],
         "events": events,
     }

@@ -38,6 +38,7 @@ from rascal_nav import _core
 from rascal_nav._core import Action, Decision, Event, Pose2
 from rascal_nav.classifier import Tracker, detect
 from rascal_nav.errors import MissionTransitionError, PlanningError
+from rascal_nav.health import Health, WheelRepair, despeckle
 from rascal_nav.localization import OdometryFusion, magnetic_field_enu
 from rascal_nav.mapping import Mapper, grid_around, sweep_bounds
 from rascal_nav.planning import Costmap, plan
@@ -130,6 +131,8 @@ class Published:
     #: Every cell under the footprint at the pose the step ends with (None in Initial):
     #: the own-lethal rule is measured against them.
     footprint_cells: np.ndarray | None = None
+    #: What is degraded now (rascal_nav.health): "gps.no_fix", "lidar.tilt_stuck", ...
+    health: list = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -228,6 +231,9 @@ class Navigator:
         )
         self.waypoints = _explore_waypoints(robot.start_xy, half, m)
         self._refresh_view()
+        metres_per_tick = 2 * math.pi * robot.wheel_radius_m / max(robot.ticks_per_rev, 1)
+        self.health = Health(robot, track_m=robot.track_m, metres_per_tick=metres_per_tick)
+        self.wheel_repair = WheelRepair(robot.track_m, metres_per_tick)
         self.t = 0.0
         self.v = self.omega = 0.0
         self.filtered = None  # the pose filter's latest estimate (t, x, y, heading, roll, pitch)
@@ -327,6 +333,8 @@ class Navigator:
         self.scans["tilt"].extend(frame.scan_tilt.tolist())
         self.scans["ranges"].extend(list(frame.scan_ranges))
         self._localize(frame)
+        self.health.feed(frame, self._position_sigma())
+        out.health = self.health.active
         out.pose = self.filtered
         out.map_pose = None if self.est is None else tuple(self.est[1:4])
         if self.est is not None:
@@ -379,6 +387,10 @@ class Navigator:
     def _finish(self, out: Published) -> Published:
         if self.mode == "stopped":
             self.v, self.omega, self.motion = 0.0, 0.0, None
+        elif self.mode == "auto" and self.health.holding:
+            # It cannot localize or cannot see the ground: it stands rather than guess
+            # (what it was doing goes on once the condition clears; teleop still drives).
+            self.v, self.omega = 0.0, 0.0
         if abs(self.v) > self.speed_limit:
             self.v = math.copysign(self.speed_limit, self.v)
         out.cmd = (self.v, self.omega)
@@ -399,11 +411,19 @@ class Navigator:
     def _pose3(self) -> Pose2:
         return Pose2(self.est[1], self.est[2], self.est[3])
 
+    def _position_sigma(self) -> float | None:
+        """The pose filter's position standard deviation now [m] (None before it starts)."""
+        cov = getattr(self.localizer, "covariance", None)
+        if cov is None:
+            return None
+        return math.sqrt(max(cov[0], cov[3], 0.0))
+
     def _localize(self, frame: SensorFrame) -> None:
         if isinstance(self.localizer, OdometryFusion):
             estimate = self.localizer.feed_frame(frame)
         else:
-            estimate = self.localizer.feed(frame.imu, frame.wheels, frame.gps)
+            wheels = self.wheel_repair(frame.wheels, frame.imu, self.health)
+            estimate = self.localizer.feed(frame.imu, wheels, frame.gps)
         odom = self.localizer.odometry
         if self.last_odom is not None:
             self.odometer += math.dist(self.last_odom[:2], odom[:2])
@@ -690,9 +710,12 @@ class Navigator:
         a, b = bounds[0]
         a, b = a + sweep_from, b + sweep_from
         t0 = time.perf_counter()
+        ranges = np.array(scans["ranges"][a:b])
+        if "lidar.spurious" in self.health.active:
+            ranges = despeckle(ranges)  # (clean scans keep every return)
         self.mapper.integrate(
             np.array(scans["t"][a:b]),
-            np.array(scans["ranges"][a:b]),
+            ranges,
             self.robot.lidar_angles,
             np.column_stack([scans["t"], scans["tilt"]]),
             np.array(self.poses),
@@ -772,6 +795,7 @@ class Navigator:
             "operator_modes": self.mode_log,
             "localizer_rejected": self.localizer.rejected,
             "goals": list(self.goals.values()),
+            "degraded": self.health.intervals(self.t),
         }
 
 

@@ -76,6 +76,8 @@ class RobotDescription:
     wheel_odometry: bool = False
     #: The base_link -> imu_link rotation (yaw, pitch, roll) [rad].
     imu_mount_ypr: tuple = (0.0, 0.0, 0.0)
+    #: Distance between the left and right wheels [m] (the pose filter's default).
+    track_m: float = 0.55
 
 
 @dataclass(frozen=True)
@@ -140,6 +142,7 @@ class SimRobot:
             datum=tuple(self._world["datum"]),
             wheel_radius_m=float(c["rover.wheel_radius_m"]),
             ticks_per_rev=int(c["encoders.ticks_per_rev"]),
+            track_m=float(c["rover.track_m"]),
             lidar_angles=tuple(self._world["lidar_angles"]),
             lidar_mount=tuple(self._world["lidar_mount"]),
             camera=Camera.from_params(c.values) if c["camera.enabled"] else None,

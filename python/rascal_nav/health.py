@@ -1,0 +1,340 @@
+"""The navigator's watch on its own inputs: which sensor degraded, since when, and
+whether it can still drive. Each condition is judged from the streams alone (no truth)
+with hysteresis: it is raised once it has held for `on_s` and cleared once it has been
+absent for `off_s`, and every raise and clear is kept (`log`, summary.json's
+`degraded`).
+
+Conditions that leave the navigator unable to localize or to see the ground stop it
+(`holding`): no IMU, no wheels, the pose filter's position uncertain beyond
+`LOST_SIGMA_M`, no LIDAR scans, a tilt servo that no longer moves. The others are
+reported and the navigator drives on, adapted where it can (a dead encoder's
+wheel rebuilt from the other and the gyro; spurious returns filtered from the
+sweeps; blind camera frames not classified).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+#: A fix reporting a horizontal accuracy worse than this is degraded [m] (the paper's
+#: receiver: 1-1.5 m).
+DEGRADED_FIX_M = 3.0
+#: The pose filter's position standard deviation beyond which the rover is lost [m].
+LOST_SIGMA_M = 3.0
+#: A gyro reading more than this while the wheels stand has a bias beyond what the
+#: filter's model expects [rad/s] (the simulated IMU's initial bias is 0.002 per axis).
+GYRO_BIAS_RADPS = 0.009
+#: Wheel slip (1 - GPS ground speed / wheel speed) raised above / cleared below.
+SLIP_ON, SLIP_OFF = 0.15, 0.08
+#: Share of a scan's returns that stand alone (see isolated_returns) above which the
+#: LIDAR is seeing spurious returns (noise-free ground and rocks: under 0.1%).
+SPURIOUS_SHARE = 0.003
+#: A stream is silent once nothing came for this long (a few of its periods) [s].
+GAP_S = {"imu": 0.2, "wheels": 0.2, "scan": 0.3, "fix": 1.0}
+#: Conditions that stop the navigator.
+HOLDING = {"imu.no_data", "wheels.no_data", "localization.lost", "lidar.no_scans",
+           "lidar.tilt_stuck"}  # fmt: skip
+
+
+def isolated_returns(ranges: np.ndarray, base_m: float = 0.2, share: float = 0.03) -> np.ndarray:
+    """Returns nearer than both their neighbours in the scan (by more than base_m plus
+    `share` of the range): dust and glints stand in front of the surface the rays
+    either side of them reach, while a surface spans several rays (a speckle filter, as
+    ROS's laser_filters has). Clean simulated scans have 0.02% of these, far away."""
+    r = np.asarray(ranges, dtype=float)
+    if r.ndim == 1:
+        r = r[None, :]
+    finite = np.isfinite(r)
+    tol = base_m + share * np.where(finite, r, 0.0)
+    left = np.full(r.shape, np.inf)  # the neighbour's range less this one's
+    right = np.full(r.shape, np.inf)
+    with np.errstate(invalid="ignore"):
+        left[:, 1:] = r[:, :-1] - r[:, 1:]
+        right[:, :-1] = r[:, 1:] - r[:, :-1]
+    left = np.nan_to_num(left, nan=np.inf)  # inf - inf: no return beside it either
+    right = np.nan_to_num(right, nan=np.inf)
+    return finite & (left > tol) & (right > tol)
+
+
+def despeckle(ranges: np.ndarray) -> np.ndarray:
+    """The scans with their isolated returns set to no return (+inf)."""
+    out = np.array(ranges, dtype=np.float32, copy=True)
+    if out.size:
+        out[isolated_returns(out)] = np.inf
+    return out
+
+
+@dataclass
+class Condition:
+    name: str
+    on_s: float
+    off_s: float
+    active: bool = False
+    since: float | None = None  # when the evidence started (or stopped, when active)
+    detail: str = ""
+
+
+class Health:
+    """Fed each sensor frame; `active` names what is degraded now."""
+
+    def __init__(self, robot, *, track_m: float, metres_per_tick: float):
+        self.robot = robot
+        self.track_m = track_m
+        self.metres_per_tick = metres_per_tick
+        self.conditions = {
+            c.name: c
+            for c in (
+                Condition("gps.no_fix", 2.0, 2.0),
+                Condition("gps.degraded_fix", 2.0, 5.0),
+                Condition("imu.no_data", 0.3, 0.5),
+                Condition("imu.gyro_bias", 2.0, 5.0),
+                Condition("wheels.no_data", 0.3, 0.5),
+                Condition("wheels.slip", 3.0, 5.0),
+                Condition("encoders.left_dead", 1.0, 2.0),
+                Condition("encoders.right_dead", 1.0, 2.0),
+                Condition("lidar.no_scans", 0.7, 0.5),
+                Condition("lidar.tilt_stuck", 0.5, 1.0),
+                Condition("lidar.spurious", 2.0, 5.0),
+                Condition("camera.blind", 0.5, 1.0),
+                Condition("localization.lost", 1.0, 3.0),
+            )
+        }
+        self.log: list[dict] = []
+        self.last = {"imu": None, "wheels": None, "fix": None, "scan": None}
+        self.started = None
+        self.tilts = deque()  # (t, tilt) over the last seconds
+        self.tilt_seen_moving = False
+        self.wheel_window = deque()  # (t, left, right) over the last second
+        self.gyro_window = deque()  # (t, gx, gy, gz) over the last two seconds
+        self.slip = None  # low-passed 1 - GPS speed / wheel speed
+        self.gps_speeds = deque()  # (t, GPS ground speed) over the last seconds
+        self.wheel_speed = 0.0
+        self.spurious = deque()  # (t, share) per scan over the last second
+
+    @property
+    def active(self) -> list[str]:
+        return [c.name for c in self.conditions.values() if c.active]
+
+    @property
+    def holding(self) -> list[str]:
+        return [n for n in self.active if n in HOLDING]
+
+    def details(self) -> dict:
+        return {c.name: c.detail for c in self.conditions.values() if c.active}
+
+    def _judge(self, t: float, name: str, evidence: bool, detail: str = "") -> None:
+        c = self.conditions[name]
+        if evidence:
+            c.detail = detail or c.detail
+        if evidence != c.active:
+            if c.since is None:
+                c.since = t
+            if t - c.since >= (c.on_s if evidence else c.off_s):
+                c.active, c.since = evidence, None
+                self.log.append(
+                    {"t": round(t, 3), "condition": name, "raised": evidence, "detail": c.detail}
+                )
+        else:
+            c.since = None
+
+    def _silent(self, t: float, name: str, stream: str, gap_s: float) -> None:
+        """A stream with nothing newer than gap_s (then on_s more) is raised; one that
+        never started is not judged (a robot without that sensor)."""
+        seen = self.last[stream]
+        if seen is None:
+            return
+        self._judge(t, name, t - seen > gap_s, f"nothing for {t - seen:.1f} s")
+
+    def feed(self, frame, localizer_sigma_m: float | None, image_check: bool = True) -> None:
+        t = frame.t
+        if self.started is None:
+            self.started = t
+        r = self.robot
+        for stream, rows in (("imu", frame.imu), ("wheels", frame.wheels)):
+            if len(rows):
+                self.last[stream] = float(rows[-1, 0])
+        for name, stream in (("imu.no_data", "imu"), ("wheels.no_data", "wheels")):
+            if stream == "wheels" and getattr(r, "wheel_odometry", False):
+                continue
+            self._silent(t, name, stream, GAP_S[stream])
+        self._gps(t, frame.gps)
+        self._gyro(t, frame.imu)
+        self._wheels(t, frame)
+        self._lidar(t, frame)
+        if image_check and frame.images:
+            image = frame.images[-1][1]
+            blind = camera_blind(image)
+            self._judge(t, "camera.blind", blind, "saturated frames")
+        lost = localizer_sigma_m is not None and localizer_sigma_m > LOST_SIGMA_M
+        sigma = localizer_sigma_m or 0.0
+        self._judge(t, "localization.lost", lost, f"position sigma {sigma:.1f} m")
+
+    def _gps(self, t: float, gps: np.ndarray) -> None:
+        if len(gps):
+            good = gps[(gps[:, 1] > 0) & np.isfinite(gps[:, 2])]
+            if len(good):
+                self.last["fix"] = float(good[-1, 0])
+                h_acc = float(good[-1, 5])
+                self._judge(t, "gps.degraded_fix", h_acc > DEGRADED_FIX_M,
+                            f"accuracy {h_acc:.1f} m")  # fmt: skip
+                for row in good:
+                    if math.isfinite(row[7]):
+                        self.gps_speeds.append((float(row[0]), float(row[7])))
+        while self.gps_speeds and self.gps_speeds[0][0] < t - 2.0:
+            self.gps_speeds.popleft()
+        self._silent(t, "gps.no_fix", "fix", GAP_S["fix"])
+
+    def _gyro(self, t: float, imu: np.ndarray) -> None:
+        for row in imu:
+            self.gyro_window.append((row[0], row[1], row[2], row[3]))
+        while self.gyro_window and self.gyro_window[0][0] < t - 2.0:
+            self.gyro_window.popleft()
+
+    def _wheels(self, t: float, frame) -> None:
+        for row in frame.wheels:
+            self.wheel_window.append((row[0], row[1], row[2]))
+        while len(self.wheel_window) > 2 and self.wheel_window[0][0] < t - 1.0:
+            self.wheel_window.popleft()
+        if len(self.wheel_window) < 2:
+            return
+        (t0, l0, r0), (t1, l1, r1) = self.wheel_window[0], self.wheel_window[-1]
+        if t1 - t0 < 0.5:
+            return
+        k = self.metres_per_tick
+        dl, dr = (l1 - l0) * k, (r1 - r0) * k
+        self.wheel_speed = (dl + dr) / 2 / (t1 - t0)
+        w = np.array(self.wheel_window)
+        steps = np.diff(w[:, 1:3].mean(axis=1)) * k / np.maximum(np.diff(w[:, 0]), 1e-9)
+        self._slip(t, t0, t1, steps)
+        gyro = [g for g in self.gyro_window if g[0] >= t0]
+        if not gyro:
+            return
+        yaw = float(np.mean([g[3] for g in gyro])) * (t1 - t0)  # turned by the gyro [rad]
+        standing = dl == 0 and dr == 0
+        if standing and len(gyro) > 50:
+            rates = np.mean([g[1:] for g in gyro], axis=0)
+            bias = float(np.linalg.norm(rates))
+            self._judge(t, "imu.gyro_bias", bias > GYRO_BIAS_RADPS,
+                        f"{math.degrees(bias):.2f} deg/s while standing")  # fmt: skip
+        # One wheel still while the other turns, and the gyro says the rover did not
+        # pivot round the still one: that wheel's encoder is dead.
+        pivot = yaw * self.track_m  # what the turning wheel would travel, pivoting
+        for name, still, moving, sign in (
+            ("encoders.left_dead", dl, dr, 1.0), ("encoders.right_dead", dr, dl, -1.0),
+        ):  # fmt: skip
+            dead = (
+                still == 0 and abs(moving) > 0.05 and abs(moving - sign * pivot) > 0.5 * abs(moving)
+            )
+            alive = still != 0
+            if dead or alive:
+                self._judge(t, name, dead, "its count stands while the other wheel turns")
+
+    def _slip(self, t: float, t0: float, t1: float, steps: np.ndarray) -> None:
+        """Slip from the GPS's ground speed (Doppler: a few cm/s, unlike its position)
+        against the wheels' over the same second, while the wheels keep a steady pace
+        forward (accelerating, the two disagree by their timing alone)."""
+        fixes = [v for ts, v in self.gps_speeds if t0 <= ts <= t1]
+        if len(fixes) < 3 or len(steps) < 4:
+            return
+        if steps.min() < 0.15 or steps.max() > 1.25 * steps.min():
+            return
+        ratio = 1.0 - float(np.mean(fixes)) / self.wheel_speed
+        self.slip = ratio if self.slip is None else self.slip + 0.2 * (ratio - self.slip)
+        active = self.conditions["wheels.slip"].active
+        evidence = self.slip > (SLIP_OFF if active else SLIP_ON)
+        self._judge(t, "wheels.slip", evidence, f"{100 * self.slip:.0f}% slip")
+
+    def _lidar(self, t: float, frame) -> None:
+        if len(frame.scan_t):
+            self.last["scan"] = float(frame.scan_t[-1])
+            for ts, tilt in zip(frame.scan_t, frame.scan_tilt, strict=True):
+                self.tilts.append((float(ts), float(tilt)))
+            ranges = np.asarray(frame.scan_ranges)
+            returns = np.isfinite(ranges).sum(axis=1)
+            alone = isolated_returns(ranges).sum(axis=1)
+            for ts, n, a in zip(frame.scan_t, returns, alone, strict=True):
+                self.spurious.append((float(ts), a / max(n, 1)))
+        self._silent(t, "lidar.no_scans", "scan", GAP_S["scan"])
+        while self.tilts and self.tilts[0][0] < t - 4.0:
+            self.tilts.popleft()
+        while self.spurious and self.spurious[0][0] < t - 1.0:
+            self.spurious.popleft()
+        if len(self.tilts) > 10:
+            span = max(x for _, x in self.tilts) - min(x for _, x in self.tilts)
+            if span > math.radians(5.0):
+                self.tilt_seen_moving = True
+            if self.tilt_seen_moving:  # a LIDAR fixed by design never raises it
+                self._judge(t, "lidar.tilt_stuck", span < math.radians(1.0),
+                            f"the tilt stands at {math.degrees(self.tilts[-1][1]):.1f} deg")  # fmt: skip
+        if self.spurious:
+            share = float(np.mean([s for _, s in self.spurious]))
+            self._judge(t, "lidar.spurious", share > SPURIOUS_SHARE,
+                        f"{100 * share:.1f}% of returns stand alone (filtered)")  # fmt: skip
+
+    def intervals(self, t_end: float) -> list[dict]:
+        """Each condition's raised spans: condition, from, to (None: still raised)."""
+        out, open_ = [], {}
+        for e in self.log:
+            if e["raised"]:
+                open_[e["condition"]] = e
+            elif e["condition"] in open_:
+                start = open_.pop(e["condition"])
+                out.append({"condition": e["condition"], "from_s": start["t"], "to_s": e["t"],
+                            "detail": start["detail"]})  # fmt: skip
+        for name, start in open_.items():
+            out.append({"condition": name, "from_s": start["t"], "to_s": None,
+                        "detail": start["detail"]})  # fmt: skip
+        return sorted(out, key=lambda d: d["from_s"])
+
+
+def camera_blind(image: np.ndarray) -> bool:
+    """A frame with nothing to see: saturated (glare) or dark and flat (a covered lens)."""
+    small = np.asarray(image)[::8, ::8]
+    return bool((small >= 250).mean() > 0.9 or small.std() < 2.0)
+
+
+class WheelRepair:
+    """The encoder ticks as the localizer should see them while Health finds a wheel
+    degraded: a dead encoder's count rebuilt from the other wheel and the gyro (the
+    turn the gyro measured, over the track, is the difference between the wheels), and
+    while the wheels slip, both counts shrunk to the ground speed GPS measures. Clean
+    ticks pass through untouched."""
+
+    def __init__(self, track_m: float, metres_per_tick: float):
+        self.track_ticks = track_m / metres_per_tick
+        self.last = None  # the last real (t, left, right)
+        self.out = None  # the last (left, right) handed on, as floats
+
+    def __call__(self, wheels: np.ndarray, imu: np.ndarray, health: Health) -> np.ndarray:
+        active = set(health.active)
+        dead = [w for w in ("left", "right") if f"encoders.{w}_dead" in active]
+        scale = 1.0 - health.slip if "wheels.slip" in active and health.slip else 1.0
+        if not len(wheels):
+            return wheels
+        if self.out is None and not dead and scale == 1.0:
+            self.last = tuple(wheels[-1])
+            return wheels
+        fixed = np.array(wheels, dtype=float, copy=True)
+        if self.out is None and self.last is not None:
+            self.out = (self.last[1], self.last[2])  # repaired from here on
+        for k, (t, left, right) in enumerate(wheels):
+            if self.last is None or self.out is None:
+                self.last, self.out = (t, left, right), (left, right)
+                continue
+            t0, l0, r0 = self.last
+            dl, dr = left - l0, right - r0
+            if dead:
+                rows = imu[(imu[:, 0] > t0) & (imu[:, 0] <= t)] if len(imu) else imu
+                turned = float(rows[:, 3].mean()) * (t - t0) if len(rows) else 0.0
+                if dead == ["left"]:
+                    dl = dr - turned * self.track_ticks
+                elif dead == ["right"]:
+                    dr = dl + turned * self.track_ticks
+            self.out = (self.out[0] + scale * dl, self.out[1] + scale * dr)
+            self.last = (t, left, right)
+            fixed[k, 1:3] = np.round(self.out)
+        return fixed
