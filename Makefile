@@ -61,6 +61,7 @@ bench: build ## benchmarks: planner, simulator, localization, mapping, control, 
 	$(PY) benches/mapping.py
 	cargo bench -p rascal-control --bench control -- --quiet
 	$(PY) benches/missions.py --seeds 3 --duration 600
+	$(PY) benches/campaigns.py --missions 10 --duration 120
 	$(PY) benches/recording.py
 	$(PY) benches/ros2.py --duration 45 --rates 1 2 4 8
 	$(PY) benches/station.py --duration 60 --rate 5

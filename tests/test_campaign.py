@@ -323,10 +323,12 @@ def test_compare_writes_the_table_the_plot_and_the_changed_seeds(tmp_path):
         for x, y in zip(a, b, strict=True)
         if x["distance_driven_m"] != y["distance_driven_m"]
     ]
-    outcome = [
-        x["seed"] for x, y in zip(a, b, strict=True)
-        if (x["rocks_collected"], x["audit"]["goals_reached"]) != (y["rocks_collected"], y["audit"]["goals_reached"])
-    ]  # fmt: skip
+
+    def outcome_of(x):
+        a = x["audit"]
+        return (a["contacts"], a["tip_overs"], a["goals_reached"], x["rocks_collected"])
+
+    outcome = [x["seed"] for x, y in zip(a, b, strict=True) if outcome_of(x) != outcome_of(y)]
     assert moved  # the slower rover drove less
     for seed in outcome:
         assert f"| moon | {seed} |" in text

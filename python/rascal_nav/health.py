@@ -268,8 +268,9 @@ class Health:
             if span > math.radians(5.0):
                 self.tilt_seen_moving = True
             if self.tilt_seen_moving:  # a LIDAR fixed by design never raises it
+                at = math.degrees(self.tilts[-1][1])
                 self._judge(t, "lidar.tilt_stuck", span < math.radians(1.0),
-                            f"the tilt stands at {math.degrees(self.tilts[-1][1]):.1f} deg")  # fmt: skip
+                            f"the tilt stands at {at:.1f} deg")  # fmt: skip
         if self.spurious:
             share = float(np.mean([s for _, s in self.spurious]))
             self._judge(t, "lidar.spurious", share > SPURIOUS_SHARE,

@@ -364,6 +364,7 @@ class StationView:
                                                "source": goal.source},
             "sent_wall": time.time(), "sensed_wall": sensed_wall,
             "collected": len(nav.collected),
+            "health": list(out.health), "holding": nav.health.holding,
         }  # fmt: skip
         self._offer("/station/rover", lambda: rover)
         if out.costmap is not None:

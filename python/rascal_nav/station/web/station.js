@@ -83,6 +83,11 @@ function handle(topic, m) {
     set("speed", m.v.toFixed(2));
     set("sigma", m.sigma_m == null ? "-" : m.sigma_m.toFixed(2));
     set("collected", m.collected);
+    // What the navigator found degraded; what stops it, in red.
+    const health = m.health || [];
+    set("health", health.length ? health.join(", ") : "ok");
+    const el = document.getElementById("health");
+    el.className = (m.holding || []).length ? "bad" : (health.length ? "warn" : "ok");
     if (m.sensed_wall) {
       const ms = Math.max(0, Date.now() - m.sensed_wall * 1000);
       set("latency", ms.toFixed(0));
