@@ -77,8 +77,8 @@ def main() -> int:
         walls = [r["wall_clock_s"] for r in pool_results]
     per_mission = sum(walls) / len(walls)
     ten_minutes = per_mission * 600.0 / args.duration  # one 10-minute mission's wall time
-    print(f"campaign of {n} moon missions of {args.duration:.0f} s "
-          f"({per_mission:.1f} s wall each, so {ten_minutes:.1f} s per 10-minute mission):")  # fmt: skip
+    print(f"campaign of {n} moon missions of {args.duration:.0f} s ({per_mission:.1f} s "
+          f"wall each, so {ten_minutes:.1f} s per 10-minute mission):")  # fmt: skip
     print(f"  one at a time     {serial:6.1f} s")
     print(
         f"  process pool      {pool:6.1f} s  -> {serial / pool:.2f}x one at a time (asked >= 1.8x)"
