@@ -281,6 +281,15 @@ def test_ray_auto_never_starts_a_cluster(tmp_path):
     assert "--ray auto" in r.stderr and "Traceback" not in r.stderr
 
 
+def test_nothing_but_the_ray_engine_imports_ray():
+    code = (
+        "import sys; import rascal_nav.cli, rascal_nav.campaign, rascal_nav.campaign.compare; "
+        "print('ray' in sys.modules)"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.stdout.strip() == "False", r.stderr
+
+
 # The comparison.
 
 
