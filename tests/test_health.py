@@ -16,6 +16,7 @@ from rascal_nav.health import Health, WheelRepair, despeckle, isolated_returns
 DURATION = 160.0  # windowed faults from 40 s for 80 s
 RAISES = {
     "gps-dropout": "gps.no_fix",
+    "gps-multipath": "gps.jumps",
     "gps-degraded": "gps.degraded_fix",
     "lidar-dropout": "lidar.no_scans",
     "lidar-spurious": "lidar.spurious",
@@ -37,7 +38,7 @@ def under_faults(tmp_path_factory):
 
 
 def test_every_fault_is_watched_for():
-    assert set(RAISES) == set(faults.FAULTS) - {"none", "gps-multipath"}
+    assert set(RAISES) == set(faults.FAULTS) - {"none"}
 
 
 def test_a_clean_mission_raises_nothing(under_faults):
@@ -55,7 +56,7 @@ def test_each_fault_is_reported_as_what_degraded(under_faults, fault):
     assert raised[0]["from_s"] >= start, raised
     # Nothing raised that the fault does not explain (slip and a dead encoder both
     # read as the wheels disagreeing with the gyro and GPS; a dropout as a lost fix).
-    explained = {RAISES[fault], "gps.no_fix", "wheels.slip", "encoders.left_dead"}
+    explained = {RAISES[fault], "gps.no_fix", "wheels.slip", "encoders.left_dead", "gps.jumps"}
     assert {d["condition"] for d in r["degraded"]} <= explained, r["degraded"]
     # And under it, no contact and no tip-over.
     assert r["audit"]["contacts"] == 0 and r["audit"]["tip_overs"] == 0, fault

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rascal_nav.geodesy import enu_from_geodetic
+
 #: A fix reporting a horizontal accuracy worse than this is degraded [m] (the paper's
 #: receiver: 1-1.5 m).
 DEGRADED_FIX_M = 3.0
@@ -90,6 +92,7 @@ class Health:
             for c in (
                 Condition("gps.no_fix", 2.0, 2.0),
                 Condition("gps.degraded_fix", 2.0, 5.0),
+                Condition("gps.jumps", 0.5, 3.0),
                 Condition("imu.no_data", 0.3, 0.5),
                 Condition("imu.gyro_bias", 2.0, 5.0),
                 Condition("wheels.no_data", 0.3, 0.5),
@@ -108,10 +111,13 @@ class Health:
         self.started = None
         self.tilts = deque()  # (t, tilt) over the last seconds
         self.tilt_seen_moving = False
+        self.tilt_direction = None
+        self.tilt_reversals = deque(maxlen=6)
         self.wheel_window = deque()  # (t, left, right) over the last second
         self.gyro_window = deque()  # (t, gx, gy, gz) over the last two seconds
         self.slip = None  # low-passed 1 - GPS speed / wheel speed
         self.gps_speeds = deque()  # (t, GPS ground speed) over the last seconds
+        self.fix_offsets = deque(maxlen=5)  # (distance from the filter, accuracy) [m]
         self.wheel_speed = 0.0
         self.spurious = deque()  # (t, share) per scan over the last second
 
@@ -149,7 +155,8 @@ class Health:
             return
         self._judge(t, name, t - seen > gap_s, f"nothing for {t - seen:.1f} s")
 
-    def feed(self, frame, localizer_sigma_m: float | None, image_check: bool = True) -> None:
+    def feed(self, frame, localizer_sigma_m: float | None, position=None) -> None:
+        """One sensor frame; `position`: the pose filter's (x, y) in the world frame now."""
         t = frame.t
         if self.started is None:
             self.started = t
@@ -161,11 +168,11 @@ class Health:
             if stream == "wheels" and getattr(r, "wheel_odometry", False):
                 continue
             self._silent(t, name, stream, GAP_S[stream])
-        self._gps(t, frame.gps)
+        self._gps(t, frame.gps, position)
         self._gyro(t, frame.imu)
         self._wheels(t, frame)
         self._lidar(t, frame)
-        if image_check and frame.images:
+        if frame.images:
             image = frame.images[-1][1]
             blind = camera_blind(image)
             self._judge(t, "camera.blind", blind, "saturated frames")
@@ -173,9 +180,20 @@ class Health:
         sigma = localizer_sigma_m or 0.0
         self._judge(t, "localization.lost", lost, f"position sigma {sigma:.1f} m")
 
-    def _gps(self, t: float, gps: np.ndarray) -> None:
+    def _gps(self, t: float, gps: np.ndarray, position) -> None:
         if len(gps):
             good = gps[(gps[:, 1] > 0) & np.isfinite(gps[:, 2])]
+            if len(good) and position is not None:
+                # Fixes far from where the filter holds the rover, for several fixes
+                # running, beyond what their accuracy allows: multipath jumps.
+                enu = enu_from_geodetic(good[:, 2], good[:, 3], good[:, 4], *self.robot.datum)
+                for (e, n, _), h_acc in zip(enu, good[:, 5], strict=True):
+                    self.fix_offsets.append((math.hypot(e - position[0], n - position[1]), h_acc))
+                if len(self.fix_offsets) >= 3:
+                    off = float(np.median([d for d, _ in self.fix_offsets]))
+                    acc = float(np.median([a for _, a in self.fix_offsets]))
+                    what = f"fixes {off:.1f} m from the filter (accuracy {acc:.1f} m)"
+                    self._judge(t, "gps.jumps", off > 2.5 * acc, what)
             if len(good):
                 self.last["fix"] = float(good[-1, 0])
                 h_acc = float(good[-1, 5])
@@ -252,6 +270,7 @@ class Health:
         if len(frame.scan_t):
             self.last["scan"] = float(frame.scan_t[-1])
             for ts, tilt in zip(frame.scan_t, frame.scan_tilt, strict=True):
+                self._tilt_turns(float(ts), float(tilt))
                 self.tilts.append((float(ts), float(tilt)))
             ranges = np.asarray(frame.scan_ranges)
             returns = np.isfinite(ranges).sum(axis=1)
@@ -259,7 +278,7 @@ class Health:
             for ts, n, a in zip(frame.scan_t, returns, alone, strict=True):
                 self.spurious.append((float(ts), a / max(n, 1)))
         self._silent(t, "lidar.no_scans", "scan", GAP_S["scan"])
-        while self.tilts and self.tilts[0][0] < t - 4.0:
+        while self.tilts and self.tilts[0][0] < t - self._tilt_window():
             self.tilts.popleft()
         while self.spurious and self.spurious[0][0] < t - 1.0:
             self.spurious.popleft()
@@ -275,6 +294,24 @@ class Health:
             share = float(np.mean([s for _, s in self.spurious]))
             self._judge(t, "lidar.spurious", share > SPURIOUS_SHARE,
                         f"{100 * share:.1f}% of returns stand alone (filtered)")  # fmt: skip
+
+    def _tilt_turns(self, t: float, tilt: float) -> None:
+        """The servo's reversals, for the length of one pass of its sweep."""
+        if self.tilts:
+            step = tilt - self.tilts[-1][1]
+            if step != 0.0:
+                direction = math.copysign(1.0, step)
+                if self.tilt_direction is not None and direction != self.tilt_direction:
+                    self.tilt_reversals.append(t)
+                self.tilt_direction = direction
+
+    def _tilt_window(self) -> float:
+        """How long a working servo can go without covering a degree: somewhat more
+        than one pass of its sweep, as measured (2 s until a pass has been seen)."""
+        turns = list(self.tilt_reversals)
+        if len(turns) < 3:
+            return 2.0
+        return max(1.0, 1.3 * float(np.median(np.diff(turns))))
 
     def intervals(self, t_end: float) -> list[dict]:
         """Each condition's raised spans: condition, from, to (None: still raised)."""

@@ -333,7 +333,8 @@ class Navigator:
         self.scans["tilt"].extend(frame.scan_tilt.tolist())
         self.scans["ranges"].extend(list(frame.scan_ranges))
         self._localize(frame)
-        self.health.feed(frame, self._position_sigma())
+        position = None if self.filtered is None else self.filtered[1:3]
+        self.health.feed(frame, self._position_sigma(), position)
         out.health = self.health.active
         out.pose = self.filtered
         out.map_pose = None if self.est is None else tuple(self.est[1:4])
