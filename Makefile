@@ -8,7 +8,7 @@ DEPS_STAMP := $(VENV)/.deps-installed
 EXT_STAMP := $(VENV)/.extension-built
 RUST_SOURCES := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml Cargo.lock pyproject.toml
 
-.PHONY: help build run evaluate ros2-mission test test-rust test-python browser bench lint clean
+.PHONY: help build run evaluate faults ros2-mission test test-rust test-python browser bench lint clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-12s %s\n", $$1, $$2}'
@@ -32,6 +32,9 @@ run: build ## the main job: a 10-minute autonomous mission on the rock yard -> r
 
 evaluate: build ## issue 6's check: 20 audited 10-minute missions per scenario -> runs/evaluation/
 	$(VENV)/bin/rascal evaluate --seeds 20 --duration 600 --out runs/evaluation
+
+faults: build ## every simulated fault on every scenario (campaigns/faults.toml) -> runs/faults/
+	$(VENV)/bin/rascal evaluate campaigns/faults.toml --out runs/faults
 
 ros2-mission: build ## a 90 s mission across two processes over ROS 2 DDS (loopback), audited -> runs/ros2-mission/
 	$(VENV)/bin/rascal ros2-mission --scenario rockyard --seed 1 --duration 90 --rate 4 --out runs/ros2-mission --force
