@@ -52,6 +52,7 @@ def test_export_reads_in_rosbags_and_localizes_as_its_source(tmp_path):
     a = np.loadtxt(tmp_path / "from-log" / "trajectory.tum")
     b = np.loadtxt(tmp_path / "from-bag" / "trajectory.tum")
     assert a.shape == b.shape and np.abs(a[:, 1:3] - b[:, 1:3]).max() < 1e-4
+    assert np.abs(a[:, 0] - b[:, 0]).max() < 1e-5  # both in the log's clock
     metrics = json.loads((tmp_path / "from-bag" / "metrics.json").read_text())
     assert metrics["skipped_messages"] == {}
     again = rascal("export", "ros2", log, "--out", bag)

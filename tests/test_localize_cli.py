@@ -32,6 +32,42 @@ def test_localize_writes_trajectory_metrics_and_figure(sim_log, tmp_path):
     assert (tmp_path / "trajectory.png").stat().st_size > 10_000
 
 
+def test_tum_files_are_in_the_logs_clock_and_evo_reads_the_ate_metrics_has(sim_log, tmp_path):
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from rascal_nav.recording import EPOCH_NS
+
+    truth = tmp_path / "truth.tum"
+    r = rascal("localize", sim_log, "--out", tmp_path / "loc", "--truth-tum", truth)
+    assert r.returncode == 0, r.stderr
+    est = np.loadtxt(tmp_path / "loc" / "trajectory.tum")
+    ref = np.loadtxt(truth)
+    # Seconds since the Unix epoch, as the log's topics have them (t = 0 at EPOCH_NS).
+    assert ref[0, 0] == pytest.approx(EPOCH_NS * 1e-9, abs=1e-6)
+    assert est[0, 0] > ref[0, 0] and est[-1, 0] <= ref[-1, 0] + 0.1
+    assert np.ptp(ref[:, 3]) > 0.01  # the truth's height is there
+    assert np.median(np.diff(ref[:, 0])) == pytest.approx(0.02, abs=1e-6)  # its own 50 Hz
+    evo = Path(sys.executable).parent / "evo_ape"
+    if not evo.exists():
+        evo = shutil.which("evo_ape")
+    assert evo, "evo (requirements-dev.txt) provides evo_ape"
+    run = subprocess.run(
+        [str(evo), "tum", str(truth), str(tmp_path / "loc" / "trajectory.tum"),
+         "--project_to_plane", "xy", "--no_warnings"],
+        capture_output=True, text=True, timeout=120, cwd=tmp_path,
+    )  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    rmse = float(next(line.split()[1] for line in run.stdout.splitlines() if "rmse" in line))
+    metrics = json.loads((tmp_path / "loc" / "metrics.json").read_text())
+    # evo pairs stamps within 10 ms; metrics interpolates the truth: millimetres apart.
+    assert rmse == pytest.approx(metrics["ate_m"]["rmse"], abs=0.005)
+    r = rascal("localize", sim_log, "--out", tmp_path / "again", "--truth-tum", sim_log)
+    assert r.returncode != 0 and "the log itself" in r.stderr
+
+
 def test_localize_without_gps_dead_reckons_in_an_odom_frame(sim_log, tmp_path):
     r = rascal("localize", sim_log, "--fuse", "imu,wheels", "--out", tmp_path)
     assert r.returncode == 0, r.stderr

@@ -681,16 +681,18 @@ BAG_FUSE_SETS = {
 }
 
 
-def _trajectory_folder(args: argparse.Namespace, est: np.ndarray, why: str) -> Path:
-    """The output folder with trajectory.tum written, or the error of a filter that
-    never started."""
+def _trajectory_folder(
+    args: argparse.Namespace, est: np.ndarray, why: str, epoch_s: float = 0.0
+) -> Path:
+    """The output folder with trajectory.tum written (stamped in the log's clock), or
+    the error of a filter that never started."""
     from rascal_nav import evaluation as ev
 
     if len(est) == 0:
         raise CliError(f"{args.log}: the filter never started ({why})")
     folder = args.folder
     with outputs.atomic(folder / "trajectory.tum") as tmp:
-        ev.write_tum(tmp, est)
+        ev.write_tum(tmp, est, epoch_s)
     return folder
 
 
@@ -873,6 +875,9 @@ def cmd_localize(args: argparse.Namespace) -> int:
 
     ros2_mcap = Path(args.log).suffix == ".mcap" and mcap_profile(args.log) == "ros2"
     log = None
+    foreign = Path(args.log).suffix in (".bag", ".db3", *GNSS_SUFFIXES) or ros2_mcap
+    if args.truth_tum and (foreign or Path(args.log).is_dir()):
+        raise CliError(f"{args.log}: --truth-tum needs a simulator log (it has the truth)")
     if Path(args.log).suffix in (".bag", ".db3") or Path(args.log).is_dir() or ros2_mcap:
         from rascal_nav.ros2.export import read_encoder_bag
 
@@ -910,7 +915,14 @@ def cmd_localize(args: argparse.Namespace) -> int:
         initial_heading=args.initial_heading,
     )
     est = out["estimates"]
-    folder = _trajectory_folder(args, est, "no good GPS fix while driving straight")
+    folder = _trajectory_folder(args, est, "no good GPS fix while driving straight", log.epoch_s)
+    if args.truth_tum:
+        if log.truth is None:
+            raise CliError(f"{args.log}: --truth-tum: the log has no ground truth")
+        if Path(args.truth_tum).resolve() == Path(args.log).resolve():
+            raise CliError(f"--truth-tum {args.truth_tum}: that is the log itself")
+        with outputs.atomic(Path(args.truth_tum)) as tmp:
+            ev.write_truth_tum(tmp, log.truth, log.epoch_s)
     good = log.gps[(log.gps[:, 1] > 0) & np.isfinite(log.gps[:, 2])]
     gps_enu = enu_from_geodetic(good[:, 2], good[:, 3], good[:, 4], *log.datum)
     metres_per_tick = 2 * np.pi * log.wheel_radius_m / log.ticks_per_rev
@@ -1189,6 +1201,11 @@ def parser() -> argparse.ArgumentParser:
 
     lz = sub.add_parser("localize", help="run the UKFs over a log (rascal sim MCAP or a ROS bag)")
     lz.add_argument("log", help="log.mcap from rascal sim, or a ROS 1/2 bag")
+    lz.add_argument(
+        "--truth-tum", default=None, metavar="FILE",
+        help="write the log's ground truth in TUM (its own rate, with z, the log's clock) "
+        "to FILE (simulator logs)",
+    )  # fmt: skip
     lz.add_argument(
         "--fuse",
         default="imu,wheels,gps",

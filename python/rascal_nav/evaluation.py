@@ -146,10 +146,25 @@ def dead_reckoning(
     return np.array(out).reshape(-1, 4)
 
 
-def write_tum(path: str | Path, estimate: np.ndarray) -> None:
+def write_tum(path: str | Path, estimate: np.ndarray, epoch_s: float = 0.0) -> None:
     """timestamp x y z qx qy qz qw, one pose a line (z = 0; the orientation from roll,
-    pitch and heading)."""
+    pitch and heading). Stamps are the log's clock, `epoch_s` + t: seconds since the
+    Unix epoch, as the TUM format has them, so that evo associates the file with a
+    ground truth taken from the same log."""
     with Path(path).open("w") as f:
         for t, x, y, heading, roll, pitch in estimate[:, :6]:
             qx, qy, qz, qw = quaternion_from_rpy(roll, pitch, heading)
-            f.write(f"{t:.6f} {x:.6f} {y:.6f} 0.000000 {qx:.9f} {qy:.9f} {qz:.9f} {qw:.9f}\n")
+            f.write(
+                f"{epoch_s + t:.6f} {x:.6f} {y:.6f} 0.000000 {qx:.9f} {qy:.9f} {qz:.9f} {qw:.9f}\n"
+            )
+
+
+def write_truth_tum(path: str | Path, truth: np.ndarray, epoch_s: float = 0.0) -> None:
+    """The log's ground truth (t, x, y, z, roll, pitch, yaw) in TUM, at its own rate,
+    with its height."""
+    with Path(path).open("w") as f:
+        for t, x, y, z, roll, pitch, yaw in truth[:, :7]:
+            qx, qy, qz, qw = quaternion_from_rpy(roll, pitch, yaw)
+            f.write(
+                f"{epoch_s + t:.6f} {x:.6f} {y:.6f} {z:.6f} {qx:.9f} {qy:.9f} {qz:.9f} {qw:.9f}\n"
+            )

@@ -52,6 +52,8 @@ class Log:
     mapping: dict = field(default_factory=dict)
     #: What reading a damaged file lost (rascal_nav.mcap_io.Recovery.as_dict).
     recovery: dict = field(default_factory=dict)
+    #: Log time of t = 0 [s since the Unix epoch]: what TUM files are stamped in.
+    epoch_s: float = 0.0
 
     def batch(self) -> dict:
         return {
@@ -143,6 +145,7 @@ def read_sim_mcap(path: str | Path, *, lidar: bool = False) -> Log:
         gps=_by_time(np.array(gps, float).reshape(-1, 10)),
         truth=_by_time(np.array(truth, float).reshape(-1, 7)) if truth else None,
         recovery=recovery.as_dict(),
+        epoch_s=epoch_ns * 1e-9,
         datum=datum,
         ticks_per_rev=int(ticks_per_rev or scenario.get("encoders.ticks_per_rev", 4096)),
         wheel_radius_m=float(scenario.get("rover.wheel_radius_m", 0.15)),

@@ -190,6 +190,7 @@ def read_encoder_bag(path: str | Path):
     from rosbags.highlevel import AnyReader
 
     from rascal_nav.logs import Log
+    from rascal_nav.recording import EPOCH_NS
 
     path = Path(path)
     with AnyReader([path]) as reader:
@@ -230,6 +231,7 @@ def read_encoder_bag(path: str | Path):
                                              "imu.mag_declination_deg"))  # fmt: skip
     return Log(
         path=path,
+        epoch_s=EPOCH_NS * 1e-9,  # its headers carry mission time; the bag clock starts here
         imu=np.array(imu, float).reshape(-1, 10),
         wheels=np.array(wheels, float).reshape(-1, 3),
         gps=np.array(gps, float).reshape(-1, 10),
