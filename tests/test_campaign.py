@@ -163,6 +163,23 @@ def test_a_failing_mission_is_recorded_and_the_campaign_finishes(tmp_path, monke
     assert [r["status"] for r in retried] == ["done"] * 3
 
 
+def test_a_mission_that_kills_its_worker_is_recorded_and_the_others_finish(tmp_path, monkeypatch):
+    from rascal_nav import mission
+
+    real = mission.run
+
+    def deadly(scenario, seed, *a, **k):
+        if seed == 2:
+            os._exit(3)  # what a segfault in native code looks like from the pool
+        return real(scenario, seed, *a, **k)
+
+    monkeypatch.setattr(mission, "run", deadly)  # the pool's workers fork with it
+    c = spec.Campaign(scenarios=["moon"], seeds=[1, 2, 3, 4], duration_s=8.0)
+    results = campaign.run_campaign(c, tmp_path, jobs=2, progress=False)
+    assert [r["status"] for r in results] == ["done", "failed", "done", "done"]
+    assert "worker process died" in results[1]["error"]
+
+
 def test_a_campaign_killed_halfway_resumes_with_nothing_lost_or_run_twice(tmp_path):
     out = tmp_path / "e"
     argv = [*RASCAL, "evaluate", "--scenarios", "moon", "--seeds", "6", "--duration", "30"]

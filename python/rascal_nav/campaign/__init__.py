@@ -174,31 +174,38 @@ def _pool_size(jobs: int | None, todo: int) -> int:
 
 
 def _run_in_pool(todo: list, keep: tuple, jobs: int, finished) -> None:
+    """`todo` over `jobs` worker processes. A worker that dies (killed, out of memory,
+    a crash in native code) breaks the pool and every mission running in it: those are
+    run again one at a time, each in a pool of its own, so that the one that kills its
+    worker is recorded as failed and the others finish."""
+    queue, suspects = list(todo), []
     pool = ProcessPoolExecutor(jobs, initializer=_quiet_worker)
-    queue = list(todo)
     running = {}
     try:
-        while queue or running:
-            while queue and len(running) < 2 * jobs:
+        while queue or running or suspects:
+            if suspects and not running:
+                m = suspects.pop(0)
+                finished(m, _alone(m, keep))
+                continue
+            while queue and not suspects and len(running) < 2 * jobs:
                 m = queue.pop(0)
                 running[pool.submit(one_recorded, m, keep)] = m
+            if not running:
+                continue
             ready, _ = wait(running, return_when=FIRST_COMPLETED)
+            broken = False
             for f in ready:
-                m = running.pop(f)
                 try:
                     record = f.result()
                 except BrokenProcessPool:
-                    # A worker died (killed, out of memory, a crash in native code):
-                    # what it was running is recorded, the rest go on in a new pool.
-                    record = _identity(m) | {
-                        "status": "failed", "code": code_fingerprint(),
-                        "error": "the worker process died running this mission",
-                    }  # fmt: skip
-                    queue = [*running.values(), *queue]
-                    running.clear()
-                    pool.shutdown(wait=False, cancel_futures=True)
-                    pool = ProcessPoolExecutor(jobs, initializer=_quiet_worker)
-                finished(m, record)
+                    broken = True
+                    continue
+                finished(running.pop(f), record)
+            if broken:
+                suspects += list(running.values())
+                running.clear()
+                pool.shutdown(wait=False, cancel_futures=True)
+                pool = ProcessPoolExecutor(jobs, initializer=_quiet_worker)
     except BaseException:
         # Interrupted: nothing queued starts, the running missions end now.
         processes = list((getattr(pool, "_processes", None) or {}).values())
@@ -207,6 +214,19 @@ def _run_in_pool(todo: list, keep: tuple, jobs: int, finished) -> None:
             process.terminate()
         raise
     pool.shutdown()
+
+
+def _alone(m: Mission, keep: tuple) -> dict:
+    """One mission in a worker of its own: its record, or its worker's death recorded."""
+    with ProcessPoolExecutor(1, initializer=_quiet_worker) as pool:
+        try:
+            return pool.submit(one_recorded, m, keep).result()
+        except BrokenProcessPool:
+            return _identity(m) | {
+                "status": "failed", "code": code_fingerprint(),
+                "error": "the worker process died running this mission (killed, out of "
+                "memory, or a crash in native code)",
+            }  # fmt: skip
 
 
 def _run_on_ray(todo: list, keep: tuple, address: str, finished) -> None:
