@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -36,26 +35,19 @@ def timed(argv: list[str]) -> float:
     return time.perf_counter() - t0
 
 
-def on_ray(argv: list[str], tmp: Path) -> float | None:
+def on_ray(argv: list[str]) -> float | None:
     """The campaign as Ray tasks on a fresh 2-CPU head; the wall time of `rascal
     evaluate` alone (connect, submit, wait, store), not the head's start."""
-    if shutil.which("unshare") is None or subprocess.run(["unshare", "-n", "true"]).returncode:
+    from rascal_nav.campaign import on_ray as engine
+
+    if not engine.namespace_available():
         return None
-    ray_bin = Path(sys.executable).parent / "ray"
-    ray_tmp = tempfile.mkdtemp(prefix="ray", dir="/tmp")
-    script = f"""
-set -e
-ip link set lo up
-export RAY_AUTH_MODE=disabled RAY_USAGE_STATS_ENABLED=0
-trap '{ray_bin} stop --force >/dev/null 2>&1' EXIT
-{ray_bin} start --head --port=6390 --num-cpus=2 --include-dashboard=false \\
-  --disable-usage-stats --temp-dir={ray_tmp} >/dev/null 2>&1
-{sys.executable} -c 'import subprocess, sys, time; t = time.perf_counter(); \\
-subprocess.run(sys.argv[1:], check=True, stdout=subprocess.DEVNULL); \\
-print(time.perf_counter() - t)' {" ".join(argv)} --ray auto
-"""
-    r = subprocess.run(["unshare", "-n", "bash", "-c", script], capture_output=True, text=True)
-    shutil.rmtree(ray_tmp, ignore_errors=True)
+    timer = (
+        "import subprocess, sys, time; t = time.perf_counter(); "
+        "subprocess.run(sys.argv[1:], check=True, stdout=subprocess.DEVNULL); "
+        "print(time.perf_counter() - t)"
+    )
+    r = engine.with_private_head([sys.executable, "-c", timer, *argv, "--ray", "auto"])
     if r.returncode:
         print(f"  ray: failed ({r.stderr.strip().splitlines()[-1:]})")
         return None
@@ -72,7 +64,7 @@ def main() -> int:
         tmp = Path(tmp)
         serial = timed([*campaign_args(n, args.duration, tmp / "serial"), "--jobs", "1"])
         pool = timed(campaign_args(n, args.duration, tmp / "pool"))
-        ray = on_ray(campaign_args(n, args.duration, tmp / "ray"), tmp)
+        ray = on_ray(campaign_args(n, args.duration, tmp / "ray"))
         pool_results = json.loads((tmp / "pool" / "results.json").read_text())
         walls = [r["wall_clock_s"] for r in pool_results]
     per_mission = sum(walls) / len(walls)

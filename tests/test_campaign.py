@@ -11,7 +11,6 @@ import signal
 import sqlite3
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -20,6 +19,7 @@ import pytest
 
 from rascal_nav import campaign, sim
 from rascal_nav.campaign import compare, faults, spec
+from rascal_nav.campaign import on_ray as on_ray_engine
 from rascal_nav.errors import InvalidConfig
 
 RASCAL = [sys.executable, "-m", "rascal_nav.cli"]
@@ -251,28 +251,15 @@ def _netns_works() -> bool:
 @pytest.mark.skipif(not _netns_works(), reason="needs a network namespace (unshare -n, as root)")
 def test_a_campaign_gives_the_same_missions_on_ray_as_on_the_pool(tmp_path):
     pytest.importorskip("ray")
-    ray_bin = Path(sys.executable).parent / "ray"
     pool, on_ray = tmp_path / "pool", tmp_path / "ray"
     common = ["evaluate", "--scenarios", "moon", "rockyard", "--seeds", "2", "--duration", "20"]
     r = subprocess.run([*RASCAL, *common, "--out", str(pool), "--quiet"], capture_output=True,
                        text=True, timeout=300)  # fmt: skip
     assert r.returncode == 0, r.stderr
-    # A local Ray head of 2 CPUs, started here, in a network namespace of its own: Ray
-    # binds its node's address, which in there is loopback alone. Recent Ray refuses a
-    # head without an auth token unless RAY_AUTH_MODE=disabled.
-    ray_tmp = tempfile.mkdtemp(prefix="ray", dir="/tmp")  # its sockets' paths are short
-    script = f"""
-set -e
-ip link set lo up
-export RAY_AUTH_MODE=disabled RAY_USAGE_STATS_ENABLED=0
-trap '{ray_bin} stop --force >/dev/null 2>&1' EXIT
-{ray_bin} start --head --port=6390 --num-cpus=2 --include-dashboard=false \\
-  --disable-usage-stats --temp-dir={ray_tmp} >/dev/null
-{sys.executable} -m rascal_nav.cli {" ".join(common)} --ray auto --out {on_ray}
-"""
-    r = subprocess.run(["unshare", "-n", "bash", "-c", script], capture_output=True, text=True,
-                       timeout=600, cwd=tmp_path)  # fmt: skip
-    shutil.rmtree(ray_tmp, ignore_errors=True)
+    # A local Ray head of 2 CPUs, started here, in a network namespace of its own.
+    r = on_ray_engine.with_private_head(
+        [sys.executable, "-m", "rascal_nav.cli", *common, "--ray", "auto", "--out", str(on_ray)]
+    )
     assert r.returncode == 0, r.stderr[-3000:]
     assert r.stderr.count("] ") >= 4  # a line per mission from the Ray run too
     a = json.loads((pool / "results.json").read_text())

@@ -106,3 +106,45 @@ def run(todo: list, keep: tuple, address: str, finished) -> None:
         raise
     finally:
         ray.shutdown()
+
+
+def namespace_available() -> bool:
+    """Whether this process may make a network namespace (unshare -n: root, Linux)."""
+    import shutil
+    import subprocess
+
+    if shutil.which("unshare") is None:
+        return False
+    return subprocess.run(["unshare", "-n", "true"], capture_output=True).returncode == 0
+
+
+def with_private_head(argv: list[str], cpus: int = 2, timeout_s: float = 900.0):
+    """Runs `argv` beside a Ray head of `cpus` started for it alone, in a network
+    namespace of its own (its only interface loopback, which Ray then binds: it takes the
+    machine's own address otherwise). Tests and benches use it; it needs root. Recent Ray
+    refuses a head without an auth token unless RAY_AUTH_MODE=disabled, set here."""
+    import shlex
+    import shutil
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    ray_bin = Path(sys.executable).parent / "ray"
+    temp = tempfile.mkdtemp(prefix="ray", dir="/tmp")  # Ray's socket paths must be short
+    script = f"""
+set -e
+ip link set lo up
+export RAY_AUTH_MODE=disabled RAY_USAGE_STATS_ENABLED=0
+trap '{ray_bin} stop --force >/dev/null 2>&1' EXIT
+{ray_bin} start --head --port=6390 --num-cpus={int(cpus)} --include-dashboard=false \\
+  --disable-usage-stats --temp-dir={temp} >/dev/null 2>&1
+{shlex.join(argv)}
+"""
+    try:
+        return subprocess.run(
+            ["unshare", "-n", "bash", "-c", script], capture_output=True, text=True,
+            timeout=timeout_s,
+        )  # fmt: skip
+    finally:
+        shutil.rmtree(temp, ignore_errors=True)
