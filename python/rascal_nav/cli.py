@@ -944,6 +944,11 @@ def cmd_localize(args: argparse.Namespace) -> int:
         "skipped_messages": log.skipped,
         "file_recovery": log.recovery,
         "nis": {"gps": ev.nis_stats(out["gps_nis"])},
+        # Where the rover stood (zero-rate updates; the heading held): spans [s].
+        "standing": {
+            "spans": [[round(a, 3), round(b, 3)] for a, b in out.get("standing", [])],
+            "stood_s": round(sum(b - a for a, b in out.get("standing", [])), 3),
+        },
     }
     if log.truth is not None and "gps" in fuse:
         truth_at_fix = ev.at_times(good[:, 0], log.truth[:, 0], log.truth[:, 1:3])

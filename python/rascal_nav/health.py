@@ -30,8 +30,10 @@ LOST_SIGMA_M = 3.0
 #: A gyro reading more than this while the wheels stand has a bias beyond what the
 #: filter's model expects [rad/s] (the simulated IMU's initial bias is 0.002 per axis).
 GYRO_BIAS_RADPS = 0.009
-#: Wheel slip (1 - GPS ground speed / wheel speed) raised above / cleared below.
+#: Wheel slip (1 - GPS ground speed / wheel speed) raised above / cleared below, over a
+#: span of this many seconds.
 SLIP_ON, SLIP_OFF = 0.15, 0.08
+SLIP_WINDOW_S = 4.0
 #: Share of a scan's returns that stand alone (see isolated_returns) above which the
 #: LIDAR is seeing spurious returns (noise-free ground and rocks: under 0.1%).
 SPURIOUS_SHARE = 0.003
@@ -117,6 +119,8 @@ class Health:
         self.gyro_window = deque()  # (t, gx, gy, gz) over the last two seconds
         self.slip = None  # low-passed 1 - GPS speed / wheel speed
         self.gps_speeds = deque()  # (t, GPS ground speed) over the last seconds
+        self.slip_window = deque()  # (t, left, right) over the last SLIP_WINDOW_S
+        self.slip_judged_at = -math.inf
         self.fix_offsets = deque(maxlen=5)  # (distance from the filter, accuracy) [m]
         self.wheel_speed = 0.0
         self.spurious = deque()  # (t, share) per scan over the last second
@@ -202,7 +206,7 @@ class Health:
                 for row in good:
                     if math.isfinite(row[7]):
                         self.gps_speeds.append((float(row[0]), float(row[7])))
-        while self.gps_speeds and self.gps_speeds[0][0] < t - 2.0:
+        while self.gps_speeds and self.gps_speeds[0][0] < t - SLIP_WINDOW_S - 1.0:
             self.gps_speeds.popleft()
         self._silent(t, "gps.no_fix", "fix", GAP_S["fix"])
 
@@ -225,9 +229,7 @@ class Health:
         k = self.metres_per_tick
         dl, dr = (l1 - l0) * k, (r1 - r0) * k
         self.wheel_speed = (dl + dr) / 2 / (t1 - t0)
-        w = np.array(self.wheel_window)
-        steps = np.diff(w[:, 1:3].mean(axis=1)) * k / np.maximum(np.diff(w[:, 0]), 1e-9)
-        self._slip(t, t0, t1, steps)
+        self._slip(t, frame.wheels)
         gyro = [g for g in self.gyro_window if g[0] >= t0]
         if not gyro:
             return
@@ -251,17 +253,29 @@ class Health:
             if dead or alive:
                 self._judge(t, name, dead, "its count stands while the other wheel turns")
 
-    def _slip(self, t: float, t0: float, t1: float, steps: np.ndarray) -> None:
+    def _slip(self, t: float, wheels: np.ndarray) -> None:
         """Slip from the GPS's ground speed (Doppler: a few cm/s, unlike its position)
-        against the wheels' over the same second, while the wheels keep a steady pace
-        forward (accelerating, the two disagree by their timing alone)."""
-        fixes = [v for ts, v in self.gps_speeds if t0 <= ts <= t1]
-        if len(fixes) < 3 or len(steps) < 4:
+        integrated over the last SLIP_WINDOW_S against the wheels' travel over the same
+        span, judged once a second while the rover drives forward (backing up, turning
+        in place and standing say nothing of it, and the estimate holds)."""
+        for row in wheels:
+            self.slip_window.append((row[0], row[1], row[2]))
+        while len(self.slip_window) > 2 and self.slip_window[0][0] < t - SLIP_WINDOW_S:
+            self.slip_window.popleft()
+        if t - self.slip_judged_at < 1.0 or len(self.slip_window) < 2:
             return
-        if steps.min() < 0.15 or steps.max() > 1.25 * steps.min():
+        (t0, l0, r0), (t1, l1, r1) = self.slip_window[0], self.slip_window[-1]
+        k = self.metres_per_tick
+        wheel_m = ((l1 - l0) + (r1 - r0)) / 2 * k
+        fixes = [(ts, v) for ts, v in self.gps_speeds if t0 <= ts <= t1]
+        if t1 - t0 < 0.8 * SLIP_WINDOW_S or wheel_m < 0.3 * SLIP_WINDOW_S or len(fixes) < 5:
             return
-        ratio = 1.0 - float(np.mean(fixes)) / self.wheel_speed
-        self.slip = ratio if self.slip is None else self.slip + 0.2 * (ratio - self.slip)
+        self.slip_judged_at = t
+        # The fixes' speeds over the span they cover, scaled to the whole span.
+        covered = fixes[-1][0] - fixes[0][0]
+        gps_m = float(np.mean([v for _, v in fixes])) * (t1 - t0) if covered > 0 else 0.0
+        ratio = 1.0 - gps_m / wheel_m
+        self.slip = ratio if self.slip is None else self.slip + 0.5 * (ratio - self.slip)
         active = self.conditions["wheels.slip"].active
         evidence = self.slip > (SLIP_OFF if active else SLIP_ON)
         self._judge(t, "wheels.slip", evidence, f"{100 * self.slip:.0f}% slip")

@@ -201,6 +201,29 @@ impl AttitudeUkf {
         self.update_vector(Vector3::from(mag), Vector3::from(field_world), self.config.mag_noise_ut)
     }
 
+    /// Zero-angular-rate update: the body stands, so the gyro reads its bias (plus noise
+    /// of `sigma_radps` per axis). The measurement is linear in the error state, so the
+    /// Kalman update is the unscented one. Returns the NIS.
+    ///
+    /// # Errors
+    /// [`FilterError::NonFinite`], [`FilterError::SingularInnovation`] (state unchanged).
+    pub fn update_zero_rate(&mut self, gyro: [f64; 3], sigma_radps: f64) -> Result<f64, FilterError> {
+        if let Some(v) = gyro.iter().chain([&sigma_radps]).find(|v| !v.is_finite()) {
+            return Err(FilterError::NonFinite { what: "gyro", value: *v });
+        }
+        let s = self.p.fixed_view::<3, 3>(3, 3) + SMatrix::<f64, 3, 3>::identity() * sigma_radps.powi(2);
+        let s_inv = s.try_inverse().ok_or(FilterError::SingularInnovation)?;
+        let k = self.p.fixed_view::<6, 3>(0, 3) * s_inv;
+        let nu = Vector3::from(gyro) - self.bias;
+        let dx = k * nu;
+        self.q *= UnitQuaternion::from_scaled_axis(Vector3::new(dx[0], dx[1], dx[2]));
+        self.bias += Vector3::new(dx[3], dx[4], dx[5]);
+        let p = self.p - k * s * k.transpose();
+        self.p = (p + p.transpose()) * 0.5;
+        self.rate = Vector3::from(gyro) - self.bias;
+        Ok((nu.transpose() * s_inv * nu)[(0, 0)])
+    }
+
     /// Roll, pitch, yaw (ZYX) [rad].
     pub fn rpy(&self) -> [f64; 3] {
         let (r, p, y) = self.q.euler_angles();

@@ -8,6 +8,7 @@ pub mod odometry;
 pub mod pipeline;
 pub mod plausible;
 pub mod pose;
+pub mod standstill;
 pub mod ukf;
 
 pub use attitude::{AttitudeConfig, AttitudeUkf};

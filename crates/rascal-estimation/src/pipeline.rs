@@ -10,6 +10,7 @@ use crate::attitude::{AttitudeConfig, AttitudeUkf};
 use crate::merge::merge;
 use crate::plausible::{self, Rejections};
 use crate::pose::{GpsOutcome, PoseUkf, PoseUkfConfig, encoder_step};
+use crate::standstill::Standstill;
 use rascal_core::rotation::{mul_vec, rpy_to_matrix, wrap_angle};
 use rascal_core::{EnuFrame, FixStatus, GpsFix, Imu, WheelEncoders};
 
@@ -71,6 +72,8 @@ pub struct RunReport {
     pub late: u64,
     /// Time the calibration ended and the filter started [s].
     pub started_at_s: Option<f64>,
+    /// Spans the rover stood still (zero-rate updates applied), (from, to) [s].
+    pub standing_spans: Vec<(f64, f64)>,
     /// What the calibration found the absolute heading reference reads less than ENU [rad].
     pub heading_offset_rad: Option<f64>,
 }
@@ -158,6 +161,9 @@ pub struct Localizer {
     odometry_slip: (f64, f64),
     /// Counters and NIS so far (estimates are not kept here).
     pub report: RunReport,
+    /// Whether the rover stands (crate::standstill): the heading then holds and the
+    /// gyro's reading is its bias.
+    standstill: Standstill,
 }
 
 impl Localizer {
@@ -185,6 +191,7 @@ impl Localizer {
             odometry: [0.0; 3],
             odometry_slip: (0.0, 0.0),
             report: RunReport::default(),
+            standstill: Standstill::default(),
         }
     }
 
@@ -216,6 +223,11 @@ impl Localizer {
         &self.report.rejected
     }
 
+    /// Whether the rover stands now (zero-rate updates applied).
+    pub fn standing(&self) -> bool {
+        self.standstill.standing()
+    }
+
     /// The pose filter has started (calibration done).
     pub fn started(&self) -> bool {
         self.pose.is_some()
@@ -240,6 +252,10 @@ impl Localizer {
             .attitude
             .get_or_insert_with(|| AttitudeUkf::new(self.config.attitude.clone(), AttitudeUkf::level_from(m.accel)));
         self.first_imu_t.get_or_insert(m.t_s);
+        let still = &mut self.standstill;
+        still.gyro(m.t_s, m.gyro, a.bias.into());
+        let standing = still.standing();
+        let noise = still.noise_radps();
         if let Some(t0) = self.last_imu_t {
             let dt = m.t_s - t0;
             if a.predict(m.gyro, dt).is_err() {
@@ -247,6 +263,11 @@ impl Localizer {
                 return;
             }
             if a.update_accel(m.accel).is_err() {
+                report.rejected.add("filter_refused");
+            }
+            if let Some(sigma) = noise
+                && a.update_zero_rate(m.gyro, sigma).is_err()
+            {
                 report.rejected.add("filter_refused");
             }
             if let (Some(aid), Some(mag)) = (self.config.magnetometer, m.mag) {
@@ -258,11 +279,21 @@ impl Localizer {
             [self.roll, self.pitch, _] = a.rpy();
             self.yaw_rate = a.yaw_rate();
             let bias = self.pose.as_ref().map_or(0.0, PoseUkf::gyro_bias);
-            self.odometry[2] = wrap_angle(self.odometry[2] + (self.yaw_rate - bias) * dt);
-            if let Some(p) = self.pose.as_mut()
-                && p.predict_yaw_rate(self.yaw_rate, dt).is_err()
-            {
-                report.rejected.add("filter_refused");
+            if !standing {
+                self.odometry[2] = wrap_angle(self.odometry[2] + (self.yaw_rate - bias) * dt);
+            }
+            if let Some(p) = self.pose.as_mut() {
+                // Standing, the heading holds (its rate is its bias) and the reading is
+                // the bias, measured.
+                let rate = if standing { p.gyro_bias() } else { self.yaw_rate };
+                if p.predict_yaw_rate(rate, dt).is_err() {
+                    report.rejected.add("filter_refused");
+                }
+                if let Some(sigma) = noise
+                    && p.update_zero_rate(self.yaw_rate, sigma).is_err()
+                {
+                    report.rejected.add("filter_refused");
+                }
             }
             if let (Some(aid), Some(h), Some(p)) = (self.config.magnetometer, self.yaw, self.pose.as_mut())
                 && self.last_heading_update.is_none_or(|t0| m.t_s - t0 >= aid.interval_s)
@@ -306,6 +337,7 @@ impl Localizer {
             self.report.started_at_s = Some(m.t_s);
         }
         if let Some((l0, r0)) = self.last_ticks {
+            self.standstill.wheels(m.t_s, m.left_ticks != l0 || m.right_ticks != r0);
             let k = self.metres_per_tick;
             let (dl, dr) = ((m.left_ticks - l0) as f64 * k, (m.right_ticks - r0) as f64 * k);
             if let Some(t0) = self.last_wheel_t
@@ -402,6 +434,7 @@ impl Localizer {
         if let Some(p) = self.pose.as_ref() {
             self.report.take_counters(p);
         }
+        self.report.standing_spans = std::mem::take(&mut self.standstill.spans);
         self.report
     }
 }

@@ -221,6 +221,23 @@ impl PoseUkf {
         Ok(innovation.nis)
     }
 
+    /// Zero-angular-rate update: the rover stands, so its true yaw rate is zero and the
+    /// yaw rate the IMU reads is the gyro's bias (plus noise of `sigma_radps`). Returns
+    /// the NIS.
+    ///
+    /// # Errors
+    /// [`FilterError::NonFinite`] (counted, state unchanged), [`FilterError::SingularInnovation`].
+    pub fn update_zero_rate(&mut self, yaw_rate: f64, sigma_radps: f64) -> Result<f64, FilterError> {
+        if !(yaw_rate.is_finite() && sigma_radps.is_finite()) || sigma_radps <= 0.0 {
+            return self.reject(FilterError::NonFinite { what: "yaw rate", value: yaw_rate + sigma_radps });
+        }
+        let z = SVector::<f64, 1>::new(yaw_rate);
+        let r = SMatrix::<f64, 1, 1>::new(sigma_radps * sigma_radps);
+        let innovation = self.ukf.update(&z, |s| SVector::<f64, 1>::new(s[GYRO_BIAS]), &r, |a, b| a - b, None)?;
+        self.ukf.x[HEADING] = wrap_angle(self.ukf.x[HEADING]);
+        Ok(innovation.nis)
+    }
+
     /// GPS measurement update: position (ENU) [m] with its standard deviation [m], and the
     /// course as an ENU heading [rad] when speed and yaw rate allow it.
     ///

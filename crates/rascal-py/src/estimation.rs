@@ -198,6 +198,7 @@ fn report_dict<'py>(py: Python<'py>, report: &rascal_estimation::pipeline::RunRe
     out.set_item("rejected_by_reason", report.rejected.0.clone())?;
     out.set_item("started_at", report.started_at_s)?;
     out.set_item("heading_offset", report.heading_offset_rad)?;
+    out.set_item("standing", report.standing_spans.clone())?;
     Ok(out)
 }
 
@@ -438,6 +439,12 @@ impl PyLocalizer {
     fn odometry(&self) -> (f64, f64, f64) {
         let [x, y, h] = self.inner.odometry();
         (x, y, h)
+    }
+
+    /// The rover stands now (rascal_estimation::standstill: zero-rate updates).
+    #[getter]
+    fn standing(&self) -> bool {
+        self.inner.standing()
     }
 
     /// Started: the calibration is done.

@@ -126,10 +126,13 @@ impl Rover {
         // Slip grows with the uphill slope and with speed.
         let uphill = if surface_v >= 0.0 { -self.pitch.tan() } else { self.pitch.tan() };
         // A fault adds slip in a window (loose ground): the wheels turn, the body lags.
-        let extra =
-            if crate::sensors::fault_active(t_s, config.slip_from_s, config.slip_for_s) { config.slip_extra } else { 0.0 };
-        let slip = (config.slip_per_slope * uphill.max(0.0) + config.slip_per_speed * surface_v.abs() + extra)
-            .clamp(0.0, 0.9);
+        let extra = if crate::sensors::fault_active(t_s, config.slip_from_s, config.slip_for_s) {
+            config.slip_extra
+        } else {
+            0.0
+        };
+        let slip =
+            (config.slip_per_slope * uphill.max(0.0) + config.slip_per_speed * surface_v.abs() + extra).clamp(0.0, 0.9);
         let v = surface_v * (1.0 - slip);
         let omega = surface_w * (1.0 - 0.5 * slip);
 

@@ -1,0 +1,66 @@
+"""Standing still is a measurement (issue 15, item 1): drives that stop for 0, 60 and
+300 s, and a rover that stands on a slope. While it stands the heading holds and the
+gyro's bias is learned from what it reads; `rascal localize`'s default filter keeps the
+heading within 2 degrees RMS over every row of trajectory.tum."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from conftest import rascal
+
+FLAT = ["--set", "world.rocks=0", "--set", "world.craters=0", "--set", "world.targets=0"]
+
+
+def drive_with_a_stop(path, stop_s: float) -> float:
+    """Straight (the calibration), a stop of stop_s, then a turn and a straight; the
+    duration it needs."""
+    rows = [
+        (0.0, 0.4, 0.0),
+        (40.0, 0.0, 0.0),
+        (40.0 + stop_s, 0.4, 0.0),
+        (55.0 + stop_s, 0.4, 0.2),
+        (70.0 + stop_s, 0.4, 0.0),
+        (90.0 + stop_s, 0.0, 0.0),
+    ]
+    path.write_text("t,v,omega\n" + "".join(f"{t},{v},{w}\n" for t, v, w in rows))
+    return 95.0 + stop_s
+
+
+def localized(tmp_path, name: str, stop_s: float, scenario="rockyard", seed=3, extra=()):
+    drive = tmp_path / f"{name}.csv"
+    duration = drive_with_a_stop(drive, stop_s)
+    sim = tmp_path / f"{name}-sim"
+    r = rascal("sim", "--scenario", scenario, "--seed", str(seed), "--duration", str(duration),
+               "--drive", drive, *FLAT, *extra, "--out", sim)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    loc = tmp_path / f"{name}-loc"
+    r = rascal("localize", sim / "log.mcap", "--out", loc)
+    assert r.returncode == 0, r.stderr
+    return json.loads((loc / "metrics.json").read_text()), sim / "log.mcap"
+
+
+@pytest.mark.parametrize("stop_s", [0.0, 60.0, 300.0])
+def test_the_heading_holds_through_a_stop(tmp_path, stop_s):
+    m, _ = localized(tmp_path, f"stop{int(stop_s)}", stop_s)
+    assert m["heading_rmse_deg"] <= 2.0, m["heading_rmse_deg"]
+    stood = m["standing"]["stood_s"]
+    if stop_s:
+        # The stop was seen (less the settling), and nothing else was taken for one.
+        assert stop_s - 2.0 <= stood <= stop_s + 6.0, m["standing"]
+    else:
+        assert stood <= 6.0, m["standing"]  # (the rest at the very end)
+
+
+def test_the_heading_holds_on_a_slope(tmp_path):
+    from rascal_nav.logs import read_sim_mcap
+
+    slope = ["--set", "world.relief_m=3.0"]  # it stops on 9.5 degrees of rolling ground
+    m, log = localized(tmp_path, "slope", 120.0, scenario="rockyard", seed=7, extra=slope)
+    truth = read_sim_mcap(log).truth
+    at_stop = truth[(truth[:, 0] > 45.0) & (truth[:, 0] < 155.0)]
+    tilt = np.degrees(np.hypot(at_stop[:, 4], at_stop[:, 5])).mean()
+    assert tilt > 5.0, f"the rover stood on {tilt:.1f} deg: not a slope"
+    assert m["heading_rmse_deg"] <= 2.0 and m["standing"]["stood_s"] >= 115.0, m
