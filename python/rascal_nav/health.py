@@ -35,8 +35,9 @@ GYRO_BIAS_RADPS = 0.009
 SLIP_ON, SLIP_OFF = 0.15, 0.08
 SLIP_WINDOW_S = 4.0
 #: Share of a scan's returns that stand alone (see isolated_returns) above which the
-#: LIDAR is seeing spurious returns (noise-free ground and rocks: under 0.1%).
-SPURIOUS_SHARE = 0.003
+#: LIDAR is seeing spurious returns (clean scans: 0.02% on average, bursts of a few
+#: seconds up to 2.5% where the scan plane grazes rough ground; raised after 6 s).
+SPURIOUS_SHARE = 0.005
 #: A stream is silent once nothing came for this long (a few of its periods) [s].
 GAP_S = {"imu": 0.2, "wheels": 0.2, "scan": 0.3, "fix": 1.0}
 #: Conditions that stop the navigator.
@@ -103,7 +104,7 @@ class Health:
                 Condition("encoders.right_dead", 1.0, 2.0),
                 Condition("lidar.no_scans", 0.7, 0.5),
                 Condition("lidar.tilt_stuck", 0.5, 1.0),
-                Condition("lidar.spurious", 2.0, 5.0),
+                Condition("lidar.spurious", 6.0, 5.0),
                 Condition("camera.blind", 0.5, 1.0),
                 Condition("localization.lost", 1.0, 3.0),
             )
@@ -234,7 +235,10 @@ class Health:
         if not gyro:
             return
         yaw = float(np.mean([g[3] for g in gyro])) * (t1 - t0)  # turned by the gyro [rad]
-        standing = dl == 0 and dr == 0
+        # Standing: the wheels still and the gyro quiet (a stalled wheel or a turn on a
+        # dead encoder is not a stand).
+        quiet = max(abs(v) for g in gyro for v in g[1:]) < 0.05
+        standing = dl == 0 and dr == 0 and quiet
         if standing and len(gyro) > 50:
             rates = np.mean([g[1:] for g in gyro], axis=0)
             bias = float(np.linalg.norm(rates))
