@@ -212,7 +212,7 @@ class Navigator:
         else:
             self.localizer = _core.Localizer(
                 robot.datum, robot.wheel_radius_m, robot.ticks_per_rev, with_gps=with_gps,
-                magnetometer=magnetometer,
+                magnetometer=magnetometer, zero_rate_updates=bool(m["zero_rate_updates"]),
             )  # fmt: skip
         self.machine = _core.MissionMachine(m)
         self.controller_config = {

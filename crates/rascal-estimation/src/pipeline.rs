@@ -164,6 +164,7 @@ pub struct Localizer {
     /// Whether the rover stands (crate::standstill): the heading then holds and the
     /// gyro's reading is its bias.
     standstill: Standstill,
+    zero_rate_updates: bool,
 }
 
 impl Localizer {
@@ -192,6 +193,7 @@ impl Localizer {
             odometry_slip: (0.0, 0.0),
             report: RunReport::default(),
             standstill: Standstill::default(),
+            zero_rate_updates: true,
         }
     }
 
@@ -225,7 +227,12 @@ impl Localizer {
 
     /// Whether the rover stands now (zero-rate updates applied).
     pub fn standing(&self) -> bool {
-        self.standstill.standing()
+        self.zero_rate_updates && self.standstill.standing()
+    }
+
+    /// Zero-rate updates while the rover stands (on by default; see crate::standstill).
+    pub fn set_zero_rate_updates(&mut self, on: bool) {
+        self.zero_rate_updates = on;
     }
 
     /// The pose filter has started (calibration done).
@@ -254,8 +261,8 @@ impl Localizer {
         self.first_imu_t.get_or_insert(m.t_s);
         let still = &mut self.standstill;
         still.gyro(m.t_s, m.gyro, a.bias.into());
-        let standing = still.standing();
-        let noise = still.noise_radps();
+        let standing = self.zero_rate_updates && still.standing();
+        let noise = still.noise_radps().filter(|_| standing);
         if let Some(t0) = self.last_imu_t {
             let dt = m.t_s - t0;
             if a.predict(m.gyro, dt).is_err() {
@@ -434,7 +441,9 @@ impl Localizer {
         if let Some(p) = self.pose.as_ref() {
             self.report.take_counters(p);
         }
-        self.report.standing_spans = std::mem::take(&mut self.standstill.spans);
+        if self.zero_rate_updates {
+            self.report.standing_spans = std::mem::take(&mut self.standstill.spans);
+        }
         self.report
     }
 }

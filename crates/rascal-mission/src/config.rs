@@ -40,6 +40,10 @@ params! {
         turn_margin_m: f64 = 0.25, "m", 0.0, 5.0;
         /// A Scan's sweep is one pass of the tilt servo (every tilt once), not a full cycle.
         half_sweeps: bool = true, "-", 0, 1;
+        /// Zero-rate updates while the rover stands (rascal_estimation::standstill) in the
+        /// mission's pose filter. Off until missions are measured with it: on, at ac4206e,
+        /// make evaluate gave 3 contacts in 60 and mars 91.7% of its reachable goals.
+        zero_rate_updates: bool = false, "-", 0, 1;
         /// The classifier runs at most this often (rendering frames costs).
         camera_period_s: f64 = 0.45, "s", 0.0, 60.0;
         /// A rock's track is a goal once seen this many times.

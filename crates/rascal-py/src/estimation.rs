@@ -359,8 +359,9 @@ fn pipeline_config(
 }
 
 /// Localizer(datum, wheel_radius, ticks_per_rev, with_gps=True, attitude=None, pose=None,
-/// magnetometer=None, initial_heading="calibrate", odometry_slip=(0, 0)): the pipeline
-/// for a running robot (`odometry_slip`: see `odometry`).
+/// magnetometer=None, initial_heading="calibrate", odometry_slip=(0, 0),
+/// zero_rate_updates=True): the pipeline for a running robot (`odometry_slip`: see
+/// `odometry`; `zero_rate_updates`: rascal_estimation::standstill).
 /// `feed(imu, wheels, gps)` takes the messages since the last call (batch layout) in
 /// stamp order and returns the latest estimate (t, x, y, heading, roll, pitch) or None
 /// before the calibration is done.
@@ -376,7 +377,7 @@ pub struct PyLocalizer {
 #[pymethods]
 impl PyLocalizer {
     #[new]
-    #[pyo3(signature = (datum, wheel_radius, ticks_per_rev, with_gps = true, attitude = None, pose = None, magnetometer = None, initial_heading = "calibrate", odometry_slip = (0.0, 0.0)))]
+    #[pyo3(signature = (datum, wheel_radius, ticks_per_rev, with_gps = true, attitude = None, pose = None, magnetometer = None, initial_heading = "calibrate", odometry_slip = (0.0, 0.0), zero_rate_updates = true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         datum: (f64, f64, f64),
@@ -388,6 +389,7 @@ impl PyLocalizer {
         magnetometer: Option<(f64, f64, f64, f64, f64)>,
         initial_heading: &str,
         odometry_slip: (f64, f64),
+        zero_rate_updates: bool,
     ) -> PyResult<Self> {
         let (per_slope, per_speed) = odometry_slip;
         if !(per_slope.is_finite() && per_speed.is_finite() && per_slope >= 0.0 && per_speed >= 0.0) {
@@ -400,6 +402,7 @@ impl PyLocalizer {
             pipeline_config(wheel_radius, ticks_per_rev, attitude, pose, window, magnetometer, initial_heading)?;
         let mut inner = rascal_estimation::pipeline::Localizer::new(frame_at(datum), config, with_gps);
         inner.set_odometry_slip(per_slope, per_speed);
+        inner.set_zero_rate_updates(zero_rate_updates);
         Ok(Self { inner, ticks_per_rev, last: None, clocks: Default::default() })
     }
 
