@@ -44,8 +44,15 @@ def localized(tmp_path, name: str, stop_s: float, scenario="rockyard", seed=3, e
 
 @pytest.mark.parametrize("stop_s", [0.0, 60.0, 300.0])
 def test_the_heading_holds_through_a_stop(tmp_path, stop_s):
-    m, _ = localized(tmp_path, f"stop{int(stop_s)}", stop_s)
+    m, log = localized(tmp_path, f"stop{int(stop_s)}", stop_s)
     assert m["heading_rmse_deg"] <= 2.0, m["heading_rmse_deg"]
+    if stop_s >= 300.0:
+        # Without the updates the gyro's bias turns the standing rover's heading.
+        r = rascal("localize", log, "--zero-rate-updates", "off", "--out", tmp_path / "off")
+        assert r.returncode == 0, r.stderr
+        off = json.loads((tmp_path / "off" / "metrics.json").read_text())
+        assert off["heading_rmse_deg"] > 2.0 * m["heading_rmse_deg"], (off, m)
+        assert off["standing"]["spans"] == []
     stood = m["standing"]["stood_s"]
     if stop_s:
         # The stop was seen (less the settling), and nothing else was taken for one.

@@ -913,6 +913,7 @@ def cmd_localize(args: argparse.Namespace) -> int:
         heading_sigma=args.heading_sigma or 0.05,
         heading_interval=args.heading_interval or 1.0,
         initial_heading=args.initial_heading,
+        zero_rate_updates=args.zero_rate_updates == "on",
     )
     est = out["estimates"]
     folder = _trajectory_folder(args, est, "no good GPS fix while driving straight", log.epoch_s)
@@ -1206,6 +1207,11 @@ def parser() -> argparse.ArgumentParser:
 
     lz = sub.add_parser("localize", help="run the UKFs over a log (rascal sim MCAP or a ROS bag)")
     lz.add_argument("log", help="log.mcap from rascal sim, or a ROS 1/2 bag")
+    lz.add_argument(
+        "--zero-rate-updates", choices=("on", "off"), default="on",
+        help="while the rover stands, hold the heading and read the gyro's bias (simulator "
+        "logs; default on)",
+    )  # fmt: skip
     lz.add_argument(
         "--truth-tum", default=None, metavar="FILE",
         help="write the log's ground truth in TUM (its own rate, with z, the log's clock) "

@@ -15,12 +15,11 @@ sweeps; blind camera frames not classified).
 from __future__ import annotations
 
 import math
+import statistics
 from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
-
-from rascal_nav.geodesy import enu_from_geodetic
 
 #: A fix reporting a horizontal accuracy worse than this is degraded [m] (the paper's
 #: receiver: 1-1.5 m).
@@ -38,6 +37,8 @@ SLIP_WINDOW_S = 4.0
 #: LIDAR is seeing spurious returns (clean scans: 0.02% on average, bursts of a few
 #: seconds up to 2.5% where the scan plane grazes rough ground; raised after 6 s).
 SPURIOUS_SHARE = 0.005
+#: The WGS84 equatorial radius: east and north on the datum's tangent plane [m].
+EARTH_RADIUS_M = 6_378_137.0
 #: A stream is silent once nothing came for this long (a few of its periods) [s].
 GAP_S = {"imu": 0.2, "wheels": 0.2, "scan": 0.3, "fix": 1.0}
 #: Conditions that stop the navigator.
@@ -116,6 +117,7 @@ class Health:
         self.tilt_seen_moving = False
         self.tilt_direction = None
         self.tilt_reversals = deque(maxlen=6)
+        self._window, self._window_for = 2.0, None
         self.wheel_window = deque()  # (t, left, right) over the last second
         self.gyro_window = deque()  # (t, gx, gy, gz) over the last two seconds
         self.slip = None  # low-passed 1 - GPS speed / wheel speed
@@ -124,7 +126,8 @@ class Health:
         self.slip_judged_at = -math.inf
         self.fix_offsets = deque(maxlen=5)  # (distance from the filter, accuracy) [m]
         self.wheel_speed = 0.0
-        self.spurious = deque()  # (t, share) per scan over the last second
+        self.spurious = deque()  # (t, share) of sampled scans over the last seconds
+        self.scans_seen = 0
 
     @property
     def active(self) -> list[str]:
@@ -190,13 +193,16 @@ class Health:
             good = gps[(gps[:, 1] > 0) & np.isfinite(gps[:, 2])]
             if len(good) and position is not None:
                 # Fixes far from where the filter holds the rover, for several fixes
-                # running, beyond what their accuracy allows: multipath jumps.
-                enu = enu_from_geodetic(good[:, 2], good[:, 3], good[:, 4], *self.robot.datum)
-                for (e, n, _), h_acc in zip(enu, good[:, 5], strict=True):
+                # running, beyond what their accuracy allows: multipath jumps. (East and
+                # north on the datum's tangent plane: centimetres off over a site.)
+                lat0, lon0 = math.radians(self.robot.datum[0]), self.robot.datum[1]
+                north = np.radians(good[:, 2] - self.robot.datum[0]) * EARTH_RADIUS_M
+                east = np.radians(good[:, 3] - lon0) * EARTH_RADIUS_M * math.cos(lat0)
+                for e, n, h_acc in zip(east, north, good[:, 5], strict=True):
                     self.fix_offsets.append((math.hypot(e - position[0], n - position[1]), h_acc))
                 if len(self.fix_offsets) >= 3:
-                    off = float(np.median([d for d, _ in self.fix_offsets]))
-                    acc = float(np.median([a for _, a in self.fix_offsets]))
+                    off = statistics.median(d for d, _ in self.fix_offsets)
+                    acc = statistics.median(a for _, a in self.fix_offsets)
                     what = f"fixes {off:.1f} m from the filter (accuracy {acc:.1f} m)"
                     self._judge(t, "gps.jumps", off > 2.5 * acc, what)
             if len(good):
@@ -231,14 +237,17 @@ class Health:
         dl, dr = (l1 - l0) * k, (r1 - r0) * k
         self.wheel_speed = (dl + dr) / 2 / (t1 - t0)
         self._slip(t, frame.wheels)
+        if dl != 0 and dr != 0:  # both wheels turn: alive, and not standing
+            for name in ("encoders.left_dead", "encoders.right_dead"):
+                self._judge(t, name, False)
+            return
         gyro = [g for g in self.gyro_window if g[0] >= t0]
         if not gyro:
             return
         yaw = float(np.mean([g[3] for g in gyro])) * (t1 - t0)  # turned by the gyro [rad]
         # Standing: the wheels still and the gyro quiet (a stalled wheel or a turn on a
         # dead encoder is not a stand).
-        quiet = max(abs(v) for g in gyro for v in g[1:]) < 0.05
-        standing = dl == 0 and dr == 0 and quiet
+        standing = dl == 0 and dr == 0 and max(max(map(abs, g[1:])) for g in gyro) < 0.05
         if standing and len(gyro) > 50:
             rates = np.mean([g[1:] for g in gyro], axis=0)
             bias = float(np.linalg.norm(rates))
@@ -290,15 +299,18 @@ class Health:
             for ts, tilt in zip(frame.scan_t, frame.scan_tilt, strict=True):
                 self._tilt_turns(float(ts), float(tilt))
                 self.tilts.append((float(ts), float(tilt)))
-            ranges = np.asarray(frame.scan_ranges)
-            returns = np.isfinite(ranges).sum(axis=1)
-            alone = isolated_returns(ranges).sum(axis=1)
-            for ts, n, a in zip(frame.scan_t, returns, alone, strict=True):
-                self.spurious.append((float(ts), a / max(n, 1)))
+            # The share of lone returns, from one scan in twelve (statistics enough).
+            self.scans_seen += len(frame.scan_t)
+            if self.scans_seen >= 12:
+                self.scans_seen = 0
+                last = np.asarray(frame.scan_ranges[-1:])
+                n, alone = np.isfinite(last).sum(), isolated_returns(last).sum()
+                self.spurious.append((float(frame.scan_t[-1]), alone / max(n, 1)))
         self._silent(t, "lidar.no_scans", "scan", GAP_S["scan"])
-        while self.tilts and self.tilts[0][0] < t - self._tilt_window():
+        window = self._tilt_window()
+        while self.tilts and self.tilts[0][0] < t - window:
             self.tilts.popleft()
-        while self.spurious and self.spurious[0][0] < t - 1.0:
+        while self.spurious and self.spurious[0][0] < t - 2.0:
             self.spurious.popleft()
         if len(self.tilts) > 10:
             span = max(x for _, x in self.tilts) - min(x for _, x in self.tilts)
@@ -309,7 +321,7 @@ class Health:
                 self._judge(t, "lidar.tilt_stuck", span < math.radians(1.0),
                             f"the tilt stands at {at:.1f} deg")  # fmt: skip
         if self.spurious:
-            share = float(np.mean([s for _, s in self.spurious]))
+            share = sum(s for _, s in self.spurious) / len(self.spurious)
             self._judge(t, "lidar.spurious", share > SPURIOUS_SHARE,
                         f"{100 * share:.1f}% of returns stand alone (filtered)")  # fmt: skip
 
@@ -326,10 +338,14 @@ class Health:
     def _tilt_window(self) -> float:
         """How long a working servo can go without covering a degree: somewhat more
         than one pass of its sweep, as measured (2 s until a pass has been seen)."""
-        turns = list(self.tilt_reversals)
-        if len(turns) < 3:
+        if len(self.tilt_reversals) < 3:
             return 2.0
-        return max(1.0, 1.3 * float(np.median(np.diff(turns))))
+        if self._window_for is not self.tilt_reversals[-1]:  # a new reversal: measure again
+            turns = list(self.tilt_reversals)
+            gaps = [b - a for a, b in zip(turns, turns[1:], strict=False)]
+            self._window = max(1.0, 1.3 * statistics.median(gaps))
+            self._window_for = self.tilt_reversals[-1]
+        return self._window
 
     def intervals(self, t_end: float) -> list[dict]:
         """Each condition's raised spans: condition, from, to (None: still raised)."""

@@ -93,6 +93,7 @@ def localize_batch(
     heading_sigma: float = 0.05,
     heading_interval: float = 1.0,
     initial_heading: str = "calibrate",
+    zero_rate_updates: bool = True,
 ) -> dict:
     """Algorithm 1 over a recorded batch (the `rascal_nav.sim` layout): the attitude UKF
     feeds roll, pitch and yaw rate to the pose UKF, which takes encoder travel and GPS.
@@ -101,7 +102,9 @@ def localize_batch(
     at most every `heading_interval` [s]). Returns estimates (N, 6: t, x, y, heading, roll,
     pitch) at the encoder rate, their covariance, the GPS NIS values and counters.
     `initial_heading`: "calibrate" (the paper's straight drive, averaging GPS courses) or
-    "zero" (start at the first good fix with heading 0 and let GPS pull it in)."""
+    "zero" (start at the first good fix with heading 0 and let GPS pull it in).
+    `zero_rate_updates`: the heading holds and the gyro bias is read while the rover
+    stands (rascal_estimation::standstill)."""
     aiding = None
     if magnetic_field is not None:
         aiding = (*(float(v) for v in magnetic_field), heading_sigma, heading_interval)
@@ -116,6 +119,7 @@ def localize_batch(
         pose or {},
         magnetometer=aiding,
         initial_heading=initial_heading,
+        zero_rate_updates=zero_rate_updates,
     )
 
 

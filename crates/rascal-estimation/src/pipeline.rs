@@ -112,6 +112,8 @@ pub struct PipelineConfig {
     pub reorder_window_s: f64,
     pub magnetometer: Option<MagnetometerAiding>,
     pub initial_heading: InitialHeading,
+    /// Zero-rate updates while the rover stands (crate::standstill).
+    pub zero_rate_updates: bool,
 }
 
 /// Where the heading starts when GPS is fused and no magnetometer is.
@@ -164,7 +166,6 @@ pub struct Localizer {
     /// Whether the rover stands (crate::standstill): the heading then holds and the
     /// gyro's reading is its bias.
     standstill: Standstill,
-    zero_rate_updates: bool,
 }
 
 impl Localizer {
@@ -193,7 +194,6 @@ impl Localizer {
             odometry_slip: (0.0, 0.0),
             report: RunReport::default(),
             standstill: Standstill::default(),
-            zero_rate_updates: true,
         }
     }
 
@@ -227,13 +227,9 @@ impl Localizer {
 
     /// Whether the rover stands now (zero-rate updates applied).
     pub fn standing(&self) -> bool {
-        self.zero_rate_updates && self.standstill.standing()
+        self.config.zero_rate_updates && self.standstill.standing()
     }
 
-    /// Zero-rate updates while the rover stands (on by default; see crate::standstill).
-    pub fn set_zero_rate_updates(&mut self, on: bool) {
-        self.zero_rate_updates = on;
-    }
 
     /// The pose filter has started (calibration done).
     pub fn started(&self) -> bool {
@@ -261,7 +257,7 @@ impl Localizer {
         self.first_imu_t.get_or_insert(m.t_s);
         let still = &mut self.standstill;
         still.gyro(m.t_s, m.gyro, a.bias.into());
-        let standing = self.zero_rate_updates && still.standing();
+        let standing = self.config.zero_rate_updates && still.standing();
         let noise = still.noise_radps().filter(|_| standing);
         if let Some(t0) = self.last_imu_t {
             let dt = m.t_s - t0;
@@ -441,7 +437,7 @@ impl Localizer {
         if let Some(p) = self.pose.as_ref() {
             self.report.take_counters(p);
         }
-        if self.zero_rate_updates {
+        if self.config.zero_rate_updates {
             self.report.standing_spans = std::mem::take(&mut self.standstill.spans);
         }
         self.report

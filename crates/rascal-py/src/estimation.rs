@@ -149,7 +149,7 @@ impl PyAttitudeUkf {
 /// at the encoder rate, their covariance (L, 6: xx, xy, xh, yy, yh, hh), the GPS NIS values
 /// and counters.
 #[pyfunction]
-#[pyo3(signature = (imu, wheels, gps, datum, wheel_radius, ticks_per_rev, attitude = None, pose = None, reorder_window = rascal_estimation::pipeline::REORDER_WINDOW_S, magnetometer = None, initial_heading = "calibrate"))]
+#[pyo3(signature = (imu, wheels, gps, datum, wheel_radius, ticks_per_rev, attitude = None, pose = None, reorder_window = rascal_estimation::pipeline::REORDER_WINDOW_S, magnetometer = None, initial_heading = "calibrate", zero_rate_updates = true))]
 #[allow(clippy::too_many_arguments)]
 pub fn localize<'py>(
     py: Python<'py>,
@@ -164,11 +164,13 @@ pub fn localize<'py>(
     reorder_window: f64,
     magnetometer: Option<(f64, f64, f64, f64, f64)>,
     initial_heading: &str,
+    zero_rate_updates: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (imu, wheels, gps) = streams(&imu, &wheels, &gps, ticks_per_rev)?;
     let frame = frame_at(datum);
-    let config =
+    let mut config =
         pipeline_config(wheel_radius, ticks_per_rev, attitude, pose, reorder_window, magnetometer, initial_heading)?;
+    config.zero_rate_updates = zero_rate_updates;
     let report = crate::detach::detached(py, || -> Result<_, Error> {
         Ok(rascal_estimation::pipeline::localize(&imu, &wheels, &gps, &frame, &config))
     })?;
@@ -355,6 +357,7 @@ fn pipeline_config(
             interval_s: interval,
         }),
         initial_heading,
+        zero_rate_updates: true,
     })
 }
 
@@ -398,11 +401,11 @@ impl PyLocalizer {
             )));
         }
         let window = rascal_estimation::pipeline::REORDER_WINDOW_S;
-        let config =
+        let mut config =
             pipeline_config(wheel_radius, ticks_per_rev, attitude, pose, window, magnetometer, initial_heading)?;
+        config.zero_rate_updates = zero_rate_updates;
         let mut inner = rascal_estimation::pipeline::Localizer::new(frame_at(datum), config, with_gps);
         inner.set_odometry_slip(per_slope, per_speed);
-        inner.set_zero_rate_updates(zero_rate_updates);
         Ok(Self { inner, ticks_per_rev, last: None, clocks: Default::default() })
     }
 
