@@ -283,6 +283,15 @@ class Health:
         fixes = [(ts, v) for ts, v in self.gps_speeds if t0 <= ts <= t1]
         if t1 - t0 < 0.8 * SLIP_WINDOW_S or wheel_m < 0.3 * SLIP_WINDOW_S or len(fixes) < 5:
             return
+        # Only a span the fixes cover throughout (not one across a dropout), and whose
+        # counts move as a wheel can (not one across an encoder's return from the dead).
+        stamps = [t0] + [ts for ts, _ in fixes] + [t1]
+        if max(b - a for a, b in zip(stamps, stamps[1:], strict=False)) > 1.0:
+            return
+        w = np.array(self.slip_window)
+        step = np.abs(np.diff(w[:, 1:3], axis=0)).max() * k
+        if step > 3.0 * self.robot.model.max_speed_mps * max(float(np.diff(w[:, 0]).max()), 1e-3):
+            return
         self.slip_judged_at = t
         # The fixes' speeds over the span they cover, scaled to the whole span.
         covered = fixes[-1][0] - fixes[0][0]
