@@ -230,7 +230,6 @@ impl Localizer {
         self.config.zero_rate_updates && self.standstill.standing()
     }
 
-
     /// The pose filter has started (calibration done).
     pub fn started(&self) -> bool {
         self.pose.is_some()
