@@ -117,6 +117,14 @@ def test_a_dead_encoder_is_rebuilt_from_the_other_wheel_and_the_gyro():
         slip = None
 
     assert clean(wheels, imu, Fine()) is wheels
+    # Alive again after the repair: the real counts carry on from the rebuilt one (the
+    # first real step taken as it came), moved by the offset the repair left.
+    later = wheels[-1, 0] + 0.025 * np.arange(1, 5)
+    back = np.column_stack([later, 10.0 * np.arange(1, 5), right[-1] + 10 * np.arange(1, 5)])
+    again = repair(back, imu[:0], Fine())
+    assert repair.offset[0] == pytest.approx(fixed[-1, 1], abs=0.5)  # the dead count was 0
+    np.testing.assert_array_equal(again[:, 1], np.round(back[:, 1] + repair.offset[0]))
+    np.testing.assert_array_equal(again[:, 2], back[:, 2])
 
 
 def test_health_needs_no_wheels_or_lidar_it_was_never_given():

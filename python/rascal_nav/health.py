@@ -137,9 +137,6 @@ class Health:
     def holding(self) -> list[str]:
         return [n for n in self.active if n in HOLDING]
 
-    def details(self) -> dict:
-        return {c.name: c.detail for c in self.conditions.values() if c.active}
-
     def _judge(self, t: float, name: str, evidence: bool, detail: str = "") -> None:
         c = self.conditions[name]
         if evidence:
@@ -356,7 +353,7 @@ class Health:
             self._window_for = self.tilt_reversals[-1]
         return self._window
 
-    def intervals(self, t_end: float) -> list[dict]:
+    def intervals(self) -> list[dict]:
         """Each condition's raised spans: condition, from, to (None: still raised)."""
         out, open_ = [], {}
         for e in self.log:
@@ -389,6 +386,7 @@ class WheelRepair:
         self.track_ticks = track_m / metres_per_tick
         self.last = None  # the last real (t, left, right)
         self.out = None  # the last (left, right) handed on, as floats
+        self.offset = (0.0, 0.0)  # what the repair has added to the real counts
 
     def __call__(self, wheels: np.ndarray, imu: np.ndarray, health: Health) -> np.ndarray:
         active = set(health.active)
@@ -396,9 +394,17 @@ class WheelRepair:
         scale = 1.0 - health.slip if "wheels.slip" in active and health.slip else 1.0
         if not len(wheels):
             return wheels
-        if self.out is None and not dead and scale == 1.0:
+        if not dead and scale == 1.0:
             self.last = tuple(wheels[-1])
-            return wheels
+            if self.out is None:
+                return wheels
+            # Healthy again after a repair: the real counts moved by the offset the
+            # repair left, with no loop over the rows.
+            fixed = np.array(wheels, dtype=float, copy=True)
+            fixed[:, 1:3] += self.offset
+            fixed[:, 1:3] = np.round(fixed[:, 1:3])
+            self.out = (self.last[1] + self.offset[0], self.last[2] + self.offset[1])
+            return fixed
         fixed = np.array(wheels, dtype=float, copy=True)
         if self.out is None and self.last is not None:
             self.out = (self.last[1], self.last[2])  # repaired from here on
@@ -418,4 +424,6 @@ class WheelRepair:
             self.out = (self.out[0] + scale * dl, self.out[1] + scale * dr)
             self.last = (t, left, right)
             fixed[k, 1:3] = np.round(self.out)
+        if self.last is not None and self.out is not None:
+            self.offset = (self.out[0] - self.last[1], self.out[1] - self.last[2])
         return fixed

@@ -796,7 +796,7 @@ class Navigator:
             "operator_modes": self.mode_log,
             "localizer_rejected": self.localizer.rejected,
             "goals": list(self.goals.values()),
-            "degraded": self.health.intervals(self.t),
+            "degraded": self.health.intervals(),
         }
 
 

@@ -225,11 +225,6 @@ impl Localizer {
         &self.report.rejected
     }
 
-    /// Whether the rover stands now (zero-rate updates applied).
-    pub fn standing(&self) -> bool {
-        self.config.zero_rate_updates && self.standstill.standing()
-    }
-
     /// The pose filter has started (calibration done).
     pub fn started(&self) -> bool {
         self.pose.is_some()
@@ -254,10 +249,14 @@ impl Localizer {
             .attitude
             .get_or_insert_with(|| AttitudeUkf::new(self.config.attitude.clone(), AttitudeUkf::level_from(m.accel)));
         self.first_imu_t.get_or_insert(m.t_s);
-        let still = &mut self.standstill;
-        still.gyro(m.t_s, m.gyro, a.bias.into());
-        let standing = self.config.zero_rate_updates && still.standing();
-        let noise = still.noise_radps().filter(|_| standing);
+        // (Off, the detector is not run at all: the IMU's rate is the hot path.)
+        let (standing, noise) = if self.config.zero_rate_updates {
+            let still = &mut self.standstill;
+            still.gyro(m.t_s, m.gyro, a.bias.into());
+            (still.standing(), still.noise_radps())
+        } else {
+            (false, None)
+        };
         if let Some(t0) = self.last_imu_t {
             let dt = m.t_s - t0;
             if a.predict(m.gyro, dt).is_err() {
@@ -339,7 +338,9 @@ impl Localizer {
             self.report.started_at_s = Some(m.t_s);
         }
         if let Some((l0, r0)) = self.last_ticks {
-            self.standstill.wheels(m.t_s, m.left_ticks != l0 || m.right_ticks != r0);
+            if self.config.zero_rate_updates {
+                self.standstill.wheels(m.t_s, m.left_ticks != l0 || m.right_ticks != r0);
+            }
             let k = self.metres_per_tick;
             let (dl, dr) = ((m.left_ticks - l0) as f64 * k, (m.right_ticks - r0) as f64 * k);
             if let Some(t0) = self.last_wheel_t
@@ -436,9 +437,7 @@ impl Localizer {
         if let Some(p) = self.pose.as_ref() {
             self.report.take_counters(p);
         }
-        if self.config.zero_rate_updates {
-            self.report.standing_spans = std::mem::take(&mut self.standstill.spans);
-        }
+        self.report.standing_spans = std::mem::take(&mut self.standstill.spans);
         self.report
     }
 }

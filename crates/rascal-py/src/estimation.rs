@@ -447,12 +447,6 @@ impl PyLocalizer {
         (x, y, h)
     }
 
-    /// The rover stands now (rascal_estimation::standstill: zero-rate updates).
-    #[getter]
-    fn standing(&self) -> bool {
-        self.inner.standing()
-    }
-
     /// Started: the calibration is done.
     #[getter]
     fn started(&self) -> bool {

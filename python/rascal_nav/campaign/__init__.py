@@ -152,7 +152,9 @@ def run_campaign(
     how = "interrupted"
     try:
         if todo and ray:
-            _run_on_ray(todo, campaign.keep, ray, finished)
+            from rascal_nav.campaign import on_ray  # (the optional extra: imported only here)
+
+            on_ray.run(todo, campaign.keep, ray, finished)
         elif todo and _pool_size(jobs, len(todo)) == 1:
             for m in todo:  # in this process: no pool to start, and a debugger works
                 finished(m, one_recorded(m, campaign.keep))
@@ -227,12 +229,6 @@ def _alone(m: Mission, keep: tuple) -> dict:
                 "error": "the worker process died running this mission (killed, out of "
                 "memory, or a crash in native code)",
             }  # fmt: skip
-
-
-def _run_on_ray(todo: list, keep: tuple, address: str, finished) -> None:
-    from rascal_nav.campaign import on_ray
-
-    on_ray.run(todo, keep, address, finished)
 
 
 def run(
@@ -333,16 +329,12 @@ def _timings(rows: list[dict], key: str, what: str) -> list[float]:
     return [r["timings_ms"][key][what] for r in rows if key in r["timings_ms"]] or [0.0]
 
 
-def write_results(results: list[dict], folder: Path) -> None:
-    write_json(folder / "results.json", results)
-
-
 def write(results: list[dict], folder: Path, order: list | None = None) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     if order is not None:
         rank = {m.key: k for k, m in enumerate(order)}
         results = sorted(results, key=lambda r: rank.get(_record_key(r), len(rank)))
-    write_results(results, folder)
+    write_json(folder / "results.json", results)
     write_text(folder / "table.md", table(results) + "\n")
 
 
