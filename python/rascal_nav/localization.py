@@ -94,6 +94,8 @@ def localize_batch(
     heading_interval: float = 1.0,
     initial_heading: str = "calibrate",
     zero_rate_updates: bool = True,
+    filter: str = "ukf",
+    upf: dict | None = None,
 ) -> dict:
     """Algorithm 1 over a recorded batch (the `rascal_nav.sim` layout): the attitude UKF
     feeds roll, pitch and yaw rate to the pose UKF, which takes encoder travel and GPS.
@@ -104,7 +106,9 @@ def localize_batch(
     `initial_heading`: "calibrate" (the paper's straight drive, averaging GPS courses) or
     "zero" (start at the first good fix with heading 0 and let GPS pull it in).
     `zero_rate_updates`: the heading holds and the gyro bias is read while the rover
-    stands (rascal_estimation::standstill)."""
+    stands (rascal_estimation::standstill). `filter`: "ukf" (the paper's pose UKF) or
+    "upf" (its unscented particle filter: no calibration drive, the heading unknown at the
+    first good fix; `upf` sets its keys, `upf_params()` lists them)."""
     aiding = None
     if magnetic_field is not None:
         aiding = (*(float(v) for v in magnetic_field), heading_sigma, heading_interval)
@@ -120,7 +124,14 @@ def localize_batch(
         magnetometer=aiding,
         initial_heading=initial_heading,
         zero_rate_updates=zero_rate_updates,
+        filter=filter,
+        upf=upf,
     )
+
+
+def upf_params() -> list[tuple]:
+    """The particle filter's parameters: (key, unit, meaning, default, min, max)."""
+    return _core.upf_params()
 
 
 def odometry_settings(fuse, heading_sigma=None, heading_interval=None, odom_yaw_noise=0.05,

@@ -190,7 +190,7 @@ impl OdometryLocalizer {
 
     /// The current estimate, once started.
     pub fn estimate(&self, t_s: f64) -> Option<PoseEstimate> {
-        self.pose.as_ref().map(|p| PoseEstimate::of(p, t_s, 0.0, 0.0))
+        self.pose.as_ref().map(|p| PoseEstimate::at(t_s, p.state(), p.covariance(), 0.0, 0.0))
     }
 
     /// Counts a message rejected before it reached the filter (a stamp check).
@@ -231,7 +231,7 @@ impl OdometryLocalizer {
                 );
                 let heading_ok = self.fusion.yaw_rates || p.predict_yaw_rate(prev.omega_radps, dt).is_ok();
                 let ok = heading_ok && p.predict_encoders(left, right, 0.0, 0.0).is_ok();
-                estimate = Some(PoseEstimate::of(p, m.t_s, 0.0, 0.0));
+                estimate = Some(PoseEstimate::at(m.t_s, p.state(), p.covariance(), 0.0, 0.0));
                 self.refused(ok);
             } else if self.fusion.gps {
                 let straight = prev.v_mps >= self.config.calibration_min_speed_mps;
@@ -324,7 +324,7 @@ impl OdometryLocalizer {
     /// The report, counters included (estimates are the caller's to keep).
     pub fn finish(mut self) -> RunReport {
         if let Some(p) = &self.pose {
-            self.report.take_counters(p);
+            self.report.take_counters(p.counters);
         }
         let f = self.fusion;
         self.report.heading_offset_rad = (f.gps && f.headings && self.pose.is_some()).then_some(self.reference_offset);

@@ -9,7 +9,8 @@
 use crate::attitude::{AttitudeConfig, AttitudeUkf};
 use crate::merge::merge;
 use crate::plausible::{self, Rejections};
-use crate::pose::{GpsOutcome, PoseUkf, PoseUkfConfig, encoder_step};
+use crate::filter::{FilterKind, PoseFilter};
+use crate::pose::{GpsOutcome, PoseCounters, PoseUkfConfig, encoder_step};
 use crate::standstill::Standstill;
 use rascal_core::rotation::{mul_vec, rpy_to_matrix, wrap_angle};
 use rascal_core::{EnuFrame, FixStatus, GpsFix, Imu, WheelEncoders};
@@ -44,10 +45,11 @@ pub struct PoseEstimate {
 }
 
 impl PoseEstimate {
-    pub(crate) fn of(pose: &PoseUkf, t_s: f64, roll: f64, pitch: f64) -> Self {
-        let [x, y, heading] = pose.state();
-        let p = &pose.ukf.p;
-        let cov = [p[(0, 0)], p[(0, 1)], p[(0, 2)], p[(1, 1)], p[(1, 2)], p[(2, 2)]];
+    pub(crate) fn of(pose: &PoseFilter, t_s: f64, roll: f64, pitch: f64) -> Self {
+        Self::at(t_s, pose.state(), pose.covariance(), roll, pitch)
+    }
+
+    pub(crate) fn at(t_s: f64, [x, y, heading]: [f64; 3], cov: [f64; 6], roll: f64, pitch: f64) -> Self {
         Self { t_s, x, y, heading, roll, pitch, cov }
     }
 }
@@ -80,8 +82,7 @@ pub struct RunReport {
 
 impl RunReport {
     /// Copies the pose filter's GPS verdicts.
-    pub(crate) fn take_counters(&mut self, pose: &PoseUkf) {
-        let c = pose.counters;
+    pub(crate) fn take_counters(&mut self, c: PoseCounters) {
         self.gps_fused = c.gps_fused;
         self.gps_heading_fused = c.gps_heading_fused;
         self.gps_gated = c.gps_gated;
@@ -114,6 +115,9 @@ pub struct PipelineConfig {
     pub initial_heading: InitialHeading,
     /// Zero-rate updates while the rover stands (crate::standstill).
     pub zero_rate_updates: bool,
+    /// The pose filter: the paper's UKF, or its particle filter (which needs no
+    /// calibration drive: it starts at the first good fix, the heading unknown).
+    pub filter: FilterKind,
 }
 
 /// Where the heading starts when GPS is fused and no magnetometer is.
@@ -136,7 +140,7 @@ pub struct Localizer {
     /// magnetometer); without it the odom frame starts at once.
     with_gps: bool,
     attitude: Option<AttitudeUkf>,
-    pose: Option<PoseUkf>,
+    pose: Option<PoseFilter>,
     last_imu_t: Option<f64>,
     first_imu_t: Option<f64>,
     last_ticks: Option<(i64, i64)>,
@@ -233,7 +237,7 @@ impl Localizer {
     fn start_if_unaided(&mut self, t_s: f64) {
         if self.pose.is_none() && !self.with_gps && self.config.magnetometer.is_none() {
             // No GPS fused: dead reckoning in an odom frame that starts at (0, 0), heading 0.
-            self.pose = Some(PoseUkf::new(self.config.pose.clone(), 0.0, 0.0, 0.0));
+            self.pose = Some(PoseFilter::new(&self.config.filter, &self.config.pose, 0.0, 0.0, Some(0.0)));
             self.report.started_at_s = Some(t_s);
         }
     }
@@ -279,7 +283,7 @@ impl Localizer {
             }
             [self.roll, self.pitch, _] = a.rpy();
             self.yaw_rate = a.yaw_rate();
-            let bias = self.pose.as_ref().map_or(0.0, PoseUkf::gyro_bias);
+            let bias = self.pose.as_ref().map_or(0.0, PoseFilter::gyro_bias);
             if !standing {
                 self.odometry[2] = wrap_angle(self.odometry[2] + (self.yaw_rate - bias) * dt);
             }
@@ -334,7 +338,7 @@ impl Localizer {
             && let (Some(h), Some(t0)) = (self.yaw, self.first_imu_t)
             && m.t_s - t0 >= 1.0
         {
-            self.pose = Some(PoseUkf::new(self.config.pose.clone(), 0.0, 0.0, h));
+            self.pose = Some(PoseFilter::new(&self.config.filter, &self.config.pose, 0.0, 0.0, Some(h)));
             self.report.started_at_s = Some(m.t_s);
         }
         if let Some((l0, r0)) = self.last_ticks {
@@ -396,12 +400,14 @@ impl Localizer {
             None if self.yaw.is_some()
                 && self.last_imu_t.zip(self.first_imu_t).is_some_and(|(t, t0)| t - t0 >= 1.0) =>
             {
-                self.pose = Some(PoseUkf::new(pose_config.clone(), enu[0], enu[1], self.yaw.unwrap_or(0.0)));
+                let yaw = self.yaw.unwrap_or(0.0);
+                self.pose = Some(PoseFilter::new(&self.config.filter, pose_config, enu[0], enu[1], Some(yaw)));
                 self.report.started_at_s = Some(m.t_s);
             }
-            None if self.config.initial_heading == InitialHeading::Zero => {
-                let unknown = PoseUkfConfig { initial_heading_sigma_rad: std::f64::consts::PI, ..pose_config.clone() };
-                self.pose = Some(PoseUkf::new(unknown, enu[0], enu[1], 0.0));
+            None if self.config.initial_heading == InitialHeading::Zero
+                || matches!(self.config.filter, FilterKind::Upf(_)) =>
+            {
+                self.pose = Some(PoseFilter::new(&self.config.filter, pose_config, enu[0], enu[1], None));
                 self.report.started_at_s = Some(m.t_s);
             }
             None => {
@@ -418,12 +424,13 @@ impl Localizer {
                 if self.courses.len() >= CALIBRATION_FIXES {
                     // The circular mean of the courses seen driving straight.
                     let (s, c) = self.courses.iter().fold((0.0, 0.0), |(s, c), h| (s + h.sin(), c + h.cos()));
-                    self.pose = Some(PoseUkf::new(pose_config.clone(), enu[0], enu[1], s.atan2(c)));
+                    let heading = Some(s.atan2(c));
+                    self.pose = Some(PoseFilter::new(&self.config.filter, pose_config, enu[0], enu[1], heading));
                     self.report.started_at_s = Some(m.t_s);
                 }
             }
             Some(p) => {
-                match p.update_gps(enu[0], enu[1], m.h_acc_m, Some(heading), m.ground_speed_mps, self.yaw_rate) {
+                match p.update_gps(m.t_s, enu[0], enu[1], m.h_acc_m, Some(heading), m.ground_speed_mps, self.yaw_rate) {
                     Ok(GpsOutcome::Fused { nis, .. }) => self.report.gps_nis.push(nis),
                     Ok(_) => {}
                     Err(_) => self.report.rejected.add("filter_refused"),
@@ -435,7 +442,7 @@ impl Localizer {
     /// The report so far, counters included.
     pub fn finish(mut self) -> RunReport {
         if let Some(p) = self.pose.as_ref() {
-            self.report.take_counters(p);
+            self.report.take_counters(p.counters());
         }
         self.report.standing_spans = std::mem::take(&mut self.standstill.spans);
         self.report

@@ -119,6 +119,7 @@ pub struct PoseCounters {
 }
 
 /// The pose filter.
+#[derive(Clone)]
 pub struct PoseUkf {
     pub config: PoseUkfConfig,
     pub ukf: Ukf<PoseSpace, N>,
@@ -138,6 +139,12 @@ impl PoseUkf {
 
     pub fn state(&self) -> [f64; 3] {
         [self.ukf.x[X], self.ukf.x[Y], self.ukf.x[HEADING]]
+    }
+
+    /// Covariance of (x, y, heading), upper triangle row by row: xx, xy, xh, yy, yh, hh.
+    pub fn covariance(&self) -> [f64; 6] {
+        let p = &self.ukf.p;
+        [p[(0, 0)], p[(0, 1)], p[(0, 2)], p[(1, 1)], p[(1, 2)], p[(2, 2)]]
     }
 
     /// The estimated gyro yaw-rate bias [rad/s].
@@ -231,11 +238,36 @@ impl PoseUkf {
         if !(yaw_rate.is_finite() && sigma_radps.is_finite()) || sigma_radps <= 0.0 {
             return self.reject(FilterError::NonFinite { what: "yaw rate", value: yaw_rate + sigma_radps });
         }
-        let z = SVector::<f64, 1>::new(yaw_rate);
-        let r = SMatrix::<f64, 1, 1>::new(sigma_radps * sigma_radps);
-        let innovation = self.ukf.update(&z, |s| SVector::<f64, 1>::new(s[GYRO_BIAS]), &r, |a, b| a - b, None)?;
+        // The measurement is linear (it reads one state), so the Kalman update is the
+        // unscented one in closed form: at 100 Hz while standing, and once per particle in
+        // the particle filter, the sigma points would be most of the cost.
+        let p = &mut self.ukf.p;
+        let s = p[(GYRO_BIAS, GYRO_BIAS)] + sigma_radps * sigma_radps;
+        if !(s > 0.0) {
+            return Err(FilterError::SingularInnovation);
+        }
+        let residual = yaw_rate - self.ukf.x[GYRO_BIAS];
+        let k = p.column(GYRO_BIAS) / s;
+        self.ukf.x += k * residual;
         self.ukf.x[HEADING] = wrap_angle(self.ukf.x[HEADING]);
-        Ok(innovation.nis)
+        let updated = *p - k * k.transpose() * s;
+        *p = (updated + updated.transpose()) * 0.5;
+        Ok(residual * residual / s)
+    }
+
+    /// The GPS course as a heading measurement: its standard deviation [rad] when speed
+    /// and yaw rate allow fusing it (the course's noise shrinks as 1 / speed), else None.
+    pub fn course_sigma(&self, heading: Option<f64>, speed_mps: f64, yaw_rate: f64) -> Option<f64> {
+        let c = &self.config;
+        let usable = heading.is_some_and(f64::is_finite)
+            && speed_mps >= c.gps_heading_min_speed_mps
+            && yaw_rate.abs() <= c.gps_heading_max_yaw_rate_radps;
+        usable.then(|| c.gps_heading_sigma_rad / speed_mps.max(1e-3))
+    }
+
+    /// The GPS position's variance [m^2] for a fix reporting `sigma_m`.
+    pub fn gps_variance(&self, sigma_m: f64) -> f64 {
+        (self.config.gps_noise_scale * sigma_m).powi(2)
     }
 
     /// GPS measurement update: position (ENU) [m] with its standard deviation [m], and the
@@ -260,10 +292,9 @@ impl PoseUkf {
             self.counters.gps_poor += 1;
             return Ok(GpsOutcome::Poor);
         }
-        let use_heading = heading.is_some_and(f64::is_finite)
-            && speed_mps >= c.gps_heading_min_speed_mps
-            && yaw_rate.abs() <= c.gps_heading_max_yaw_rate_radps;
-        let pos_var = (c.gps_noise_scale * sigma_m).powi(2);
+        let course_sigma = self.course_sigma(heading, speed_mps, yaw_rate);
+        let c = &self.config;
+        let pos_var = self.gps_variance(sigma_m);
         // The position gate decides; the heading rides along when allowed.
         let z2 = SVector::<f64, 2>::new(east, north);
         let r2 = SMatrix::<f64, 2, 2>::from_diagonal(&SVector::<f64, 2>::new(pos_var, pos_var));
@@ -295,8 +326,7 @@ impl PoseUkf {
         }
         self.gated_in_a_row = 0;
         self.counters.gps_fused += 1;
-        if use_heading {
-            let sh = c.gps_heading_sigma_rad / speed_mps.max(1e-3);
+        if let Some(sh) = course_sigma {
             let z = SVector::<f64, 3>::new(east, north, heading.unwrap_or(0.0));
             let r = SMatrix::<f64, 3, 3>::from_diagonal(&SVector::<f64, 3>::new(pos_var, pos_var, sh * sh));
             let innovation = self.ukf.update(

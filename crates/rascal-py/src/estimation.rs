@@ -137,8 +137,18 @@ impl PyAttitudeUkf {
     }
 }
 
+/// upf_params() -> the particle filter's parameters: (key, unit, doc, default, min, max).
+#[pyfunction]
+pub fn upf_params() -> Vec<crate::params::ParamRow> {
+    crate::params::param_rows::<rascal_estimation::UpfConfig>()
+}
+
 /// localize(imu, wheels, gps, datum, wheel_radius, ticks_per_rev, attitude=None, pose=None,
-/// reorder_window=0.5, magnetometer=None, initial_heading="calibrate") -> dict
+/// reorder_window=0.5, magnetometer=None, initial_heading="calibrate", zero_rate_updates=True,
+/// filter="ukf", upf=None) -> dict
+///
+/// `filter`: "ukf" (the paper's pose UKF) or "upf" (its unscented particle filter, which
+/// starts at the first good fix with the heading unknown; `upf`: its settings).
 ///
 /// `magnetometer`: (field east, north, up [uT], heading sigma [rad], interval [s]) fuses
 /// the IMU's magnetometer (imu columns 7-9) as an absolute heading. `initial_heading`:
@@ -149,7 +159,7 @@ impl PyAttitudeUkf {
 /// at the encoder rate, their covariance (L, 6: xx, xy, xh, yy, yh, hh), the GPS NIS values
 /// and counters.
 #[pyfunction]
-#[pyo3(signature = (imu, wheels, gps, datum, wheel_radius, ticks_per_rev, attitude = None, pose = None, reorder_window = rascal_estimation::pipeline::REORDER_WINDOW_S, magnetometer = None, initial_heading = "calibrate", zero_rate_updates = true))]
+#[pyo3(signature = (imu, wheels, gps, datum, wheel_radius, ticks_per_rev, attitude = None, pose = None, reorder_window = rascal_estimation::pipeline::REORDER_WINDOW_S, magnetometer = None, initial_heading = "calibrate", zero_rate_updates = true, filter = "ukf", upf = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn localize<'py>(
     py: Python<'py>,
@@ -165,12 +175,15 @@ pub fn localize<'py>(
     magnetometer: Option<(f64, f64, f64, f64, f64)>,
     initial_heading: &str,
     zero_rate_updates: bool,
+    filter: &str,
+    upf: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (imu, wheels, gps) = streams(&imu, &wheels, &gps, ticks_per_rev)?;
     let frame = frame_at(datum);
     let mut config =
         pipeline_config(wheel_radius, ticks_per_rev, attitude, pose, reorder_window, magnetometer, initial_heading)?;
     config.zero_rate_updates = zero_rate_updates;
+    config.filter = filter_kind(filter, upf)?;
     let report = crate::detach::detached(py, || -> Result<_, Error> {
         Ok(rascal_estimation::pipeline::localize(&imu, &wheels, &gps, &frame, &config))
     })?;
@@ -327,6 +340,19 @@ fn frame_at(datum: (f64, f64, f64)) -> rascal_core::EnuFrame {
     rascal_core::EnuFrame::new(rascal_core::Geodetic { lat_deg: datum.0, lon_deg: datum.1, alt_m: datum.2 })
 }
 
+/// "ukf" or "upf" (with the particle filter's settings, keys of UpfConfig).
+fn filter_kind(filter: &str, upf: Option<&Bound<'_, PyDict>>) -> PyResult<rascal_estimation::filter::FilterKind> {
+    use rascal_estimation::filter::FilterKind;
+    match filter {
+        "ukf" if upf.is_some_and(|d| !d.is_empty()) => {
+            Err(crate::errors::InvalidConfig::new_err("upf settings given with filter = \"ukf\": use filter = \"upf\""))
+        }
+        "ukf" => Ok(FilterKind::Ukf),
+        "upf" => Ok(FilterKind::Upf(configure(upf)?)),
+        other => Err(crate::errors::InvalidConfig::new_err(format!("filter = {other:?}: use \"ukf\" or \"upf\""))),
+    }
+}
+
 fn pipeline_config(
     wheel_radius: f64,
     ticks_per_rev: u32,
@@ -358,6 +384,7 @@ fn pipeline_config(
         }),
         initial_heading,
         zero_rate_updates: true,
+        filter: rascal_estimation::filter::FilterKind::Ukf,
     })
 }
 
@@ -380,7 +407,7 @@ pub struct PyLocalizer {
 #[pymethods]
 impl PyLocalizer {
     #[new]
-    #[pyo3(signature = (datum, wheel_radius, ticks_per_rev, with_gps = true, attitude = None, pose = None, magnetometer = None, initial_heading = "calibrate", odometry_slip = (0.0, 0.0), zero_rate_updates = true))]
+    #[pyo3(signature = (datum, wheel_radius, ticks_per_rev, with_gps = true, attitude = None, pose = None, magnetometer = None, initial_heading = "calibrate", odometry_slip = (0.0, 0.0), zero_rate_updates = true, filter = "ukf", upf = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         datum: (f64, f64, f64),
@@ -393,6 +420,8 @@ impl PyLocalizer {
         initial_heading: &str,
         odometry_slip: (f64, f64),
         zero_rate_updates: bool,
+        filter: &str,
+        upf: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let (per_slope, per_speed) = odometry_slip;
         if !(per_slope.is_finite() && per_speed.is_finite() && per_slope >= 0.0 && per_speed >= 0.0) {
@@ -404,6 +433,7 @@ impl PyLocalizer {
         let mut config =
             pipeline_config(wheel_radius, ticks_per_rev, attitude, pose, window, magnetometer, initial_heading)?;
         config.zero_rate_updates = zero_rate_updates;
+        config.filter = filter_kind(filter, upf)?;
         let mut inner = rascal_estimation::pipeline::Localizer::new(frame_at(datum), config, with_gps);
         inner.set_odometry_slip(per_slope, per_speed);
         Ok(Self { inner, ticks_per_rev, last: None, clocks: Default::default() })

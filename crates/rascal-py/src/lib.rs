@@ -27,6 +27,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<estimation::PyPoseUkf>()?;
     m.add_class::<estimation::PyAttitudeUkf>()?;
     m.add_function(wrap_pyfunction!(estimation::localize, m)?)?;
+    m.add_function(wrap_pyfunction!(estimation::upf_params, m)?)?;
     m.add_class::<estimation::PyLocalizer>()?;
     m.add_class::<estimation::PyOdometryLocalizer>()?;
     m.add_function(wrap_pyfunction!(estimation::localize_odometry, m)?)?;
