@@ -756,6 +756,7 @@ def localize_bag(args: argparse.Namespace, fuse: tuple) -> int:
     metrics = {
         "log": str(args.log),
         "fuse": list(fuse),
+        "filter": args.filter,
         "frame": "enu" if "gps" in fuse else "odom (axes of the IMU yaw)",
         "datum": datum,
         "imu_mount_ypr": list(log.imu_mount_ypr),
@@ -813,6 +814,7 @@ def localize_gnss(args: argparse.Namespace, fuse: tuple) -> int:
     metrics = {
         "log": str(args.log),
         "fuse": list(fuse),
+        "filter": args.filter,
         "frame": "enu",
         "datum": datum,
         "messages": dict(log.messages),
@@ -876,6 +878,12 @@ def cmd_localize(args: argparse.Namespace) -> int:
     ros2_mcap = Path(args.log).suffix == ".mcap" and mcap_profile(args.log) == "ros2"
     log = None
     foreign = Path(args.log).suffix in (".bag", ".db3", *GNSS_SUFFIXES) or ros2_mcap
+    if args.filter == "upf" and Path(args.log).suffix in GNSS_SUFFIXES:
+        raise CliError(
+            f"{args.log}: --filter upf needs IMU and wheel encoders, not a GNSS log alone"
+        )
+    if args.particles is not None and args.filter != "upf":
+        raise CliError("--particles: only with --filter upf")
     if args.truth_tum and (foreign or Path(args.log).is_dir()):
         raise CliError(f"{args.log}: --truth-tum needs a simulator log (it has the truth)")
     if Path(args.log).suffix in (".bag", ".db3") or Path(args.log).is_dir() or ros2_mcap:
@@ -885,6 +893,10 @@ def cmd_localize(args: argparse.Namespace) -> int:
         # back into the simulator log's pipeline (the same result as on its source).
         log = read_encoder_bag(args.log) if _has("cyclonedds") else None
         if log is None:
+            if args.filter == "upf":
+                raise CliError(
+                    f"{args.log}: --filter upf needs wheel encoders (this bag has odometry)"
+                )
             return localize_bag(args, fuse)
     elif Path(args.log).suffix in GNSS_SUFFIXES:
         return localize_gnss(args, fuse)
@@ -914,6 +926,8 @@ def cmd_localize(args: argparse.Namespace) -> int:
         heading_interval=args.heading_interval or 1.0,
         initial_heading=args.initial_heading,
         zero_rate_updates=args.zero_rate_updates == "on",
+        filter=args.filter,
+        upf={"particles": args.particles} if args.particles else None,
     )
     est = out["estimates"]
     folder = _trajectory_folder(args, est, "no good GPS fix while driving straight", log.epoch_s)
@@ -931,6 +945,7 @@ def cmd_localize(args: argparse.Namespace) -> int:
     metrics = {
         "log": str(args.log),
         "fuse": list(fuse),
+        "filter": args.filter,
         "frame": "enu"
         if "gps" in fuse
         else ("odom (ENU axes, from the magnetometer)" if field else "odom"),
@@ -961,6 +976,9 @@ def cmd_localize(args: argparse.Namespace) -> int:
             np.sqrt(((gps_enu[:, :2] - truth_at_fix) ** 2).sum(1).mean())
         )
         metrics["nees"] = {"mean": float(ev.nees(est, out["covariance"], log.truth).mean())}
+        # How far the rover drove before the heading held within 5 deg for good.
+        after = ev.converged_after_m(est, log.truth, 5.0)
+        metrics["heading_converged_after_m"] = after if math.isfinite(after) else None
         if len(dr):
             metrics["dead_reckoning_ate_m"] = ev.ate(dr, log.truth)
     elif log.truth is not None and field is not None:
@@ -1211,6 +1229,15 @@ def parser() -> argparse.ArgumentParser:
         "--zero-rate-updates", choices=("on", "off"), default="on",
         help="while the rover stands, hold the heading and read the gyro's bias (simulator "
         "logs; default on)",
+    )  # fmt: skip
+    lz.add_argument(
+        "--filter", choices=("ukf", "upf"), default="ukf",
+        help="ukf: the paper's pose UKF after a calibration drive; upf: its unscented "
+        "particle filter, started at the first fix with the heading unknown",
+    )  # fmt: skip
+    lz.add_argument(
+        "--particles", type=int, default=None, metavar="N",
+        help="the particle filter's particle count (default 64)",
     )  # fmt: skip
     lz.add_argument(
         "--truth-tum", default=None, metavar="FILE",

@@ -52,6 +52,29 @@ def heading_rmse_deg(estimate: np.ndarray, truth: np.ndarray) -> float:
     return float(np.degrees(np.sqrt((e**2).mean())))
 
 
+def heading_errors_deg(estimate: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """|heading error| at each estimate [deg]."""
+    yaw = np.interp(estimate[:, 0], truth[:, 0], np.unwrap(truth[:, 6]))
+    return np.degrees(np.abs((estimate[:, 3] - yaw + np.pi) % (2 * np.pi) - np.pi))
+
+
+def distance_driven(truth: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Distance along the true path [m] at times `t`."""
+    d = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(truth[:, 1:3], axis=0).T))])
+    return np.interp(t, truth[:, 0], d)
+
+
+def converged_after_m(estimate: np.ndarray, truth: np.ndarray, limit_deg: float) -> float:
+    """The distance along the true path [m] after which every heading estimate is within
+    `limit_deg` of the truth (0 when all are; inf when the last one is not)."""
+    bad = np.flatnonzero(heading_errors_deg(estimate, truth) > limit_deg)
+    if len(bad) == 0:
+        return 0.0
+    if bad[-1] == len(estimate) - 1:
+        return math.inf
+    return float(distance_driven(truth, estimate[bad[-1] + 1 : bad[-1] + 2, 0])[0])
+
+
 def nees(estimate: np.ndarray, covariance: np.ndarray, truth: np.ndarray) -> np.ndarray:
     """Normalized estimation error squared of [x, y, heading] at each estimate, from the
     (L, 6) covariance rows (xx, xy, xh, yy, yh, hh) the pipeline reports; truth rows are

@@ -37,7 +37,7 @@ import numpy as np
 from rascal_nav import _core
 from rascal_nav._core import Action, Decision, Event, Pose2
 from rascal_nav.classifier import Tracker, detect
-from rascal_nav.errors import MissionTransitionError, PlanningError
+from rascal_nav.errors import InvalidConfig, MissionTransitionError, PlanningError
 from rascal_nav.health import Health, WheelRepair, despeckle
 from rascal_nav.localization import OdometryFusion, magnetic_field_enu
 from rascal_nav.mapping import Mapper, grid_around, sweep_bounds
@@ -210,9 +210,14 @@ class Navigator:
             fuse = tuple(f for f in (fuse or ("gps", "imu", "wheels")) if f != "gps" or with_gps)
             self.localizer = OdometryFusion(fuse, robot.datum, robot.imu_mount_ypr)
         else:
+            if m["pose_filter"] not in ("ukf", "upf"):
+                raise InvalidConfig(
+                    f'mission.pose_filter = {m["pose_filter"]!r}: use "ukf" or "upf"'
+                )
             self.localizer = _core.Localizer(
                 robot.datum, robot.wheel_radius_m, robot.ticks_per_rev, with_gps=with_gps,
                 magnetometer=magnetometer, zero_rate_updates=bool(m["zero_rate_updates"]),
+                filter=m["pose_filter"],
             )  # fmt: skip
         self.machine = _core.MissionMachine(m)
         self.controller_config = {
@@ -342,8 +347,10 @@ class Navigator:
             self._post(Event.Tick(t, self.est[1], self.est[2], self.est[3]))
             self._drain()
         if self.state == "Initial":
-            # The calibration drive, straight ahead until the pose is good.
-            if self.localizer.started and self.est is not None:
+            # The calibration drive, straight ahead until the pose is good. The particle
+            # filter needs no calibration (it starts at the first fix), only to have seen
+            # the rover move: ready once its heading is sure, at once if it already is.
+            if self.localizer.started and self.est is not None and self._heading_ready():
                 self._post(Event.PoseReady())
                 self._drain()
             else:
@@ -411,6 +418,12 @@ class Navigator:
 
     def _pose3(self) -> Pose2:
         return Pose2(self.est[1], self.est[2], self.est[3])
+
+    def _heading_ready(self) -> bool:
+        if self.m["pose_filter"] != "upf":
+            return True
+        cov = self.localizer.covariance
+        return cov is not None and math.sqrt(max(cov[5], 0.0)) <= self.m["ready_heading_sigma_rad"]
 
     def _position_sigma(self) -> float | None:
         """The pose filter's position standard deviation now [m] (None before it starts)."""

@@ -15,6 +15,7 @@ pub enum FilterKind {
     Upf(UpfConfig),
 }
 
+#[allow(clippy::large_enum_variant)] // one per localizer, never moved in a loop
 pub enum PoseFilter {
     Ukf(PoseUkf),
     Upf(Box<Upf>),

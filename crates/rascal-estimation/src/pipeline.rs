@@ -7,9 +7,9 @@
 //! from the GPS."
 
 use crate::attitude::{AttitudeConfig, AttitudeUkf};
+use crate::filter::{FilterKind, PoseFilter};
 use crate::merge::merge;
 use crate::plausible::{self, Rejections};
-use crate::filter::{FilterKind, PoseFilter};
 use crate::pose::{GpsOutcome, PoseCounters, PoseUkfConfig, encoder_step};
 use crate::standstill::Standstill;
 use rascal_core::rotation::{mul_vec, rpy_to_matrix, wrap_angle};

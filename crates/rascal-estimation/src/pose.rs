@@ -243,7 +243,7 @@ impl PoseUkf {
         // the particle filter, the sigma points would be most of the cost.
         let p = &mut self.ukf.p;
         let s = p[(GYRO_BIAS, GYRO_BIAS)] + sigma_radps * sigma_radps;
-        if !(s > 0.0) {
+        if s.is_nan() || s <= 0.0 {
             return Err(FilterError::SingularInnovation);
         }
         let residual = yaw_rate - self.ukf.x[GYRO_BIAS];

@@ -44,6 +44,12 @@ params! {
         /// mission's pose filter. Off until missions are measured with it: on, at ac4206e,
         /// make evaluate gave 3 contacts in 60 and mars 91.7% of its reachable goals.
         zero_rate_updates: bool = false, "-", 0, 1;
+        /// The pose filter: "ukf" (the paper's, after its calibration drive) or "upf" (its
+        /// unscented particle filter: no calibration, the heading found from any motion).
+        pose_filter: String = "ukf".to_string(), "-", 0, 0;
+        /// With the particle filter, Initial ends once the heading is this sure (its
+        /// standard deviation), the pose ready.
+        ready_heading_sigma_rad: f64 = 0.1, "rad", 0.001, 3.2;
         /// The classifier runs at most this often (rendering frames costs).
         camera_period_s: f64 = 0.45, "s", 0.0, 60.0;
         /// A rock's track is a goal once seen this many times.
