@@ -61,6 +61,7 @@ bench: build ## benchmarks: planner, simulator, localization, mapping, control, 
 	cargo bench -p rascal-sim --bench sim_speed -- 3600
 	$(PY) benches/localization.py
 	$(PY) benches/standstill.py
+	$(PY) benches/upf.py
 	cargo bench -p rascal-mapping --bench mapping -- --quiet
 	$(PY) benches/mapping.py
 	cargo bench -p rascal-control --bench control -- --quiet
