@@ -36,23 +36,8 @@ def score(out, batch, duration):
         "ate": ev.ate(est, truth)["rmse"],
         "heading": ev.heading_rmse_deg(est[later], truth),
         "nees": float(ev.nees(est[later], out["covariance"][later], truth).mean()),
-        "converged": converged_m(est, truth),
+        "converged": ev.converged_after_m(est, truth),
     }
-
-
-def converged_m(est, truth, limit_deg=5.0, hold_m=10.0):
-    """The distance driven [m] at which the heading first came within `limit_deg` and
-    stayed there for the next `hold_m` (later excursions of the shared pose model,
-    which both filters make alike, are in the RMSE column)."""
-    from rascal_nav import evaluation as ev
-
-    d = ev.distance_driven(truth, est[:, 0])
-    good = ev.heading_errors_deg(est, truth) <= limit_deg
-    for i in np.flatnonzero(good):
-        window = (d >= d[i]) & (d <= d[i] + hold_m)
-        if good[window].all():
-            return float(d[i])
-    return math.inf
 
 
 def main() -> int:

@@ -59,7 +59,7 @@ def test_the_heading_is_found_from_any_start_on_twenty_seeds(capsys):
         error = ev.heading_errors_deg(past_10m, truth)
         at = np.searchsorted(calibrated[:, 0], past_10m[:, 0]).clip(0, len(calibrated) - 1)
         ukf_error = ev.heading_errors_deg(calibrated[at], truth)
-        rows.append((error.max(), ukf_error.max(), ev.converged_after_m(est, truth, 5.0)))
+        rows.append((error.max(), ukf_error.max(), ev.converged_after_m(est, truth)))
         beyond = (error > 5.0) & (error > ukf_error + 1.0)
         assert not beyond.any(), (
             f"seed {seed}, start {math.degrees(start_yaw):.0f} deg: {error.max():.1f}"
@@ -68,8 +68,8 @@ def test_the_heading_is_found_from_any_start_on_twenty_seeds(capsys):
         worst, ukf_worst, far = np.max(rows, axis=0)
         within = sum(r[0] <= 5.0 for r in rows)
         print(f"\nUPF from unknown headings: past 10 m within 5 deg on {within}/20 seeds, worst "
-              f"{worst:.2f} deg (calibrated UKF {ukf_worst:.2f}); within 5 deg for good once the "
-              f"path passed {far:.2f} m at most")  # fmt: skip
+              f"{worst:.2f} deg (calibrated UKF {ukf_worst:.2f}); within 5 deg (held 10 m) after "
+              f"{far:.2f} m at most")  # fmt: skip
 
 
 def test_it_holds_through_multipath_that_moves_the_ukf(capsys):

@@ -976,8 +976,8 @@ def cmd_localize(args: argparse.Namespace) -> int:
             np.sqrt(((gps_enu[:, :2] - truth_at_fix) ** 2).sum(1).mean())
         )
         metrics["nees"] = {"mean": float(ev.nees(est, out["covariance"], log.truth).mean())}
-        # How far the rover drove before the heading held within 5 deg for good.
-        after = ev.converged_after_m(est, log.truth, 5.0)
+        # How far the rover drove before the heading came within 5 deg and held for 10 m.
+        after = ev.converged_after_m(est, log.truth)
         metrics["heading_converged_after_m"] = after if math.isfinite(after) else None
         if len(dr):
             metrics["dead_reckoning_ate_m"] = ev.ate(dr, log.truth)

@@ -64,15 +64,20 @@ def distance_driven(truth: np.ndarray, t: np.ndarray) -> np.ndarray:
     return np.interp(t, truth[:, 0], d)
 
 
-def converged_after_m(estimate: np.ndarray, truth: np.ndarray, limit_deg: float) -> float:
-    """The distance along the true path [m] after which every heading estimate is within
-    `limit_deg` of the truth (0 when all are; inf when the last one is not)."""
-    bad = np.flatnonzero(heading_errors_deg(estimate, truth) > limit_deg)
-    if len(bad) == 0:
-        return 0.0
-    if bad[-1] == len(estimate) - 1:
-        return math.inf
-    return float(distance_driven(truth, estimate[bad[-1] + 1 : bad[-1] + 2, 0])[0])
+def converged_after_m(
+    estimate: np.ndarray, truth: np.ndarray, limit_deg: float = 5.0, hold_m: float = 10.0
+) -> float:
+    """The distance along the true path [m] at which the heading first came within
+    `limit_deg` of the truth and stayed there for the next `hold_m` (inf: never). Later
+    excursions are the filter's error, not its convergence: the RMSE has them."""
+    d = distance_driven(truth, estimate[:, 0])
+    good = heading_errors_deg(estimate, truth) <= limit_deg
+    # Rows k..end_k cover [d_k, d_k + hold_m]: the first k whose window is all good.
+    end = np.searchsorted(d, d + hold_m, side="right")
+    bad_before = np.concatenate([[0], np.cumsum(~good)])
+    held = good & (bad_before[end] - bad_before[np.arange(len(d))] == 0)
+    held &= d + hold_m <= d[-1]
+    return float(d[np.argmax(held)]) if held.any() else math.inf
 
 
 def nees(estimate: np.ndarray, covariance: np.ndarray, truth: np.ndarray) -> np.ndarray:
