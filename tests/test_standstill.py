@@ -71,3 +71,49 @@ def test_the_heading_holds_on_a_slope(tmp_path):
     tilt = np.degrees(np.hypot(at_stop[:, 4], at_stop[:, 5])).mean()
     assert tilt > 5.0, f"the rover stood on {tilt:.1f} deg: not a slope"
     assert m["heading_rmse_deg"] <= 2.0 and m["standing"]["stood_s"] >= 115.0, m
+
+
+def test_nees_and_nis_stay_in_their_bands_through_long_stops(tmp_path, capsys):
+    """Ten seeds of the 300 s stop: average NEES of [x, y, heading] over every row and
+    average GPS NIS inside their 95% bands (Bar-Shalom's Monte Carlo test), the heading
+    within 2 deg RMS. Standing, the fixes are not fused (their errors repeat): fused,
+    the covariance shrank to 9 cm over the stop while the error stayed at 17 cm."""
+    from rascal_nav import evaluation as ev
+    from rascal_nav import sim
+    from rascal_nav.localization import localize_batch
+
+    duration = drive_with_a_stop(tmp_path / "stop.csv", 300.0)
+    pattern = sim.command_file(tmp_path / "stop.csv")
+    quiet = {"world.rocks": 0, "world.craters": 0, "world.targets": 0}
+    quiet |= {"lidar.enabled": False, "camera.enabled": False}
+    rows = []
+    for seed in range(1, 11):
+        s = sim.Simulator("rockyard", seed=seed, overrides=quiet)
+        parts = []
+        for k in range(int(duration * 10)):
+            s.command(*pattern(k / 10))
+            parts.append(s.run((k + 1) / 10))
+        batch = {
+            k: np.concatenate([p[k] for p in parts]) for k in ("imu", "wheels", "gps", "truth")
+        }
+        batch["ticks_per_rev"] = parts[0]["ticks_per_rev"]
+        out = localize_batch(batch, s.world(), wheel_radius=0.15)
+        est, truth = out["estimates"], batch["truth"]
+        rows.append(
+            (
+                ev.nees(est, out["covariance"], truth).mean(),
+                out["gps_nis"].mean(),
+                ev.heading_rmse_deg(est, truth),
+                out["gps_standing"],
+            )
+        )
+    nees, nis, heading, held = np.array(rows).T
+    nees_band, nis_band = ev.average_band(10, 3), ev.average_band(10, 2)
+    with capsys.disabled():
+        print(f"\n300 s stops, 10 seeds: ANEES {nees.mean():.2f} in {np.round(nees_band, 2)}, "
+              f"ANIS {nis.mean():.2f} in {np.round(nis_band, 2)}, heading RMSE at most "
+              f"{heading.max():.2f} deg")  # fmt: skip
+    assert nees_band[0] < nees.mean() < nees_band[1]
+    assert nis_band[0] < nis.mean() < nis_band[1]
+    assert heading.max() <= 2.0
+    assert (held >= 1450).all()  # the stop's fixes, less the settling

@@ -954,7 +954,14 @@ def cmd_localize(args: argparse.Namespace) -> int:
         "late": out["late"],
         "gps": {
             k: out[k]
-            for k in ("gps_fused", "gps_heading_fused", "gps_gated", "gps_resets", "gps_no_fix")
+            for k in (
+                "gps_fused",
+                "gps_heading_fused",
+                "gps_gated",
+                "gps_resets",
+                "gps_no_fix",
+                "gps_standing",
+            )
         },
         "rejected": out["rejected_by_reason"],
         "skipped_messages": log.skipped,

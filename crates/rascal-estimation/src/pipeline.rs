@@ -74,6 +74,8 @@ pub struct RunReport {
     pub late: u64,
     /// Time the calibration ended and the filter started [s].
     pub started_at_s: Option<f64>,
+    /// Fixes not fused because the rover stood (their errors repeat).
+    pub gps_standing: u64,
     /// Spans the rover stood still (zero-rate updates applied), (from, to) [s].
     pub standing_spans: Vec<(f64, f64)>,
     /// What the calibration found the absolute heading reference reads less than ENU [rad].
@@ -429,6 +431,10 @@ impl Localizer {
                     self.report.started_at_s = Some(m.t_s);
                 }
             }
+            // Standing, the fixes are not independent: they repeat the receiver's slow
+            // error, and averaging them shrinks the covariance, not the error (NEES 5.3
+            // over a 300 s stop). The position holds on the zero-velocity evidence.
+            Some(_) if self.standstill.standing() => self.report.gps_standing += 1,
             Some(p) => {
                 match p.update_gps(m.t_s, enu[0], enu[1], m.h_acc_m, Some(heading), m.ground_speed_mps, self.yaw_rate) {
                     Ok(GpsOutcome::Fused { nis, .. }) => self.report.gps_nis.push(nis),

@@ -204,6 +204,7 @@ fn report_dict<'py>(py: Python<'py>, report: &rascal_estimation::pipeline::RunRe
         ("gps_resets", report.gps_resets),
         ("gps_poor", report.gps_poor),
         ("gps_no_fix", report.gps_no_fix),
+        ("gps_standing", report.gps_standing),
         ("late", report.late),
     ] {
         out.set_item(k, v)?;
