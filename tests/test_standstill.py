@@ -73,8 +73,9 @@ def test_the_heading_holds_on_a_slope(tmp_path):
     assert m["heading_rmse_deg"] <= 2.0 and m["standing"]["stood_s"] >= 115.0, m
 
 
-def test_nees_and_nis_stay_in_their_bands_through_long_stops(tmp_path, capsys):
-    """Ten seeds of the 300 s stop: average NEES of [x, y, heading] over every row and
+@pytest.mark.parametrize("stop_s", [0.0, 60.0, 300.0])
+def test_nees_and_nis_stay_in_their_bands_through_stops(tmp_path, capsys, stop_s):
+    """Ten seeds of each stop: average NEES of [x, y, heading] over every row and
     average GPS NIS inside their 95% bands (Bar-Shalom's Monte Carlo test), the heading
     within 2 deg RMS. Standing, the fixes are not fused (their errors repeat): fused,
     the covariance shrank to 9 cm over the stop while the error stayed at 17 cm."""
@@ -82,7 +83,7 @@ def test_nees_and_nis_stay_in_their_bands_through_long_stops(tmp_path, capsys):
     from rascal_nav import sim
     from rascal_nav.localization import localize_batch
 
-    duration = drive_with_a_stop(tmp_path / "stop.csv", 300.0)
+    duration = drive_with_a_stop(tmp_path / "stop.csv", stop_s)
     pattern = sim.command_file(tmp_path / "stop.csv")
     quiet = {"world.rocks": 0, "world.craters": 0, "world.targets": 0}
     quiet |= {"lidar.enabled": False, "camera.enabled": False}
@@ -110,10 +111,11 @@ def test_nees_and_nis_stay_in_their_bands_through_long_stops(tmp_path, capsys):
     nees, nis, heading, held = np.array(rows).T
     nees_band, nis_band = ev.average_band(10, 3), ev.average_band(10, 2)
     with capsys.disabled():
-        print(f"\n300 s stops, 10 seeds: ANEES {nees.mean():.2f} in {np.round(nees_band, 2)}, "
+        print(f"\n{stop_s:.0f} s stops, 10 seeds: ANEES {nees.mean():.2f} in {np.round(nees_band, 2)}, "
               f"ANIS {nis.mean():.2f} in {np.round(nis_band, 2)}, heading RMSE at most "
               f"{heading.max():.2f} deg")  # fmt: skip
     assert nees_band[0] < nees.mean() < nees_band[1]
     assert nis_band[0] < nis.mean() < nis_band[1]
     assert heading.max() <= 2.0
-    assert (held >= 1450).all()  # the stop's fixes, less the settling
+    # The stop's fixes, less the settling, are held (and at the end, the rest).
+    assert (held >= 5 * (stop_s - 1.0)).all() and (held <= 5 * (stop_s + 6.0)).all()
