@@ -299,13 +299,16 @@ impl Upf {
             let total = log_sum_exp([clean, episode].into_iter());
             p.log_weight += total;
             p.multipath = self.rng.random::<f64>() < (episode - total).exp();
-            if p.multipath {
+            // The inputs were checked above: an update that still fails (a singular
+            // innovation) leaves that particle as it was, and the others go on.
+            let updated = if p.multipath {
                 multipath_weight += w;
-                if let Some(sh) = course_sigma {
-                    p.ukf.update_heading(heading.unwrap_or(0.0), sh)?;
-                }
+                course_sigma.map_or(Ok(()), |sh| p.ukf.update_heading(heading.unwrap_or(0.0), sh).map(|_| ()))
             } else {
-                p.ukf.update_gps(east, north, sigma_m, heading, speed_mps, yaw_rate)?;
+                p.ukf.update_gps(east, north, sigma_m, heading, speed_mps, yaw_rate).map(|_| ())
+            };
+            if updated.is_err() {
+                self.counters.rejected_non_finite += 1;
             }
         }
         self.normalise_and_resample();
