@@ -205,6 +205,11 @@ class Navigator:
         if robot.magnetic_field is not None:
             field_ = magnetic_field_enu(*robot.magnetic_field)
             magnetometer = (*field_, m["heading_sigma_rad"], m["heading_interval_s"])
+        if robot.wheel_odometry and m["pose_filter"] != "ukf":
+            raise InvalidConfig(
+                f"mission.pose_filter = {m['pose_filter']!r}: the particle filter takes wheel "
+                'encoders, and this robot gives odometry (use "ukf")'
+            )
         if robot.wheel_odometry:
             # The robot's own odometry: the pose filter `rascal localize` runs on a bag.
             fuse = tuple(f for f in (fuse or ("gps", "imu", "wheels")) if f != "gps" or with_gps)
