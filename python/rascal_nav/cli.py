@@ -485,9 +485,10 @@ def cmd_map(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     """The main job: a full autonomous mission, recorded."""
     from rascal_nav import audit, config, mission
-    from rascal_nav.plots import plot_mission, plot_state_timeline
+    from rascal_nav.plots import plot_localization_error, plot_mission, plot_state_timeline
     from rascal_nav.progress import Progress
     from rascal_nav.recording import Recorder
+    from rascal_nav.report import write_report
     from rascal_nav.robot import SimRobot
 
     _check_duration(args.duration)
@@ -538,14 +539,27 @@ def cmd_run(args: argparse.Namespace) -> int:
         "audit": checked, "collected": result.collected, "transitions": result.transitions,
     }  # fmt: skip
     outputs.write_json(folder / "summary.json", summary)
+    if len(result.trajectory) and np.isfinite(result.trajectory[:, 1]).any():
+        plot_localization_error(folder / "localization.png", result.trajectory, result.transitions)
+    write_report(folder)
     s = result.summary
     print(
         f"{s['rocks_collected']} rocks ({s['points']} points), {s['distance_driven_m']:.0f} m, "
         f"{s['collisions']} collisions, {s['tip_overs']} tip-overs (truth: {checked['contacts']} "
         f"contacts, {checked['tip_overs']} tip-overs), reachable goals reached "
         f"{checked['goals_reached']}/{checked['goals_reachable']} in {s['wall_clock_s']:.1f} s "
-        f"-> {folder}/log.mcap, summary.json, map.png, states.png"
+        f"-> {folder}/log.mcap, summary.json, report.html, map.png, states.png"
     )
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """report.html again from a run's summary.json and PNGs."""
+    from rascal_nav.report import write_report
+
+    if not Path(args.folder).is_dir():
+        raise CliError(f"{args.folder}: not a folder (a `rascal run` output folder)")
+    print(f"-> {write_report(args.folder)}")
     return 0
 
 
@@ -1333,6 +1347,10 @@ def parser() -> argparse.ArgumentParser:
     _add_force(rn)
     _add_raw_images(rn)
     rn.set_defaults(run=cmd_run)
+
+    rp = sub.add_parser("report", help="a run's report.html again, from its summary.json and PNGs")
+    rp.add_argument("folder", metavar="RUN_DIR", help="a `rascal run` output folder (runs/<name>)")
+    rp.set_defaults(run=cmd_report)
 
     ev = sub.add_parser(
         "evaluate",

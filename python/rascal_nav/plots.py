@@ -347,3 +347,35 @@ def plot_state_timeline(out, transitions, duration_s: float, title=""):
     _save(fig, out)
     plt.close(fig)
     return out
+
+
+def plot_localization_error(out, trajectory, transitions=(), title=""):
+    """The pose filter's position and heading error over the mission clock against the
+    simulator's truth (`trajectory`: MissionResult.trajectory). Scan spans are shaded.
+    (The map frame drifts from the world's by design, MapAnchor: summary.json has its
+    error, not this plot.)"""
+    out = Path(out)
+    t = trajectory[:, 0]
+    fig, (ax, bx) = plt.subplots(2, 1, figsize=(11, 4.6), dpi=110, sharex=True)
+    filt = np.hypot(trajectory[:, 4] - trajectory[:, 1], trajectory[:, 5] - trajectory[:, 2])
+    ax.plot(t, filt, color="tab:blue", lw=1, label="pose filter, position")
+    wrapped = (trajectory[:, 6] - trajectory[:, 3] + np.pi) % (2 * np.pi) - np.pi
+    heading = np.degrees(np.abs(wrapped))
+    bx.plot(t, heading, color="tab:orange", lw=1, label="pose filter, heading")
+    state, since = "Initial", 0.0
+    for tr in list(transitions) + [{"t": float(t[-1]) if len(t) else 0.0, "to": "end"}]:
+        if state == "Scan":
+            for axis in (ax, bx):
+                axis.axvspan(since, tr["t"], color="grey", alpha=0.12, lw=0)
+        state, since = tr["to"].split("/")[0], tr["t"]
+    ax.set_ylabel("position error [m]")
+    bx.set_ylabel("heading error [deg]")
+    bx.set_xlabel("mission clock [s] (grey: Scan)")
+    ax.set_title(title or "localization error against the truth")
+    for axis in (ax, bx):
+        axis.legend(loc="upper right", fontsize=8)
+        axis.grid(alpha=0.3)
+    fig.tight_layout()
+    _save(fig, out)
+    plt.close(fig)
+    return out
