@@ -487,3 +487,39 @@ def test_fault_camera_blind(clean):
     blind = [t for t, im in images if im.min() == 255]
     assert blind and min(blind) >= 15.0 and max(blind) < 45.0
     assert len(blind) == sum(15.0 <= t < 45.0 for t, _ in images)
+
+
+def test_a_store_run_under_two_builds_is_compared_by_its_last(tmp_path):
+    """Rerun into the same folder after the code changed, a campaign runs again (its
+    missions are keyed by the code's fingerprint) and keeps both builds' rows; what is
+    compared is the build that ran last, and the page says what it left out."""
+    from rascal_nav.campaign import load_results
+    from rascal_nav.campaign.store import Store
+
+    out = tmp_path / "a"
+    base = ["evaluate", "--scenarios", "moon", "--seeds", "1", "--duration", "20", "--quiet"]
+    r = subprocess.run([*RASCAL, *base, "--out", str(out)], capture_output=True, text=True,
+                       timeout=300)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    # An earlier build's row of the same mission, as a store that outlived a change holds.
+    store = Store(out)
+    try:
+        row = store.db.execute("select * from missions").fetchone()
+        names = [d[0] for d in store.db.execute("select * from missions").description]
+        old = dict(zip(names, row, strict=True)) | {"code": "an-earlier-build"}
+        marks = ", ".join("?" for _ in old)
+        insert = f"insert into missions ({', '.join(old)}) values ({marks})"
+        store.db.execute(insert, list(old.values()))
+        store.db.execute("update missions set rowid = rowid + 100 where code != 'an-earlier-build'")
+        store.db.commit()
+    finally:
+        store.close()
+    notes = []
+    got = load_results(out, notes=notes)
+    assert len(got) == 1 and got[0]["code"] != "an-earlier-build"
+    assert notes and "1 missions of earlier builds" in notes[0]
+    argv = [*RASCAL, "evaluate", "--compare", str(out), str(out), "--out", str(tmp_path / "c")]
+    r = subprocess.run(argv, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    page = (tmp_path / "c" / "compare.md").read_text()
+    assert "earlier builds of the code left out" in page

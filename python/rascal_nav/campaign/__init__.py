@@ -342,8 +342,11 @@ def _record_key(r: dict) -> tuple:
     return (r["scenario"], r["seed"], r.get("variant", "baseline"), r.get("fault", "none"))
 
 
-def load_results(folder: Path) -> list[dict]:
-    """A campaign folder's missions: from its store, else its results.json."""
+def load_results(folder: Path, *, notes=None) -> list[dict]:
+    """A campaign folder's missions: from its store, else its results.json. A store that
+    ran under several builds of the code keeps each build's missions: the ones of the
+    build that ran last are returned (mixed, a comparison would judge two builds as one),
+    and `notes` (a list) is told how many of the others were left out."""
     from rascal_nav.campaign.store import FILE, Store
     from rascal_nav.errors import BadFile
 
@@ -351,9 +354,21 @@ def load_results(folder: Path) -> list[dict]:
     if (folder / FILE).exists():
         store = Store(folder)
         try:
-            rows = store.db.execute("select result from missions order by rowid").fetchall()
+            db = store.db
+            last = db.execute("select code from missions order by rowid desc limit 1").fetchone()
+            if last is None:
+                return []
+            rows = db.execute(
+                "select result from missions where code = ? order by rowid", last
+            ).fetchall()
+            others = db.execute("select count(*) from missions where code != ?", last).fetchone()
         finally:
             store.close()
+        if others[0] and notes is not None:
+            notes.append(
+                f"{folder}: {others[0]} missions of earlier builds of the code left out "
+                f"(comparing the {len(rows)} of the build that ran last)"
+            )
         return [json.loads(r[0]) for r in rows]
     if (folder / "results.json").exists():
         try:

@@ -177,7 +177,10 @@ def write(a: Path, b: Path, out: Path) -> str:
     from rascal_nav.campaign import load_results
 
     names = (str(a), str(b))
-    text, cells = compare(load_results(a), load_results(b), names)
+    notes = []
+    text, cells = compare(load_results(a, notes=notes), load_results(b, notes=notes), names)
+    if notes:
+        text += "\n\n" + "\n".join(f"Note: {n}." for n in notes)
     write_text(out / "compare.md", text + "\n")
     plot(cells, out / "compare.png", names)
     return text
