@@ -250,3 +250,25 @@ def test_a_big_rover_keeps_its_own_clearance_from_rocks(tmp_path):
         assert a["contacts"] == 0 and a["tip_overs"] == 0, where
         assert a["min_clearance_m"] is None or a["min_clearance_m"] >= 0.3, (where, a)
         assert res["robot"]["width_m"] == 1.2
+
+
+def test_mapping_while_following_adds_sweeps_and_repairs_the_plan_on_the_move():
+    """`mission.map_while_following`: the sweeps the LIDAR completes in Follow go into the
+    map and the plan is found again from there, without the Scan stop (issue 17, item 1;
+    off by default until moving sweeps match standing ones)."""
+    from rascal_nav import mission
+
+    keys = {"mission.map_while_following": True, "mission.rescan_distance_m": 6.0}
+    on = mission.run("rockyard", 1, 120.0, overrides=keys)
+    off = mission.run("rockyard", 1, 120.0, overrides={"mission.rescan_distance_m": 6.0})
+    for result in (on, off):
+        swept = sum(t["reason"] == "sweep in the map" for t in result.transitions)
+        planned = sum(t["to"] == "Follow" for t in result.transitions)
+        timings = result.summary["timings_ms"]
+        extra_maps = timings["map_ms"]["count"] - swept
+        extra_plans = timings["plan_ms"]["count"] - planned
+        if result is on:
+            assert extra_maps >= 10 and extra_plans >= 5, (extra_maps, extra_plans)
+        else:
+            assert extra_maps == 0
+    assert on.summary["collisions"] == 0

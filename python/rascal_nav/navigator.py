@@ -252,6 +252,7 @@ class Navigator:
         self.poses = []  # map-frame (t, x, y, 0, roll, pitch, heading) for sweeps
         self.scans = {"t": [], "tilt": [], "ranges": []}
         self.sweep_from = None
+        self.moving_from = None  # Follow: where the next sweep taken on the move starts
         self.motion = None  # (kind, target) for face / straight / turn / follow
         self.path = None
         self.goal_ids = {}  # goal id -> (kind, track id or None)
@@ -392,8 +393,11 @@ class Navigator:
         if self.est is not covered_for[0] or self.base is not covered_for[1]:
             self.covered = self.guard.cells_under(self._pose3(), self.base_map)
         if self.sweep_from is None and len(self.scans["t"]) > SCANS_MAX:
+            dropped = len(self.scans["t"]) - SCANS_KEPT
             for k in self.scans:
                 del self.scans[k][:-SCANS_KEPT]
+            if self.moving_from is not None:  # (an index into the scans kept)
+                self.moving_from = max(0, self.moving_from - dropped)
         out.footprint_cells = self.covered
         return self._finish(out)
 
@@ -567,6 +571,7 @@ class Navigator:
             self._plan(self._current_goal((a.x, a.y)))
         elif isinstance(a, Action.FollowPlan):
             self.motion = ("follow", None)
+            self.moving_from = len(self.scans["t"])
         elif isinstance(a, Action.BackUp | Action.Forward):
             sign = -1.0 if isinstance(a, Action.BackUp) else 1.0
             self.motion = ("straight", (sign, a.distance_m, self.odometer))
@@ -647,7 +652,11 @@ class Navigator:
         track.state = "abandoned"
         self.abandoned.append({"t": self.t, "track": ref, "reason": reason})
 
-    def _plan(self, goal) -> None:
+    def _find_path(self, goal) -> np.ndarray:
+        """A* from the rover to `goal` on the current map: the path's cell centres (N, 2)
+        [m]. The safe margin first; the footprint's own where the safe one finds nothing.
+
+        Raises PlanningError (every planning failure)."""
         t0 = time.perf_counter()
         cells, res, origin = self.costmap, self.res, self.origin
 
@@ -658,7 +667,6 @@ class Navigator:
         slack = int(round((active["slack_m"] if active else 1.0) / res))
         start_slack = int(round(self.m["start_slack_m"] / res))
         try:
-            # The safe margin first; the footprint's own where the safe one finds nothing.
             for k, lethal in enumerate((self.safe_cost, 253)):
                 target = _nearest_free(cells, to_cell(*goal), slack, lethal)
                 # Inside the margin already: plan from the nearest free cell (the
@@ -670,18 +678,23 @@ class Navigator:
                 except PlanningError:
                     if k == 1:
                         raise
-            self.margins[("safe", "footprint")[k]] += 1
+        finally:
             self.timings["plan_ms"].append(1e3 * (time.perf_counter() - t0))
-            xy = np.column_stack(
-                [origin[0] + (p.cells[:, 1] + 0.5) * res, origin[1] + (p.cells[:, 0] + 0.5) * res]
-            )
-            self.path = xy
-            self.controller.reset()  # a new plan: the oscillation critic starts afresh
-            self._out.plan = xy
-            self._post(Event.Planned(float(p.length_m)))
+        self.margins[("safe", "footprint")[k]] += 1
+        self.controller.reset()  # a new plan: the oscillation critic starts afresh
+        self.plan_length_m = float(p.length_m)
+        return np.column_stack(
+            [origin[0] + (p.cells[:, 1] + 0.5) * res, origin[1] + (p.cells[:, 0] + 0.5) * res]
+        )
+
+    def _plan(self, goal) -> None:
+        try:
+            self.path = self._find_path(goal)
         except PlanningError as e:  # every planning failure is the same event
-            self.timings["plan_ms"].append(1e3 * (time.perf_counter() - t0))
             self._post(Event.PlanFailed(str(e)))
+            return
+        self._out.plan = self.path
+        self._post(Event.Planned(self.plan_length_m))
 
     def _act(self, out: Published) -> None:
         """Do what the state asks."""
@@ -703,6 +716,8 @@ class Navigator:
         elif self.state == "Scan/sweeping" and self.sweep_from is not None:
             self._sweep(out)
         elif motion and motion[0] == "follow" and self.path is not None:
+            if m["map_while_following"]:
+                self._map_on_the_move(out)
             self._follow()
         elif motion and motion[0] == "straight":
             sign, distance, from_odometer = motion[1]
@@ -721,13 +736,38 @@ class Navigator:
             self._post(Event.MotionDone())
 
     def _sweep(self, out: Published) -> None:
-        scans, sweep_from = self.scans, self.sweep_from
-        tilts = np.array(scans["tilt"][sweep_from:])
+        if self._integrate_sweep(self.sweep_from, out) is None:
+            return
+        self.sweep_from = None
+        self._post(Event.SweepDone())
+
+    def _map_on_the_move(self, out: Published) -> None:
+        """Follow: each sweep the tilting LIDAR completes on the move goes into the map,
+        every scan placed with its own pose (the mapper interpolates the pose history),
+        and the plan is found again from where the rover is: an obstacle the sweep shows
+        ahead repairs the plan without a stop. Where no plan is found the old one stands
+        and the controller's own checks decide."""
+        end = self._integrate_sweep(self.moving_from, out)
+        if end is None:
+            return
+        self.moving_from = end
+        try:
+            goal = self.machine.goal
+            self.path = self._find_path(self._current_goal((goal.x, goal.y)))
+        except PlanningError:
+            return
+        self._out.plan = self.path
+
+    def _integrate_sweep(self, since: int, out: Published) -> int | None:
+        """The first whole sweep in the scans from `since` into the map; the index its
+        scans end at, or None while it is not complete."""
+        scans = self.scans
+        tilts = np.array(scans["tilt"][since:])
         bounds = sweep_bounds(tilts, half=bool(self.m["half_sweeps"]))
         if not bounds:
-            return
+            return None
         a, b = bounds[0]
-        a, b = a + sweep_from, b + sweep_from
+        a, b = a + since, b + since
         t0 = time.perf_counter()
         ranges = np.array(scans["ranges"][a:b])
         if "lidar.spurious" in self.health.active:
@@ -742,8 +782,7 @@ class Navigator:
         self.timings["map_ms"].append(1e3 * (time.perf_counter() - t0))
         self._refresh_view()
         out.costmap = self.costmap
-        self.sweep_from = None
-        self._post(Event.SweepDone())
+        return b
 
     def _follow(self) -> None:
         t0 = time.perf_counter()

@@ -40,6 +40,10 @@ params! {
         turn_margin_m: f64 = 0.25, "m", 0.0, 5.0;
         /// A Scan's sweep is one pass of the tilt servo (every tilt once), not a full cycle.
         half_sweeps: bool = true, "-", 0, 1;
+        /// Follow keeps mapping: each sweep the tilting LIDAR completes on the move goes
+        /// into the map (every scan with its own pose) and the plan is found again from
+        /// there, so an obstacle ahead repairs the plan without a stop (issue 17, item 1).
+        map_while_following: bool = false, "-", 0, 1;
         /// Zero-rate updates while the rover stands (rascal_estimation::standstill) in the
         /// mission's pose filter. Off until missions are measured with it: on, at ac4206e,
         /// make evaluate gave 3 contacts in 60 and mars 91.7% of its reachable goals.
