@@ -180,3 +180,45 @@ def test_cli_numbers_never_give_a_traceback(capsys, tmp_path_factory, option, va
     err = capsys.readouterr().err
     assert code != 0 and "Traceback" not in err
     assert len(err.strip().splitlines()) == 1, err
+
+
+@pytest.fixture(scope="module")
+def short_batch():
+    from rascal_nav import sim
+
+    s = sim.Simulator(
+        "rockyard", seed=3, overrides={"camera.enabled": False, "lidar.enabled": False}
+    )
+    parts = []
+    for k in range(80):
+        s.command(*sim.lawnmower(k / 10))
+        parts.append(s.run((k + 1) / 10))
+    batch = {k: np.concatenate([p[k] for p in parts]) for k in ("imu", "wheels", "gps")}
+    batch["ticks_per_rev"] = parts[0]["ticks_per_rev"]
+    return batch, s.world()
+
+
+bad_values = st.sampled_from([np.nan, np.inf, -np.inf, 1e300, -1e300, 0.0, -1.0])
+
+
+@FAST
+@given(
+    filter_=st.sampled_from(["ukf", "upf"]),
+    damage_at=st.lists(
+        st.tuples(st.sampled_from(["imu", "wheels", "gps"]), fractions, fractions, bad_values),
+        max_size=12,
+    ),
+)
+def test_both_pose_filters_take_damaged_streams(short_batch, filter_, damage_at):
+    """Values no sensor sends, anywhere in the streams: each filter rejects what it must
+    (counted) and its estimates stay finite; nothing raises."""
+    from rascal_nav.localization import localize_batch
+
+    batch, world = short_batch
+    damaged = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in batch.items()}
+    for stream, row, col, value in damage_at:
+        a = damaged[stream]
+        a[int(row * (len(a) - 1)), int(col * (a.shape[1] - 1))] = value
+    out = localize_batch(damaged, world, wheel_radius=0.15, filter=filter_, initial_heading="zero")
+    est = out["estimates"]
+    assert np.isfinite(est[:, 1:4]).all() and np.isfinite(out["covariance"]).all()
