@@ -652,9 +652,10 @@ class Navigator:
         track.state = "abandoned"
         self.abandoned.append({"t": self.t, "track": ref, "reason": reason})
 
-    def _find_path(self, goal) -> np.ndarray:
+    def _find_path(self, goal) -> tuple[np.ndarray, float]:
         """A* from the rover to `goal` on the current map: the path's cell centres (N, 2)
-        [m]. The safe margin first; the footprint's own where the safe one finds nothing.
+        [m] and its length [m]. The safe margin first; the footprint's own where the safe
+        one finds nothing.
 
         Raises PlanningError (every planning failure)."""
         t0 = time.perf_counter()
@@ -682,19 +683,19 @@ class Navigator:
             self.timings["plan_ms"].append(1e3 * (time.perf_counter() - t0))
         self.margins[("safe", "footprint")[k]] += 1
         self.controller.reset()  # a new plan: the oscillation critic starts afresh
-        self.plan_length_m = float(p.length_m)
-        return np.column_stack(
+        xy = np.column_stack(
             [origin[0] + (p.cells[:, 1] + 0.5) * res, origin[1] + (p.cells[:, 0] + 0.5) * res]
         )
+        return xy, float(p.length_m)
 
     def _plan(self, goal) -> None:
         try:
-            self.path = self._find_path(goal)
+            self.path, length_m = self._find_path(goal)
         except PlanningError as e:  # every planning failure is the same event
             self._post(Event.PlanFailed(str(e)))
             return
         self._out.plan = self.path
-        self._post(Event.Planned(self.plan_length_m))
+        self._post(Event.Planned(length_m))
 
     def _act(self, out: Published) -> None:
         """Do what the state asks."""
@@ -753,7 +754,7 @@ class Navigator:
         self.moving_from = end
         try:
             goal = self.machine.goal
-            self.path = self._find_path(self._current_goal((goal.x, goal.y)))
+            self.path, _ = self._find_path(self._current_goal((goal.x, goal.y)))
         except PlanningError:
             return
         self._out.plan = self.path
