@@ -4,7 +4,7 @@ table and docs/figures/upf_unknown_heading.png. The same simulated logs for each
 multipath of 8 m jumps twice a minute): ATE, heading RMSE once 10 m are driven, NEES,
 the distance driven before the heading held within 5 deg, and speed (one core).
 
-    .venv/bin/python benches/upf.py [--seeds 5] [--duration 300]
+    .venv/bin/python benches/upf.py [--seeds 5] [--duration 300] [--multipath-m 8]
 """
 
 from __future__ import annotations
@@ -44,7 +44,9 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--duration", type=float, default=300.0)
+    parser.add_argument("--multipath-m", type=float, default=8.0, help="size of the jumps [m]")
     args = parser.parse_args()
+    jumps = MULTIPATH | {"gps.multipath_m": args.multipath_m}
     sys.path.insert(0, str(ROOT / "tests"))
     from test_upf import drive
 
@@ -55,7 +57,7 @@ def main() -> int:
     for seed in range(1, args.seeds + 1):
         yaw = float(rng.uniform(-math.pi, math.pi))
         logs["clean"].append(drive(seed, args.duration, yaw))
-        logs["multipath"].append(drive(seed, args.duration, yaw, MULTIPATH))
+        logs["multipath"].append(drive(seed, args.duration, yaw, jumps))
         print(f"simulated seed {seed}", file=sys.stderr, flush=True)
     print(f"{args.seeds} drives of {args.duration:.0f} s per row (means; converged: the worst)\n")
     print("| GPS | filter | ATE [m] | heading RMSE past 10 m [deg] | NEES (3 dof) | "

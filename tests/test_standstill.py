@@ -106,14 +106,15 @@ def test_nees_and_nis_stay_in_their_bands_through_stops(tmp_path, capsys, stop_s
                 out["gps_nis"].mean(),
                 ev.heading_rmse_deg(est, truth),
                 out["gps_standing"],
+                ev.ate(est, truth)["rmse"],
             )
         )
-    nees, nis, heading, held = np.array(rows).T
+    nees, nis, heading, held, ate = np.array(rows).T
     nees_band, nis_band = ev.average_band(10, 3), ev.average_band(10, 2)
     with capsys.disabled():
         print(f"\n{stop_s:.0f} s stops, 10 seeds: ANEES {nees.mean():.2f} in "
               f"{np.round(nees_band, 2)}, ANIS {nis.mean():.2f} in {np.round(nis_band, 2)}, "
-              f"heading RMSE at most {heading.max():.2f} deg")  # fmt: skip
+              f"heading RMSE at most {heading.max():.2f} deg, ATE {ate.mean():.2f} m")  # fmt: skip
     assert nees_band[0] < nees.mean() < nees_band[1]
     assert nis_band[0] < nis.mean() < nis_band[1]
     assert heading.max() <= 2.0

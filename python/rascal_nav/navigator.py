@@ -205,20 +205,18 @@ class Navigator:
         if robot.magnetic_field is not None:
             field_ = magnetic_field_enu(*robot.magnetic_field)
             magnetometer = (*field_, m["heading_sigma_rad"], m["heading_interval_s"])
-        if robot.wheel_odometry and m["pose_filter"] != "ukf":
+        if m["pose_filter"] not in ("ukf", "upf"):
+            raise InvalidConfig(f'mission.pose_filter = {m["pose_filter"]!r}: use "ukf" or "upf"')
+        if robot.wheel_odometry and m["pose_filter"] == "upf":
             raise InvalidConfig(
-                f"mission.pose_filter = {m['pose_filter']!r}: the particle filter takes wheel "
-                'encoders, and this robot gives odometry (use "ukf")'
+                "mission.pose_filter = 'upf': the particle filter takes wheel encoders, and "
+                'this robot gives odometry (use "ukf")'
             )
         if robot.wheel_odometry:
             # The robot's own odometry: the pose filter `rascal localize` runs on a bag.
             fuse = tuple(f for f in (fuse or ("gps", "imu", "wheels")) if f != "gps" or with_gps)
             self.localizer = OdometryFusion(fuse, robot.datum, robot.imu_mount_ypr)
         else:
-            if m["pose_filter"] not in ("ukf", "upf"):
-                raise InvalidConfig(
-                    f'mission.pose_filter = {m["pose_filter"]!r}: use "ukf" or "upf"'
-                )
             self.localizer = _core.Localizer(
                 robot.datum, robot.wheel_radius_m, robot.ticks_per_rev, with_gps=with_gps,
                 magnetometer=magnetometer, zero_rate_updates=bool(m["zero_rate_updates"]),

@@ -292,7 +292,7 @@ impl Localizer {
             if let Some(p) = self.pose.as_mut() {
                 // Standing, the heading holds (its rate is its bias) and the reading is
                 // the bias, measured.
-                let rate = if standing { p.gyro_bias() } else { self.yaw_rate };
+                let rate = if standing { bias } else { self.yaw_rate };
                 if p.predict_yaw_rate(rate, dt).is_err() {
                     report.rejected.add("filter_refused");
                 }

@@ -100,8 +100,8 @@ fn log_sum_exp(a: impl Iterator<Item = f64> + Clone) -> f64 {
 impl Upf {
     /// Starts at a fix (east, north) [m]. With `heading` None the heading is unknown:
     /// particles spread evenly over the circle, each with a standard deviation of half
-    /// their spacing. With a heading (a magnetometer's), every particle starts there with
-    /// the pose config's initial heading sigma, and the kernel spreads them.
+    /// their spacing. With a heading (a magnetometer's), the particles are drawn around it
+    /// with the pose config's initial heading sigma, each with half that sigma.
     pub fn new(pose: PoseUkfConfig, config: UpfConfig, east: f64, north: f64, heading: Option<f64>) -> Self {
         let n = config.particles.max(1) as usize;
         let mut rng = Pcg64Mcg::seed_from_u64(config.seed ^ 0x5550_4600); // "UPF"
@@ -138,9 +138,12 @@ impl Upf {
 
     /// The mixture's mean `[x, y, heading, gyro bias]` (the heading a circular mean).
     pub fn mean(&self) -> [f64; 4] {
-        let w = self.weights();
+        self.mean_with(&self.weights())
+    }
+
+    fn mean_with(&self, w: &[f64]) -> [f64; 4] {
         let (mut x, mut y, mut s, mut c, mut b) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for (p, w) in self.particles.iter().zip(&w) {
+        for (p, w) in self.particles.iter().zip(w) {
             let v = &p.ukf.ukf.x;
             x += w * v[X];
             y += w * v[Y];
@@ -164,7 +167,7 @@ impl Upf {
     /// them, upper triangle row by row (xx, xy, xh, yy, yh, hh).
     pub fn covariance(&self) -> [f64; 6] {
         let w = self.weights();
-        let [mx, my, mh, _] = self.mean();
+        let [mx, my, mh, _] = self.mean_with(&w);
         let mut p = SMatrix::<f64, 3, 3>::zeros();
         for (q, w) in self.particles.iter().zip(&w) {
             let v = &q.ukf.ukf.x;
@@ -219,7 +222,10 @@ impl Upf {
             if let Some((ll, _)) = log_gaussian(&v, &s) {
                 p.log_weight += ll;
             }
-            p.ukf.update_heading(heading, sigma_rad)?;
+            // (A particle whose update fails stays as it was; the others go on.)
+            if p.ukf.update_heading(heading, sigma_rad).is_err() {
+                self.counters.rejected_non_finite += 1;
+            }
         }
         self.normalise_and_resample();
         Ok(f64::NAN)
@@ -268,9 +274,7 @@ impl Upf {
         let enter = 1.0 - (-c.multipath_per_min / 60.0 * dt).exp();
         let leave = 1.0 - (-dt / c.multipath_s).exp();
         let extra = c.multipath_sigma_m.powi(2);
-        let mut multipath_weight = 0.0;
-        let weights = self.weights();
-        for (p, w) in self.particles.iter_mut().zip(weights) {
+        for p in &mut self.particles {
             let (x, cov) = (&p.ukf.ukf.x, &p.ukf.ukf.p);
             // Log-likelihood of the fix in each mode (position, and the course if fused).
             let mode = |extra: f64| -> f64 {
@@ -302,7 +306,6 @@ impl Upf {
             // The inputs were checked above: an update that still fails (a singular
             // innovation) leaves that particle as it was, and the others go on.
             let updated = if p.multipath {
-                multipath_weight += w;
                 course_sigma.map_or(Ok(()), |sh| p.ukf.update_heading(heading.unwrap_or(0.0), sh).map(|_| ()))
             } else {
                 p.ukf.update_gps(east, north, sigma_m, heading, speed_mps, yaw_rate).map(|_| ())
@@ -312,6 +315,9 @@ impl Upf {
             }
         }
         self.normalise_and_resample();
+        // The posterior's share of the weight that explains the fix as multipath.
+        let w = self.weights();
+        let multipath_weight: f64 = self.particles.iter().zip(&w).filter(|(p, _)| p.multipath).map(|(_, w)| w).sum();
         if multipath_weight > 0.5 {
             self.multipath_fixes += 1;
             self.counters.gps_gated += 1;
