@@ -11,6 +11,7 @@ hold as published.
 from __future__ import annotations
 
 import json
+import tokenize
 from pathlib import Path
 
 import numpy as np
@@ -64,7 +65,8 @@ def load_costmap(path: str | Path, resolution: float | None = None, origin=None)
     if suffix == ".npy":
         try:
             cells = np.load(path, allow_pickle=False)
-        except (ValueError, OSError, EOFError) as e:
+        # (A damaged header is parsed as a Python literal: a syntax or token error.)
+        except (ValueError, OSError, EOFError, SyntaxError, tokenize.TokenError) as e:
             raise BadFile(f"{path}: not a readable .npy array: {e}") from None
         if cells.ndim != 2 or cells.dtype != np.uint8:
             raise BadFile(

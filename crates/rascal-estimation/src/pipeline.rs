@@ -381,12 +381,15 @@ impl Localizer {
             self.report.rejected.add(reason);
             return;
         }
-        if m.status == FixStatus::NoFix || !m.lat_deg.is_finite() {
+        if m.status == FixStatus::NoFix || !(m.lat_deg.is_finite() && m.lon_deg.is_finite()) {
             self.report.gps_no_fix += 1;
             return;
         }
         let pose_config = &self.config.pose;
-        let enu = self.frame.to_enu(rascal_core::Geodetic { lat_deg: m.lat_deg, lon_deg: m.lon_deg, alt_m: m.alt_m });
+        // A fix without a height (2-D, or its field lost) still places the rover: at the
+        // datum's height, which moves east and north by millimetres over a site.
+        let alt_m = if m.alt_m.is_finite() { m.alt_m } else { self.frame.datum.alt_m };
+        let enu = self.frame.to_enu(rascal_core::Geodetic { lat_deg: m.lat_deg, lon_deg: m.lon_deg, alt_m });
         // Course over ground, clockwise from north -> ENU heading, counter-clockwise from east.
         let course = wrap_angle(std::f64::consts::FRAC_PI_2 - m.course_deg.to_radians());
         // The course is the direction of travel: the heading when the wheels turn forward,
