@@ -11,6 +11,10 @@ params! {
         max_range_m: f64 = 12.0, "m", 0.5, 200.0;
         /// Tallest step the rover drives over (its ground clearance): higher is lethal.
         clearance_m: f64 = 0.15, "m", 0.01, 5.0;
+        /// A step measured this close under the clearance is lethal too: a small rock's
+        /// top is rarely hit and the plane under it rises over its foot, so its step
+        /// reads low (a 0.18 m rock measured 0.13-0.14 m on mars, and the rover touched it).
+        step_margin_m: f64 = 0.03, "m", 0.0, 1.0;
         /// Steepest slope it drives (tip-over is at 34 deg): steeper is lethal.
         max_slope_deg: f64 = 20.0, "deg", 1.0, 80.0;
         /// Plane-fit residual (RMS) at which roughness alone makes a cell cost 252.

@@ -3,6 +3,13 @@
 //! falls away (a crater's edge, a ledge), the returns stop at the edge and resume
 //! farther out, lower than a traversable slope would put them: the edge, and the stretch
 //! behind it that no return reached, are negative obstacles.
+//!
+//! Lower than a traversable slope would put them: either by more than the slope limit
+//! allows over the whole gap, or because the ground went out of sight under a ray that
+//! itself descends more steeply than the slope limit (the ground beyond the edge falls
+//! below that ray somewhere in the gap, so it falls faster than the limit there). The
+//! second sees a ledge near the rover that the first, allowing the whole gap a
+//! traversable slope, would let through.
 
 use crate::config::MappingConfig;
 use crate::sweep::Sweep;
@@ -51,7 +58,7 @@ pub fn mark(sweep: &Sweep, cell_of: &[u32], terrain: &mut Terrain, config: &Mapp
         let list = &order[start[k]..start[k + 1]];
         for pair in list.windows(2) {
             let (a, b) = (pair[0], pair[1]);
-            if sweep.scan_of[b] - sweep.scan_of[a] > MAX_SCANS_APART {
+            if sweep.scan_of[b].abs_diff(sweep.scan_of[a]) > MAX_SCANS_APART {
                 continue;
             }
             let (near, far) = if dist[a] <= dist[b] { (a, b) } else { (b, a) };
@@ -60,7 +67,10 @@ pub fn mark(sweep: &Sweep, cell_of: &[u32], terrain: &mut Terrain, config: &Mapp
                 continue;
             }
             let drop = f64::from(sweep.points[near][2]) - f64::from(sweep.points[far][2]);
-            if drop > config.negative_depth_m + slope_tan * gap {
+            let origin = sweep.origins[sweep.scan_of[near] as usize];
+            let ray_tan = (origin[2] - f64::from(sweep.points[near][2])) / dist[near].max(1e-9);
+            let hidden_steeply = ray_tan >= slope_tan && drop > config.negative_depth_m;
+            if hidden_steeply || drop > config.negative_depth_m + slope_tan * gap {
                 edges.push((near, far));
             }
         }

@@ -23,6 +23,8 @@
 //! 5. Rays traced over their last stretch, where they pass within the clearance of the
 //!    ground they land on, clear the cells they cross (used by the global map to forget
 //!    obstacles that are no longer there).
+//! 6. A cell no return reached, passed over by a ray well below the ground seen next to
+//!    it, is past a ledge (`mark_shadows`): a drop-off where no ray profile crosses it.
 
 use crate::config::MappingConfig;
 use crate::morphology;
@@ -208,10 +210,11 @@ pub fn build(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> T
     std::thread::scope(|scope| {
         let clearing = scope.spawn(|| crate::raytrace::clear(sweep, &geometry, config));
         let (mut terrain, fitted) = classify(sweep, geometry, config);
-        let (cleared, floor) = clearing.join().unwrap_or_else(|e| std::panic::resume_unwind(e));
-        terrain.cleared = cleared;
-        terrain.cleared_floor_z = floor;
+        let rays = clearing.join().unwrap_or_else(|e| std::panic::resume_unwind(e));
+        terrain.cleared = rays.cleared;
+        terrain.cleared_floor_z = rays.floor_z;
         fill_sampling_gaps(&mut terrain, &fitted.planes, &fitted.ground, fitted.half, config);
+        mark_shadows(&mut terrain, &rays.ray_z, config);
         terrain
     })
 }
@@ -329,7 +332,7 @@ fn classify(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> (T
             let face = f64::from(z_max[i] - z_min[i]) > config.clearance_m;
             let class = if below {
                 CellClass::Negative
-            } else if step > config.clearance_m || face {
+            } else if step > config.clearance_m - config.step_margin_m || face {
                 CellClass::Obstacle
             } else if depth > config.negative_depth_m {
                 CellClass::Negative
@@ -395,6 +398,54 @@ fn climb_faces(t: &mut Terrain, z_min: &[f32], config: &MappingConfig) {
     }
 }
 
+/// Cells within this of the ground beside them are held to it by `mark_shadows`.
+const SHADOW_NEAR_CELLS: i64 = 3;
+
+/// Past a ledge, beside the rover or ahead of it, the ground that fell away is never seen
+/// from above it (no ray profile crosses it when the ledge runs along the rays, so
+/// `dropoff` cannot see it). The rays that flew over it on their way down bound it: a
+/// cell no return reached, passed over by a ray lower than the ground seen within
+/// `SHADOW_NEAR_CELLS` of it by more than `negative_depth_m` (and the slope limit across
+/// the distance), lies that far below that ground at least: a drop-off. Sampling gaps on
+/// open ground are passed over above the ground, and behind a rock the rays pass above
+/// it, so neither is marked.
+fn mark_shadows(t: &mut Terrain, ray_z: &[f32], config: &MappingConfig) {
+    let (rows, cols, res) = (t.geometry.rows as i64, t.geometry.cols as i64, t.geometry.resolution_m);
+    let slope_tan = config.max_slope_deg.to_radians().tan();
+    let mut marked = Vec::new();
+    for r in 0..rows {
+        for c in 0..cols {
+            let i = (r * cols + c) as usize;
+            if t.class[i] != CellClass::Unknown || !ray_z[i].is_finite() {
+                continue;
+            }
+            let under = f64::from(ray_z[i]);
+            let near = SHADOW_NEAR_CELLS;
+            let drop = (-near..=near).any(|dr| {
+                (-near..=near).any(|dc| {
+                    let (rr, cc) = (r + dr, c + dc);
+                    if rr < 0 || cc < 0 || rr >= rows || cc >= cols {
+                        return false;
+                    }
+                    let j = (rr * cols + cc) as usize;
+                    let z = f64::from(t.ground_z[j]);
+                    let d = res * ((dr * dr + dc * dc) as f64).sqrt();
+                    t.class[j] == CellClass::Ground
+                        && z.is_finite()
+                        && z - under > config.negative_depth_m + slope_tan * d
+                })
+            });
+            if drop {
+                marked.push(i);
+            }
+        }
+    }
+    for i in marked {
+        t.class[i] = CellClass::Negative;
+        t.cost[i] = cost::LETHAL;
+    }
+}
+
 /// Cells the tilt steps skipped: far out, successive scans land cells apart. A cell
 /// without returns is ground when a ray crossed it within the clearance of the ground
 /// and ground cells bracket it within `GAP` cells on both sides along a row, a column or
@@ -457,5 +508,62 @@ fn fill_sampling_gaps(t: &mut Terrain, planes: &Planes, ground: &[bool], half: u
         t.slope_rad[i] = slope;
         t.roughness_m[i] = roughness;
         t.cost[i] = cost;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 9 x 9 window: ground at 0.3 m in columns 0-3, unknown beyond, with rays over the
+    /// unknown cells at the heights given per column.
+    fn shelf(ray_over: [f32; 5]) -> (Terrain, Vec<f32>) {
+        let g = GridGeometry::new(9, 9, 0.1, (0.0, 0.0)).unwrap();
+        let n = g.len();
+        let mut t = Terrain {
+            geometry: g,
+            class: vec![CellClass::Unknown; n],
+            cost: vec![cost::UNKNOWN; n],
+            hits: vec![0; n],
+            ground_z: vec![f32::NAN; n],
+            slope_rad: vec![f32::NAN; n],
+            roughness_m: vec![f32::NAN; n],
+            cleared: vec![false; n],
+            cleared_floor_z: vec![f32::INFINITY; n],
+        };
+        let mut ray_z = vec![f32::INFINITY; g.len()];
+        for r in 0..9 {
+            for c in 0..9 {
+                let i = r * 9 + c;
+                if c < 4 {
+                    t.class[i] = CellClass::Ground;
+                    t.cost[i] = 1;
+                    t.ground_z[i] = 0.3;
+                } else {
+                    ray_z[i] = ray_over[c - 4];
+                }
+            }
+        }
+        (t, ray_z)
+    }
+
+    #[test]
+    fn a_cell_passed_over_below_the_ground_beside_it_is_a_drop_off() {
+        let config = MappingConfig::default();
+        // Rays over the unknown cells low down (a ledge's shadow) in the first two columns
+        // past the edge, at the shelf's height in the next (a sampling gap), none beyond.
+        let (mut t, ray_z) = shelf([0.05, 0.0, 0.31, 0.35, f32::INFINITY]);
+        mark_shadows(&mut t, &ray_z, &config);
+        for r in 0..9 {
+            let row: Vec<CellClass> = (4..9).map(|c| t.class[r * 9 + c]).collect();
+            assert_eq!(row[..2], [CellClass::Negative; 2], "row {r}: {row:?}");
+            assert!(row[2..].iter().all(|&c| c == CellClass::Unknown), "row {r}: {row:?}");
+            assert_eq!(t.cost[r * 9 + 4], cost::LETHAL);
+        }
+        // A ray only a little below the ground (what a traversable slope allows over the
+        // distance, and the negative depth) leaves the cell unknown.
+        let (mut t, ray_z) = shelf([0.3 - 0.15 - 0.03, 0.3 - 0.1, 0.3, 0.3, 0.3]);
+        mark_shadows(&mut t, &ray_z, &config);
+        assert!(t.class.iter().all(|&c| c != CellClass::Negative), "{:?}", t.class);
     }
 }
