@@ -10,10 +10,11 @@
 //!    roughness (RMS residual), in the manner of the traversability filters of ANYbotics'
 //!    elevation mapping; under a wide obstacle the window grows to `ground_window_m`.
 //! 4. Classes: a step above the ground (the plane, or the widest window's plane where
-//!    that is lower, as under a flat rock top) higher than the clearance is lethal, a
-//!    slope over the limit is lethal (the paper's "ramp" detector, graded below it), a
-//!    lowest point deeper than `negative_depth_m` under the ground (or under the ground
-//!    next to it, less what the slope limit allows) is a hole or a ledge; drop-offs
+//!    that is lower, as under a flat rock top) higher than the clearance, less
+//!    `step_margin_m`, is lethal, a slope over the limit is lethal (the paper's "ramp"
+//!    detector, graded below it), a lowest point deeper than `negative_depth_m` under
+//!    the ground (or under the ground next to it, less what the slope limit allows) is
+//!    a hole or a ledge; drop-offs
 //!    are found along each ray's profile across the tilt: ground returns that stop, and
 //!    resume farther out and lower than a traversable slope allows (`dropoff.rs`).
 //!    Returns stacked higher than the clearance within a cell are a face (lethal), and
