@@ -47,6 +47,8 @@ from rascal_nav.rotations import Rigid2
 
 #: Scans kept for the next sweep while none is under way (a full tilt cycle and more).
 SCANS_KEPT, SCANS_MAX = 200, 400
+#: Never seen; and what a cell the footprint has covered costs instead (flat ground).
+UNKNOWN, DRIVEN_COST = 255, 1
 
 
 # Operator inputs.
@@ -193,6 +195,7 @@ class Navigator:
             k: v for k, v in config.group("mapping").items() if k not in ("resolution_m",)
         } | {
             "clearance_m": self.model.clearance_m,
+            "base_height_m": robot.wheel_radius_m,
             "inscribed_radius_m": self.inscribed_m,
             "inflation_radius_m": self.inscribed_m + m["inflation_extent_m"],
             "cost_scaling_factor": scaling,
@@ -232,12 +235,16 @@ class Navigator:
             "max_accel_mps2": self.model.max_accel_mps2,
             "max_yaw_accel_radps2": self.model.max_yaw_accel_radps2,
             "period_s": self.tick_s,
+            "unknown_is_obstacle": bool(m["unknown_is_obstacle"]),
         }
         self.controller = _core.Controller(self.controller_config)
         self.guard = _core.Guard(
             self.model, m["guard_margin_m"], m["guard_command_s"], m["guard_step_s"]
         )
         self.waypoints = _explore_waypoints(robot.start_xy, half, m)
+        # Cells the footprint has covered (with mission.unknown_is_obstacle): ground it
+        # stood on, whatever the sweeps saw of it.
+        self.driven = np.zeros(rows * cols, dtype=bool) if m["unknown_is_obstacle"] else None
         self._refresh_view()
         metres_per_tick = 2 * math.pi * robot.wheel_radius_m / max(robot.ticks_per_rev, 1)
         self.health = Health(robot, track_m=robot.track_m, metres_per_tick=metres_per_tick)
@@ -287,9 +294,23 @@ class Navigator:
     def _refresh_view(self):
         self.base = self.mapper.base
         self.costmap = self.mapper.costmap
+        if self.driven is not None:
+            for cells in (self.base, self.costmap):
+                flat = cells.reshape(-1)
+                flat[self.driven & (flat == UNKNOWN)] = DRIVEN_COST
         self.ground = self.mapper.ground_z
         self.base_map = Costmap(self.base, resolution=self.res, origin=self.origin)
         self.controller_map = Costmap(self.costmap, resolution=self.res, origin=self.origin)
+
+    def _drive_over(self, cells) -> None:
+        """The footprint covers `cells` (flat indices): those never seen are ground now."""
+        if self.driven is None or cells is None or len(cells) == 0:
+            return
+        self.driven[cells] = True
+        for grid in (self.base, self.costmap):
+            flat = grid.reshape(-1)
+            unseen = cells[flat[cells] == UNKNOWN]
+            flat[unseen] = DRIVEN_COST
 
     @property
     def state(self) -> str:
@@ -359,6 +380,8 @@ class Navigator:
                 self._drain()
             else:
                 self.v, self.omega = m["calibration_speed_mps"], 0.0
+            if self.est is not None:
+                self._drive_over(self.guard.cells_under(self._pose3(), self.base_map))
             return self._finish(out)
         while self._operator:
             self._take(self._operator.popleft())
@@ -397,6 +420,7 @@ class Navigator:
             if self.moving_from is not None:  # (an index into the scans kept)
                 self.moving_from = max(0, self.moving_from - dropped)
         out.footprint_cells = self.covered
+        self._drive_over(self.covered)
         return self._finish(out)
 
     def _finish(self, out: Published) -> Published:

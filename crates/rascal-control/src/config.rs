@@ -39,6 +39,10 @@ params! {
         goal_distance_weight: f64 = 24.0, "-", 0.0, 1e6;
         /// Weight of the costmap cost under it (DWB BaseObstacle: 0.02 per cost unit).
         obstacle_weight: f64 = 0.02, "-", 0.0, 1e6;
+        /// Cells the map has never seen stop a trajectory as lethal ones do (those under
+        /// the footprint now excepted): the ground past a ledge in the sensor's blind
+        /// zone is never seen, and the rover does not drive where it has not looked.
+        unknown_is_obstacle: bool = false, "-", 0, 1;
         /// Weight of the heading difference from the path at its end (DWB PathAlign: 32).
         heading_weight: f64 = 8.0, "-", 0.0, 1e6;
         /// Weight of reversing the last command's turn (DWB Oscillation).

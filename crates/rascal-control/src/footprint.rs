@@ -66,13 +66,21 @@ impl Footprint {
     }
 
     /// The highest cost under the outline at `pose`: `None` when a point is off the map.
+    /// Unknown cells do not count (the planner's business).
     pub fn max_cost(&self, pose: &Pose2, map: &CostmapView<'_>) -> Option<u8> {
-        self.max_cost_forgiving(pose, map, &[])
+        self.max_cost_forgiving(pose, map, &[], false)
     }
 
     /// As [`Self::max_cost`], with the cells in `forgiven` (sorted indices) costing as
-    /// much as an inscribed cell whatever they hold.
-    pub fn max_cost_forgiving(&self, pose: &Pose2, map: &CostmapView<'_>, forgiven: &[usize]) -> Option<u8> {
+    /// much as an inscribed cell whatever they hold; with `unknown_blocks`, an unknown
+    /// cell not forgiven costs as much as a lethal one.
+    pub fn max_cost_forgiving(
+        &self,
+        pose: &Pose2,
+        map: &CostmapView<'_>,
+        forgiven: &[usize],
+        unknown_blocks: bool,
+    ) -> Option<u8> {
         let mut worst = 0u8;
         for k in Self::cells(&self.outline, pose, map) {
             let k = k?;
@@ -80,10 +88,13 @@ impl Footprint {
             if v >= cost::LETHAL && !forgiven.is_empty() && forgiven.binary_search(&k).is_ok() {
                 v = cost::INSCRIBED;
             }
-            // Unknown ground is not an obstacle to the footprint (the planner's business).
-            if v != cost::UNKNOWN {
-                worst = worst.max(v);
+            if v == cost::UNKNOWN {
+                if !unknown_blocks {
+                    continue;
+                }
+                v = cost::LETHAL;
             }
+            worst = worst.max(v);
         }
         Some(worst)
     }
@@ -103,6 +114,15 @@ impl Footprint {
     /// Indices of every cell under the whole rectangle at `pose` (on the map), sorted.
     pub fn cells_under(&self, pose: &Pose2, map: &CostmapView<'_>) -> Vec<usize> {
         let mut out: Vec<usize> = Self::cells(&self.area, pose, map).flatten().collect();
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
+    /// Indices of the unknown cells under the whole rectangle at `pose`, sorted.
+    pub fn unknown_cells_under(&self, pose: &Pose2, map: &CostmapView<'_>) -> Vec<usize> {
+        let mut out: Vec<usize> =
+            Self::cells(&self.area, pose, map).flatten().filter(|&k| map.cells[k] == cost::UNKNOWN).collect();
         out.sort_unstable();
         out.dedup();
         out

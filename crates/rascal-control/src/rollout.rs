@@ -125,9 +125,15 @@ impl RolloutController {
             self.footprint = Some((resolution, padded, real));
         }
         let (_, padded, real) = self.footprint.as_ref().expect("just built");
-        let under = padded.lethal_cells_under(&pose, costmap);
+        let mut under = padded.lethal_cells_under(&pose, costmap);
         let unpadded = (!under.is_empty() && c.footprint_padding_m > 0.0)
             .then(|| (real, costmap, real.lethal_cells_under(&pose, costmap)));
+        if c.unknown_is_obstacle {
+            // Standing on cells it has not seen, it may leave them.
+            under.extend(padded.unknown_cells_under(&pose, costmap));
+            under.sort_unstable();
+            under.dedup();
+        }
         let (local_goal, path_heading) = local_goal(path, pose, c.lookahead_m);
         let ctx = Context {
             path,
@@ -148,7 +154,12 @@ impl RolloutController {
             (&critics::oscillation::Oscillation, c.oscillation_weight),
             (&critics::speed::Speed, c.speed_weight),
         ];
-        let obstacle = critics::obstacle::Obstacle { footprint: padded, forgiven: under, unpadded };
+        let obstacle = critics::obstacle::Obstacle {
+            footprint: padded,
+            forgiven: under,
+            unknown_blocks: c.unknown_is_obstacle,
+            unpadded,
+        };
         let ((v0, v1), (w0, w1)) = self.window(current);
         let steps = (c.horizon_s / c.step_s).round().max(1.0) as usize;
         let (nv, nw) = (c.v_samples.max(1) as usize, c.omega_samples.max(1) as usize);

@@ -194,3 +194,32 @@ fn the_padding_is_kept_like_the_footprint() {
     let view = CostmapView::new(grid(), &cells).unwrap();
     assert!(!padded_footprint.collides(&run.end, &view), "it stopped at {:?}", run.end);
 }
+
+/// With `unknown_is_obstacle`, cells never seen stop the rover as lethal ones do, except
+/// those under it where it stands (it may leave them); without it they are open ground.
+#[test]
+fn unknown_cells_stop_it_where_asked_but_not_those_it_stands_on() {
+    let g = grid();
+    // Unknown under the rover (at the origin) and beyond x = 2 m; seen ground between.
+    let mut cells = vec![0u8; g.len()];
+    for r in 0..g.rows {
+        for c in 0..g.cols {
+            let (x, _) = g.cell_to_world(Cell::new(r, c));
+            if x < 0.4 || x > 2.0 {
+                cells[r * g.cols + c] = 255;
+            }
+        }
+    }
+    // (Off the cell boundaries: its sides lie inside the cells it stands on.)
+    let start = Pose2 { x: 0.0, y: 0.025, heading: 0.0 };
+    let path = straight_path((0.0, 0.025), (4.0, 0.025));
+    let goal = Goal { x: 4.0, y: 0.025, heading: None };
+    let open = drive(&cells, start, &path, goal, RolloutConfig::default());
+    assert!(open.reached, "blocked: {:?}", open.blocked);
+    let careful = RolloutConfig { unknown_is_obstacle: true, ..RolloutConfig::default() };
+    let run = drive(&cells, start, &path, goal, careful);
+    assert!(run.blocked.is_some() && !run.reached);
+    // It left the unknown cells it stood on and stopped before the unseen ones ahead.
+    assert!(run.end.x > 0.3, "stuck at the start: {:?} {:?}", run.end, run.blocked);
+    assert!(run.end.x + 0.45 <= 2.0 + 0.05, "drove into unseen cells: {:?}", run.end);
+}

@@ -15,6 +15,8 @@ params! {
         /// top is rarely hit and the plane under it rises over its foot, so its step
         /// reads low (a 0.18 m rock measured 0.13-0.14 m on mars, and the rover touched it).
         step_margin_m: f64 = 0.03, "m", 0.0, 1.0;
+        /// Height of the robot's body origin (its pose) above the ground it stands on.
+        base_height_m: f64 = 0.15, "m", -5.0, 5.0;
         /// Steepest slope it drives (tip-over is at 34 deg): steeper is lethal.
         max_slope_deg: f64 = 20.0, "deg", 1.0, 80.0;
         /// Plane-fit residual (RMS) at which roughness alone makes a cell cost 252.

@@ -199,6 +199,10 @@ impl GlobalMap {
                     self.last_lethal[gi] = false;
                     self.log_odds[gi] = (self.log_odds[gi] + miss).clamp(-limit, limit);
                 }
+                if !seen && t.assumed[li] != cost::UNKNOWN && self.terrain_cost[gi] == cost::UNKNOWN {
+                    // The blind zone, where nothing was ever seen: assumed, not observed.
+                    self.terrain_cost[gi] = t.assumed[li];
+                }
                 // Lethal when the latest sweep says so (safety first) or when the evidence
                 // says so (one sweep seeing ground does not erase a rock seen many times).
                 let is_lethal = self.last_lethal[gi] || self.log_odds[gi] > lethal;

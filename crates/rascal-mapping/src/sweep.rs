@@ -63,6 +63,8 @@ pub struct Sweep {
     pub ray_of: Vec<u32>,
     /// Optical centre of each scan in the world frame [m].
     pub origins: Vec<[f64; 3]>,
+    /// Where the robot's body origin was at each scan, world frame [m].
+    pub bases: Vec<[f64; 3]>,
     /// Tilt of each scan [rad].
     pub tilts: Vec<f64>,
     /// Rays that returned nothing within range.
@@ -160,6 +162,7 @@ pub fn assemble(
         let (origin, r) = mount.pose(&pose, tilt);
         let scan_index = sweep.origins.len() as u32;
         sweep.origins.push(origin);
+        sweep.bases.push([pose.x, pose.y, pose.z]);
         sweep.tilts.push(tilt);
         // Columns 0 and 1 of R: the scan plane's axes in the world.
         let (ax, ay) = ([r[0][0], r[1][0], r[2][0]], [r[0][1], r[1][1], r[2][1]]);

@@ -105,6 +105,11 @@ pub struct Terrain {
     pub cleared: Vec<bool>,
     /// Lowest landing height of the rays that cleared the cell [m] (+inf if none).
     pub cleared_floor_z: Vec<f32>,
+    /// What a cell no return reached costs when it lies in the sensor's blind zone, in
+    /// front of the robot up to the nearest ground a ray reached there, that ground being
+    /// level with the robot's own (`bridge_blind_zone`); `cost::UNKNOWN` elsewhere. Not an
+    /// observation: the global map takes it only where it has seen nothing.
+    pub assumed: Vec<u8>,
 }
 
 /// What classification hands to the gap filling: the planes, the ground mask and the
@@ -216,6 +221,7 @@ pub fn build(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> T
         terrain.cleared_floor_z = rays.floor_z;
         fill_sampling_gaps(&mut terrain, &fitted.planes, &fitted.ground, fitted.half, config);
         mark_shadows(&mut terrain, &rays.ray_z, config);
+        bridge_blind_zone(sweep, &mut terrain, config);
         terrain
     })
 }
@@ -292,6 +298,7 @@ fn classify(sweep: &Sweep, geometry: GridGeometry, config: &MappingConfig) -> (T
         roughness_m: vec![f32::NAN; len],
         cleared: Vec::new(),
         cleared_floor_z: Vec::new(),
+        assumed: vec![cost::UNKNOWN; len],
     };
     let max_slope = config.max_slope_deg.to_radians();
     // The highest ground next to each cell: a cell whose lowest point lies well below it
@@ -394,6 +401,62 @@ fn climb_faces(t: &mut Terrain, z_min: &[f32], config: &MappingConfig) {
                 t.class[n] = CellClass::Obstacle;
                 t.cost[n] = cost::LETHAL;
                 queue.push_back((n, foot, seed));
+            }
+        }
+    }
+}
+
+/// The sensor cannot see the ground just in front of the robot (a tilting LIDAR looks
+/// down at most so far): every sweep leaves a strip there that no return reached, and a
+/// robot that drives only where it has looked could never start, nor leave a turn. Along
+/// each ray, from the robot's body to the nearest ground that ray reached, the ground is
+/// assumed continuous when that ground is level with the robot's own (no lower than
+/// `negative_depth_m`, no higher than the clearance and the slope limit allow over the
+/// distance): a ledge or a steep slope down inside the strip shows as nearest ground lower
+/// than that, and the strip then stays unknown. Only cells no return reached are
+/// assumed, and only as `Terrain::assumed`.
+fn bridge_blind_zone(sweep: &Sweep, t: &mut Terrain, config: &MappingConfig) {
+    if sweep.bases.len() != sweep.origins.len() {
+        return; // (a sweep assembled elsewhere, without its bases)
+    }
+    let g = t.geometry;
+    let index = CellIndex::new(&g);
+    let rays = sweep.ray_of.iter().copied().max().map_or(0, |m| m as usize + 1);
+    // The nearest return of each ray from its scan's body origin.
+    let mut nearest: Vec<Option<(f64, usize)>> = vec![None; rays];
+    for (i, p) in sweep.points.iter().enumerate() {
+        let b = sweep.bases[sweep.scan_of[i] as usize];
+        let d = (f64::from(p[0]) - b[0]).hypot(f64::from(p[1]) - b[1]);
+        let k = sweep.ray_of[i] as usize;
+        if nearest[k].is_none_or(|(best, _)| d < best) {
+            nearest[k] = Some((d, i));
+        }
+    }
+    let slope_tan = config.max_slope_deg.to_radians().tan();
+    let step = 0.5 * g.resolution_m;
+    for (d, i) in nearest.into_iter().flatten() {
+        let p = sweep.points[i];
+        let Some(landing) = index.of(f64::from(p[0]), f64::from(p[1])) else { continue };
+        let z = f64::from(t.ground_z[landing]);
+        if !z.is_finite() || d < step {
+            continue;
+        }
+        let b = sweep.bases[sweep.scan_of[i] as usize];
+        let rise = z - (b[2] - config.base_height_m);
+        if rise < -config.negative_depth_m || rise > config.clearance_m + slope_tan * d {
+            continue;
+        }
+        let ratio = ((rise.abs() / d) / slope_tan).min(1.0);
+        let cost = (1.0 + 251.0 * ratio * ratio).round() as u8;
+        let (ux, uy) = ((f64::from(p[0]) - b[0]) / d, (f64::from(p[1]) - b[1]) / d);
+        let steps = (d / step).floor() as usize;
+        for s in 0..steps {
+            let (x, y) = (b[0] + ux * step * s as f64, b[1] + uy * step * s as f64);
+            if let Some(c) = index.of(x, y)
+                && c != landing
+                && t.class[c] == CellClass::Unknown
+            {
+                t.assumed[c] = t.assumed[c].min(cost);
             }
         }
     }
@@ -531,6 +594,7 @@ mod tests {
             roughness_m: vec![f32::NAN; n],
             cleared: vec![false; n],
             cleared_floor_z: vec![f32::INFINITY; n],
+            assumed: vec![cost::UNKNOWN; n],
         };
         let mut ray_z = vec![f32::INFINITY; g.len()];
         for r in 0..9 {

@@ -38,6 +38,11 @@ params! {
         face_max_rate_radps: f64 = 0.6, "rad/s", 0.01, 10.0;
         /// Turning in place only with no obstacle within this of the circle its corners sweep.
         turn_margin_m: f64 = 0.25, "m", 0.0, 5.0;
+        /// The controller's trajectories stay off cells the map has never seen (cells the
+        /// footprint has covered, and the sensor's blind zone where the ground beyond it
+        /// is level with the rover's, count as seen): past a crest or a ledge the ground
+        /// is never seen, and driving there tipped the rover over.
+        unknown_is_obstacle: bool = true, "-", 0, 1;
         /// A Scan's sweep is one pass of the tilt servo (every tilt once), not a full cycle.
         half_sweeps: bool = true, "-", 0, 1;
         /// Follow keeps mapping: each sweep the tilting LIDAR completes on the move goes

@@ -14,6 +14,8 @@ pub struct Obstacle<'a> {
     pub footprint: &'a Footprint,
     /// Lethal cells under the (padded) footprint now, sorted: not obstacles to leaving.
     pub forgiven: Vec<usize>,
+    /// Unknown cells not forgiven reject a trajectory.
+    pub unknown_blocks: bool,
     /// The unpadded footprint, the costmap as it is, and the lethal cells
     /// under that footprint now.
     pub unpadded: Option<(&'a Footprint, &'a CostmapView<'a>, Vec<usize>)>,
@@ -27,7 +29,7 @@ impl Obstacle<'_> {
         let budget = limit * n;
         let mut sum = 0.0;
         for pose in &t.poses {
-            let worst = self.footprint.max_cost_forgiving(pose, ctx.costmap, &self.forgiven)?;
+            let worst = self.footprint.max_cost_forgiving(pose, ctx.costmap, &self.forgiven, self.unknown_blocks)?;
             if worst >= cost::LETHAL {
                 return None;
             }
