@@ -81,7 +81,8 @@ fn sweep(scene: &Scene, config: &MappingConfig) -> rascal_mapping::Sweep {
 }
 
 fn config() -> MappingConfig {
-    MappingConfig { max_range_m: 8.0, ..MappingConfig::default() }
+    // (The scenes' robot pose is on the ground itself.)
+    MappingConfig { max_range_m: 8.0, base_height_m: 0.0, ..MappingConfig::default() }
 }
 
 fn geometry() -> GridGeometry {
@@ -233,4 +234,32 @@ fn the_global_map_keeps_obstacles_and_forgets_a_spurious_return() {
     map.integrate(&left).unwrap();
     assert_eq!(map.base()[box_cell], cost::LETHAL);
     assert_eq!(map.sweeps, 4);
+}
+
+#[test]
+fn the_blind_zone_in_front_is_assumed_only_when_the_ground_beyond_it_is_level() {
+    // Cells in front of the robot (the origin, facing +x) that no ray can reach: from its
+    // front at 0.45 m to 1.0 m ahead, across its width.
+    let blind = |t: &rascal_mapping::Terrain| -> (usize, usize) {
+        let g = t.geometry;
+        let (mut unseen, mut assumed) = (0, 0);
+        for i in 0..t.class.len() {
+            let (x, y) = g.cell_to_world(g.cell(i));
+            if (0.45..1.0).contains(&x) && y.abs() < 0.3 && t.class[i] == CellClass::Unknown {
+                unseen += 1;
+                assumed += usize::from(t.assumed[i] != cost::UNKNOWN);
+            }
+        }
+        (unseen, assumed)
+    };
+    let flat = build(&Scene { ground: Box::new(|_, _| 0.0), boxes: vec![] });
+    let (unseen, assumed) = blind(&flat);
+    assert!(unseen > 20 && assumed == unseen, "flat: {assumed} of {unseen} unseen cells assumed");
+    // Flat ground beyond it costs what flat ground costs.
+    assert!(flat.assumed.iter().filter(|&&c| c != cost::UNKNOWN).all(|&c| c <= 5));
+    // A ledge 0.8 m ahead, 0.5 m down: the nearest ground the rays reach is far below the
+    // robot's, and nothing in front of it is assumed.
+    let ledge = build(&Scene { ground: Box::new(|x, _| if x > 0.8 { -0.5 } else { 0.0 }), boxes: vec![] });
+    let (unseen, assumed) = blind(&ledge);
+    assert!(unseen > 20 && assumed == 0, "ledge: {assumed} of {unseen} unseen cells assumed");
 }
