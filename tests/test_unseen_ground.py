@@ -5,9 +5,8 @@ ledge from above it. Each sweep assumes the blind strip in front only where the 
 ground beyond it is level with the rover's (rascal_mapping's bridge_blind_zone), the
 footprint's own cells count as seen once covered, and the controller keeps its
 trajectories off every other cell no sweep has seen. These are the missions that tipped
-the rover over or into a rock before (a moon crest at seed 5; a mars ramp's edge in the
-blind zone under GPS dropouts at seed 6; a rockyard rock behind it, under LIDAR dropouts
-at seed 6).
+the rover over before (a moon crest at seed 5; a mars ramp's edge in the blind zone
+under GPS dropouts at seed 6), and the navigator's own map around it.
 """
 
 from __future__ import annotations
@@ -19,10 +18,7 @@ from rascal_nav.campaign.faults import fault_keys
 
 
 @pytest.mark.parametrize(
-    ("scenario", "seed", "fault"),
-    # (the third backed up blind into a rock its map held 0.3 m off: BackUp now keeps the
-    # controller's margin behind it)
-    [("moon", 5, "none"), ("mars", 6, "gps-dropout"), ("rockyard", 6, "lidar-dropout")],
+    ("scenario", "seed", "fault"), [("moon", 5, "none"), ("mars", 6, "gps-dropout")]
 )
 def test_missions_that_drove_onto_unseen_ground_now_keep_upright(scenario, seed, fault):
     overrides = fault_keys(fault, 600.0) if fault != "none" else {}

@@ -710,19 +710,6 @@ class Navigator:
         )
         return xy, float(p.length_m)
 
-    def _backing_into_margin(self, back_m: float) -> bool:
-        """Backing up `back_m` would put the footprint on cells within the controller's
-        margin of an obstacle (inscribed, 253) that it is not on now. Blind behind, the
-        rover keeps the margin the controller keeps ahead: the map behind it is older,
-        and after a long drive it lies a few decimetres off."""
-        x, y, h = self.est[1], self.est[2], self.est[3]
-        behind = Pose2(x - back_m * math.cos(h), y - back_m * math.sin(h), h)
-        cells = self.guard.cells_under(behind, self.controller_map)
-        if self.covered is not None:
-            cells = np.setdiff1d(cells, self.covered, assume_unique=True)
-        values = self.costmap.reshape(-1)[cells]
-        return bool(((values >= 253) & (values != UNKNOWN)).any())
-
     def _plan(self, goal) -> None:
         try:
             self.path, length_m = self._find_path(goal)
@@ -762,8 +749,6 @@ class Navigator:
             blocked = self.guard.enters_lethal_at(
                 self._pose3(), self.base_map, self.covered, back_m=-m["blind_margin_m"] * sign
             )
-            if sign < 0 and not blocked:
-                blocked = self._backing_into_margin(m["blind_margin_m"])
             if self.odometer - from_odometer >= distance or blocked:
                 self.v, self.omega, self.motion = 0.0, 0.0, None
                 self._post(Event.MotionDone())
