@@ -42,7 +42,7 @@ def test_a_mission_across_two_processes_is_audited_clean(tmp_path):
     assert s["audit"]["goals_reached"] >= 1
     # Free-running, the sweeps fall where the timing puts them: now and then one leaves
     # an unseen patch in front that the navigator will not drive onto (it does not drive
-    # where it has not looked), and a goal is given up after its recoveries (1 run in 4
+    # where it has not looked), and a goal is given up after its recoveries (2 runs in 9
     # here since a9e9f32; the in-process mission of this seed reaches every goal).
     assert s["audit"]["goals_reached"] >= s["audit"]["goals_reachable"] - 1
     assert s["distance_driven_m"] > 5.0

@@ -6,7 +6,8 @@ ground beyond it is level with the rover's (rascal_mapping's bridge_blind_zone),
 footprint's own cells count as seen once covered, and the controller keeps its
 trajectories off every other cell no sweep has seen. These are the missions that tipped
 the rover over before (a moon crest at seed 5; a mars ramp's edge in the blind zone
-under GPS dropouts at seed 6), and the navigator's own map around it.
+under GPS dropouts at seed 6), and the first drive after a sweep that left its front
+unseen.
 """
 
 from __future__ import annotations
