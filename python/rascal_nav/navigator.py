@@ -48,7 +48,7 @@ from rascal_nav.rotations import Rigid2
 #: Scans kept for the next sweep while none is under way (a full tilt cycle and more).
 SCANS_KEPT, SCANS_MAX = 200, 400
 #: Never seen; and what a cell the footprint has covered costs instead (flat ground).
-UNKNOWN, DRIVEN_COST = 255, 1
+UNKNOWN, LETHAL, DRIVEN_COST = 255, 254, 1
 
 
 # Operator inputs.
@@ -245,6 +245,11 @@ class Navigator:
         # Cells the footprint has covered (with mission.unknown_is_obstacle): ground it
         # stood on, whatever the sweeps saw of it.
         self.driven = np.zeros(rows * cols, dtype=bool) if m["unknown_is_obstacle"] else None
+        # Backing up blind, a lethal cell is kept further off the longer since the map
+        # saw it (see _stale_behind): the drift allowance when each cell last changed or
+        # had a return, and the map as it was then.
+        self.seen_drift = np.zeros(rows * cols, dtype=np.float32)
+        self._seen_as = None
         self._refresh_view()
         metres_per_tick = 2 * math.pi * robot.wheel_radius_m / max(robot.ticks_per_rev, 1)
         self.health = Health(robot, track_m=robot.track_m, metres_per_tick=metres_per_tick)
@@ -295,9 +300,7 @@ class Navigator:
         self.base = self.mapper.base
         self.costmap = self.mapper.costmap
         if self.driven is not None:
-            for cells in (self.base, self.costmap):
-                flat = cells.reshape(-1)
-                flat[self.driven & (flat == UNKNOWN)] = DRIVEN_COST
+            self._mark_driven(np.flatnonzero(self.driven))
         self.ground = self.mapper.ground_z
         self.base_map = Costmap(self.base, resolution=self.res, origin=self.origin)
         self.controller_map = Costmap(self.costmap, resolution=self.res, origin=self.origin)
@@ -307,10 +310,67 @@ class Navigator:
         if self.driven is None or cells is None or len(cells) == 0:
             return
         self.driven[cells] = True
+        self._mark_driven(cells)
+
+    def _mark_driven(self, cells: np.ndarray) -> None:
+        """Of `cells` (flat indices the footprint has covered), those the map holds unknown
+        are ground to the planner and the controller (in place: the arrays are copies)."""
         for grid in (self.base, self.costmap):
             flat = grid.reshape(-1)
-            unseen = cells[flat[cells] == UNKNOWN]
-            flat[unseen] = DRIVEN_COST
+            flat[cells[flat[cells] == UNKNOWN]] = DRIVEN_COST
+
+    def _drift_allowance(self) -> float:
+        """How far the map may have moved against the rover since the start [m] (the
+        mission.blind_drift_* rates over the odometry's distance and turn)."""
+        m = self.m
+        return (
+            m["blind_drift_per_m"] * self.odometer + m["blind_drift_per_rad"] * self.turn_odometer
+        )
+
+    def _note_seen(self) -> None:
+        """After a sweep: the cells it changed, or put a return in, are as seen now."""
+        seen_as = (self.mapper.observations.reshape(-1), self.mapper.base.reshape(-1))
+        if self._seen_as is None:
+            changed = (seen_as[0] > 0) | (seen_as[1] != UNKNOWN)
+        else:
+            changed = (seen_as[0] != self._seen_as[0]) | (seen_as[1] != self._seen_as[1])
+        self.seen_drift[changed] = self._drift_allowance()
+        self._seen_as = seen_as
+
+    def _stale_behind(self, sign: float) -> bool:
+        """Backing up (sign -1; forward +1) blind: a lethal cell lies within the blind
+        margin of the footprint's rear (front) edge, widened on every side by how far the
+        map may have moved since it saw that cell (at most mission.blind_drift_max_m).
+        The map frame follows the filter and the odometry drifts, so a rock mapped many
+        metres ago is not quite where the map holds it (rockyard seed 6 under LIDAR
+        dropouts backed into one held 0.15-0.3 m off)."""
+        m, est, res = self.m, self.est, self.res
+        blind, most = m["blind_margin_m"], m["blind_drift_max_m"]
+        half_l, half_w = self.model.length_m / 2, self.model.width_m / 2
+        reach = math.hypot(half_l + blind + most, half_w + most) + res
+        rows, cols = self.base.shape
+        c0, r0 = (int((v - o - reach) // res) for v, o in zip(est[1:3], self.origin))
+        c1, r1 = (int((v - o + reach) // res) + 1 for v, o in zip(est[1:3], self.origin))
+        c0, r0, c1, r1 = max(c0, 0), max(r0, 0), min(c1, cols), min(r1, rows)
+        if c0 >= c1 or r0 >= r1:
+            return False
+        window = self.base[r0:r1, c0:c1]
+        rr, cc = np.nonzero((window >= LETHAL) & (window != UNKNOWN))
+        if len(rr) == 0:
+            return False
+        rr, cc = rr + r0, cc + c0
+        dx = self.origin[0] + (cc + 0.5) * res - est[1]
+        dy = self.origin[1] + (rr + 0.5) * res - est[2]
+        ahead = sign * (dx * math.cos(est[3]) + dy * math.sin(est[3]))
+        aside = np.abs(-dx * math.sin(est[3]) + dy * math.cos(est[3]))
+        drift = np.clip(self._drift_allowance() - self.seen_drift[rr * cols + cc], 0.0, most)
+        # A cell is res across: its nearest point is up to half of it nearer than its centre.
+        near = (
+            (ahead > half_l)
+            & (ahead <= half_l + blind + drift + res / 2)
+            & (aside <= half_w + drift + res / 2)
+        )
+        return bool(near.any())
 
     @property
     def state(self) -> str:
@@ -748,7 +808,7 @@ class Navigator:
             # short of a cell it holds lethal.
             blocked = self.guard.enters_lethal_at(
                 self._pose3(), self.base_map, self.covered, back_m=-m["blind_margin_m"] * sign
-            )
+            ) or self._stale_behind(sign)
             if self.odometer - from_odometer >= distance or blocked:
                 self.v, self.omega, self.motion = 0.0, 0.0, None
                 self._post(Event.MotionDone())
@@ -804,6 +864,7 @@ class Navigator:
         )
         self.timings["map_ms"].append(1e3 * (time.perf_counter() - t0))
         self._refresh_view()
+        self._note_seen()
         out.costmap = self.costmap
         return b
 

@@ -71,9 +71,9 @@ impl Footprint {
         self.max_cost_forgiving(pose, map, &[], false)
     }
 
-    /// As [`Self::max_cost`], with the cells in `forgiven` (sorted indices) costing as
-    /// much as an inscribed cell whatever they hold; with `unknown_blocks`, an unknown
-    /// cell not forgiven costs as much as a lethal one.
+    /// As [`Self::max_cost`], with the lethal cells in `forgiven` (sorted indices)
+    /// costing as much as an inscribed cell; with `unknown_blocks`, an unknown cell not
+    /// forgiven costs as much as a lethal one (a forgiven one nothing).
     pub fn max_cost_forgiving(
         &self,
         pose: &Pose2,
@@ -85,14 +85,16 @@ impl Footprint {
         for k in Self::cells(&self.outline, pose, map) {
             let k = k?;
             let mut v = map.cells[k];
-            if v >= cost::LETHAL && !forgiven.is_empty() && forgiven.binary_search(&k).is_ok() {
-                v = cost::INSCRIBED;
-            }
+            let is_forgiven = || !forgiven.is_empty() && forgiven.binary_search(&k).is_ok();
             if v == cost::UNKNOWN {
-                if !unknown_blocks {
+                // Unknown cells cost nothing, as they always have; a forgiven one may be
+                // left (it is under the rover), one not forgiven blocks when asked.
+                if !unknown_blocks || is_forgiven() {
                     continue;
                 }
                 v = cost::LETHAL;
+            } else if v >= cost::LETHAL && is_forgiven() {
+                v = cost::INSCRIBED;
             }
             worst = worst.max(v);
         }

@@ -223,3 +223,26 @@ fn unknown_cells_stop_it_where_asked_but_not_those_it_stands_on() {
     assert!(run.end.x > 0.3, "stuck at the start: {:?} {:?}", run.end, run.blocked);
     assert!(run.end.x + 0.45 <= 2.0 + 0.05, "drove into unseen cells: {:?}", run.end);
 }
+
+/// Cells the rover is forgiven for leaving (under it at the start of a trajectory) cost
+/// what they cost to the critic: a lethal one as much as an inscribed cell, an unknown
+/// one nothing, whether or not unknown cells block elsewhere.
+#[test]
+fn forgiven_unknown_cells_cost_nothing_and_forgiven_lethal_ones_inscribed() {
+    let g = grid();
+    let footprint = Footprint::rectangle(1.0, 0.8, RES);
+    let pose = Pose2 { x: 0.0, y: 0.025, heading: 0.0 };
+    for (held, forgiven_cost) in [(255u8, 0u8), (254, 253)] {
+        let cells = vec![held; g.len()];
+        let map = CostmapView::new(g, &cells).unwrap();
+        let under = footprint.cells_under(&pose, &map);
+        for unknown_blocks in [false, true] {
+            let worst = footprint.max_cost_forgiving(&pose, &map, &under, unknown_blocks);
+            assert_eq!(worst, Some(forgiven_cost), "held {held}, unknown blocks {unknown_blocks}");
+        }
+    }
+    let unknown = vec![255u8; g.len()];
+    let map = CostmapView::new(g, &unknown).unwrap();
+    assert_eq!(footprint.max_cost_forgiving(&pose, &map, &[], true), Some(254));
+    assert_eq!(footprint.max_cost_forgiving(&pose, &map, &[], false), Some(0));
+}

@@ -30,6 +30,15 @@ params! {
         straight_speed_mps: f64 = 0.2, "m/s", 0.01, 5.0;
         /// Backing up (blind behind), the footprint is checked this far behind where it is.
         blind_margin_m: f64 = 0.15, "m", 0.0, 2.0;
+        /// ... and, round a lethal cell the map last saw a while ago, this much more per
+        /// metre driven since (the map frame moves against what it mapped, by up to
+        /// anchor_step_per_m, and the odometry drifts besides) ...
+        blind_drift_per_m: f64 = 0.05, "m/m", 0.0, 1.0;
+        /// ... and per radian turned since (anchor_step_per_rad, and the heading's drift
+        /// at a metre) ...
+        blind_drift_per_rad: f64 = 0.03, "m/rad", 0.0, 1.0;
+        /// ... up to this much (the map frame is held to the filter's pose).
+        blind_drift_max_m: f64 = 0.4, "m", 0.0, 5.0;
         /// Facing a goal: done within this of its bearing.
         face_tolerance_rad: f64 = 0.08, "rad", 0.001, 1.0;
         /// Facing a goal: yaw rate per radian of bearing error ...
