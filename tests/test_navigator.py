@@ -211,6 +211,45 @@ def test_the_guard_vetoes_teleop_into_a_lethal_cell(unsafe):
     assert [tr["to"] for tr in nav.mode_log] == ["teleop"]  # the mode change, with its reason
 
 
+def test_backing_up_blind_keeps_further_from_what_the_map_saw_long_ago():
+    """The map moves against the rover as it drives (the map frame follows the filter,
+    the odometry drifts): backing up, a lethal cell behind it is kept the blind margin
+    off when the last sweep saw it, and more, up to blind_drift_max_m, the farther the
+    rover has driven since the map last saw it."""
+    cfg = mission.mission_config("rockyard")
+    robot = SimRobot(cfg, seed=1)
+    nav = Navigator(cfg, robot.describe())
+    _drive(nav, robot, 40.0)
+    m, (x, y, h) = nav.m, nav.est[1:4]
+    rear = nav.model.length_m / 2
+    behind = rear + m["blind_margin_m"] + 0.5 * m["blind_drift_max_m"]  # beyond the margin
+    px, py = x - behind * math.cos(h), y - behind * math.sin(h)
+    r, c = int((py - nav.origin[1]) // nav.res), int((px - nav.origin[0]) // nav.res)
+    base = nav.base.copy()
+    base[max(r - 8, 0) : r + 9, max(c - 8, 0) : c + 9] = 0  # nothing else near it
+    base[r, c] = 254
+    nav.base = base
+    nav.base_map = _core.Costmap(base, resolution=nav.res, origin=nav.origin)
+    cell = r * base.shape[1] + c
+    assert not nav.guard.enters_lethal_at(
+        nav._pose3(), nav.base_map, nav.covered, back_m=m["blind_margin_m"]
+    )
+    nav.seen_drift[cell] = nav._drift_allowance()  # seen just now: the margin only
+    assert not nav._stale_behind(-1.0)
+    nav.seen_drift[cell] = nav._drift_allowance() - 10.0  # seen hundreds of metres ago
+    assert nav._stale_behind(-1.0)
+    assert not nav._stale_behind(1.0)  # it is behind, not ahead
+    # Beside the rover, not behind it: backing does not close on it.
+    bx, by = x - 0.2 * rear * math.cos(h), y - 0.2 * rear * math.sin(h)
+    side = nav.model.width_m / 2 + 0.5 * m["blind_drift_max_m"]
+    sx, sy = bx - side * math.sin(h), by + side * math.cos(h)
+    base[r, c] = 0
+    r, c = int((sy - nav.origin[1]) // nav.res), int((sx - nav.origin[0]) // nav.res)
+    base[r, c] = 254
+    nav.seen_drift[r * base.shape[1] + c] = nav._drift_allowance() - 10.0
+    assert not nav._stale_behind(-1.0)
+
+
 def test_the_api_and_the_cli_give_the_same_mission(tmp_path):
     a = mission.run("mars", 2, 60.0).summary
     b = mission.run("mars", 2, 60.0).summary

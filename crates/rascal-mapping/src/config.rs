@@ -10,12 +10,14 @@ params! {
         /// Returns farther than this (horizontally) from the sensor are not mapped.
         max_range_m: f64 = 12.0, "m", 0.5, 200.0;
         /// Tallest step the rover drives over (its ground clearance): higher is lethal.
+        /// (In a mission the navigator sets it from the robot model's clearance.)
         clearance_m: f64 = 0.15, "m", 0.01, 5.0;
         /// A step measured this close under the clearance is lethal too: a small rock's
         /// top is rarely hit and the plane under it rises over its foot, so its step
         /// reads low (a 0.18 m rock measured 0.13-0.14 m on mars, and the rover touched it).
         step_margin_m: f64 = 0.03, "m", 0.0, 1.0;
         /// Height of the robot's body origin (its pose) above the ground it stands on.
+        /// (In a mission the navigator sets it from the robot's wheel radius.)
         base_height_m: f64 = 0.15, "m", -5.0, 5.0;
         /// Steepest slope it drives (tip-over is at 34 deg): steeper is lethal.
         max_slope_deg: f64 = 20.0, "deg", 1.0, 80.0;
