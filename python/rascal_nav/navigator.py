@@ -349,9 +349,9 @@ class Navigator:
         half_l, half_w = self.model.length_m / 2, self.model.width_m / 2
         reach = math.hypot(half_l + blind + most, half_w + most) + res
         rows, cols = self.base.shape
-        c0, r0 = (int((v - o - reach) // res) for v, o in zip(est[1:3], self.origin))
-        c1, r1 = (int((v - o + reach) // res) + 1 for v, o in zip(est[1:3], self.origin))
-        c0, r0, c1, r1 = max(c0, 0), max(r0, 0), min(c1, cols), min(r1, rows)
+        col, row = (est[1] - self.origin[0]) / res, (est[2] - self.origin[1]) / res
+        c0, r0 = max(int(col - reach / res), 0), max(int(row - reach / res), 0)
+        c1, r1 = min(int(col + reach / res) + 2, cols), min(int(row + reach / res) + 2, rows)
         if c0 >= c1 or r0 >= r1:
             return False
         window = self.base[r0:r1, c0:c1]
