@@ -211,43 +211,56 @@ def test_the_guard_vetoes_teleop_into_a_lethal_cell(unsafe):
     assert [tr["to"] for tr in nav.mode_log] == ["teleop"]  # the mode change, with its reason
 
 
-def test_backing_up_blind_keeps_further_from_what_the_map_saw_long_ago():
+def _cell_at(nav, x, y):
+    return int((y - nav.origin[1]) // nav.res), int((x - nav.origin[0]) // nav.res)
+
+
+def _use_base(nav, base):
+    nav.base = base
+    nav.base_map = _core.Costmap(base, resolution=nav.res, origin=nav.origin)
+
+
+def test_blind_moves_keep_further_from_what_the_map_saw_long_ago_and_off_the_unseen():
     """The map moves against the rover as it drives (the map frame follows the filter,
     the odometry drifts): backing up, a lethal cell behind it is kept the blind margin
     off when the last sweep saw it, and more, up to blind_drift_max_m, the farther the
-    rover has driven since the map last saw it."""
+    rover has driven since the map last saw it. Behind it, a cell it has never seen
+    stops it too."""
     cfg = mission.mission_config("rockyard")
     robot = SimRobot(cfg, seed=1)
     nav = Navigator(cfg, robot.describe())
     _drive(nav, robot, 40.0)
     m, (x, y, h) = nav.m, nav.est[1:4]
-    rear = nav.model.length_m / 2
+    rear, cols = nav.model.length_m / 2, nav.base.shape[1]
+    base = np.where(nav.base == 255, 0, nav.base).astype(np.uint8)
     behind = rear + m["blind_margin_m"] + 0.5 * m["blind_drift_max_m"]  # beyond the margin
-    px, py = x - behind * math.cos(h), y - behind * math.sin(h)
-    r, c = int((py - nav.origin[1]) // nav.res), int((px - nav.origin[0]) // nav.res)
-    base = nav.base.copy()
-    base[max(r - 8, 0) : r + 9, max(c - 8, 0) : c + 9] = 0  # nothing else near it
-    base[r, c] = 254
-    nav.base = base
-    nav.base_map = _core.Costmap(base, resolution=nav.res, origin=nav.origin)
-    cell = r * base.shape[1] + c
+    r0, c0 = _cell_at(nav, x - behind * math.cos(h), y - behind * math.sin(h))
+    base[max(r0 - 40, 0) : r0 + 41, max(c0 - 40, 0) : c0 + 41] = 0  # nothing else near it
+    base[r0, c0] = 254
+    _use_base(nav, base)
     assert not nav.guard.enters_lethal_at(
         nav._pose3(), nav.base_map, nav.covered, back_m=m["blind_margin_m"]
     )
-    nav.seen_drift[cell] = nav._drift_allowance()  # seen just now: the margin only
-    assert not nav._stale_behind(-1.0)
-    nav.seen_drift[cell] = nav._drift_allowance() - 10.0  # seen hundreds of metres ago
-    assert nav._stale_behind(-1.0)
-    assert not nav._stale_behind(1.0)  # it is behind, not ahead
+    nav.seen_drift[r0 * cols + c0] = nav._drift_allowance()  # seen just now: the margin only
+    assert not nav._blind_blocked(-1.0)
+    nav.seen_drift[r0 * cols + c0] = nav._drift_allowance() - 10.0  # hundreds of metres ago
+    assert nav._blind_blocked(-1.0)
+    assert not nav._blind_blocked(1.0)  # it is behind, not ahead
     # Beside the rover, not behind it: backing does not close on it.
-    bx, by = x - 0.2 * rear * math.cos(h), y - 0.2 * rear * math.sin(h)
+    base[r0, c0] = 0
     side = nav.model.width_m / 2 + 0.5 * m["blind_drift_max_m"]
-    sx, sy = bx - side * math.sin(h), by + side * math.cos(h)
-    base[r, c] = 0
-    r, c = int((sy - nav.origin[1]) // nav.res), int((sx - nav.origin[0]) // nav.res)
+    bx, by = x - 0.2 * rear * math.cos(h), y - 0.2 * rear * math.sin(h)
+    r, c = _cell_at(nav, bx - side * math.sin(h), by + side * math.cos(h))
     base[r, c] = 254
-    nav.seen_drift[r * base.shape[1] + c] = nav._drift_allowance() - 10.0
-    assert not nav._stale_behind(-1.0)
+    nav.seen_drift[r * cols + c] = nav._drift_allowance() - 10.0
+    assert not nav._blind_blocked(-1.0)
+    base[r, c] = 0
+    # A cell never seen just behind it (the driven overlay marks where it has been).
+    unseen = rear + 0.5 * m["blind_margin_m"]
+    r, c = _cell_at(nav, x - unseen * math.cos(h), y - unseen * math.sin(h))
+    assert not nav._blind_blocked(-1.0)
+    base[r, c] = 255
+    assert nav._blind_blocked(-1.0)
 
 
 def test_the_api_and_the_cli_give_the_same_mission(tmp_path):

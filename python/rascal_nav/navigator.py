@@ -337,40 +337,59 @@ class Navigator:
         self.seen_drift[changed] = self._drift_allowance()
         self._seen_as = seen_as
 
-    def _stale_behind(self, sign: float) -> bool:
-        """Backing up (sign -1; forward +1) blind: a lethal cell lies within the blind
-        margin of the footprint's rear (front) edge, widened on every side by how far the
-        map may have moved since it saw that cell (at most mission.blind_drift_max_m).
-        The map frame follows the filter and the odometry drifts, so a rock mapped many
-        metres ago is not quite where the map holds it (rockyard seed 6 under LIDAR
-        dropouts backed into one held 0.15-0.3 m off)."""
-        m, est, res = self.m, self.est, self.res
-        blind, most = m["blind_margin_m"], m["blind_drift_max_m"]
-        half_l, half_w = self.model.length_m / 2, self.model.width_m / 2
-        reach = math.hypot(half_l + blind + most, half_w + most) + res
+    def _cells_near(self, reach: float, kind: str):
+        """The cells of `kind` ("lethal" or "unknown", the driven overlay applied) within
+        `reach` of the rover: their centres in the body frame (ahead, left) [m] and, for
+        lethal ones, how far the map may have moved since it saw each (at most
+        mission.blind_drift_max_m; see _note_seen)."""
+        est, res = self.est, self.res
         rows, cols = self.base.shape
         col, row = (est[1] - self.origin[0]) / res, (est[2] - self.origin[1]) / res
         c0, r0 = max(int(col - reach / res), 0), max(int(row - reach / res), 0)
         c1, r1 = min(int(col + reach / res) + 2, cols), min(int(row + reach / res) + 2, rows)
-        if c0 >= c1 or r0 >= r1:
-            return False
         window = self.base[r0:r1, c0:c1]
-        rr, cc = np.nonzero((window >= LETHAL) & (window != UNKNOWN))
-        if len(rr) == 0:
-            return False
+        unknown = window == UNKNOWN
+        rr, cc = np.nonzero(unknown if kind == "unknown" else (window >= LETHAL) & ~unknown)
         rr, cc = rr + r0, cc + c0
         dx = self.origin[0] + (cc + 0.5) * res - est[1]
         dy = self.origin[1] + (rr + 0.5) * res - est[2]
-        ahead = sign * (dx * math.cos(est[3]) + dy * math.sin(est[3]))
-        aside = np.abs(-dx * math.sin(est[3]) + dy * math.cos(est[3]))
-        drift = np.clip(self._drift_allowance() - self.seen_drift[rr * cols + cc], 0.0, most)
+        cos_h, sin_h = math.cos(est[3]), math.sin(est[3])
+        ahead, left = dx * cos_h + dy * sin_h, -dx * sin_h + dy * cos_h
+        if kind == "unknown":
+            return ahead, left, None
+        drift = self._drift_allowance() - self.seen_drift[rr * cols + cc]
+        return ahead, left, np.clip(drift, 0.0, self.m["blind_drift_max_m"])
+
+    def _blind_blocked(self, sign: float) -> bool:
+        """Backing up (sign -1; forward +1) blind, beyond the guard's check of the
+        footprint moved the blind margin back: a lethal cell lies within that margin of
+        the rear (front) edge, widened on every side by how far the map may have moved
+        since it saw that cell, or (with mission.unknown_is_obstacle) a cell never seen
+        lies within the margin. The map frame follows the filter and the odometry drifts,
+        so a rock mapped many metres ago is not quite where the map holds it (rockyard
+        seed 6 under LIDAR dropouts backed into one held 0.15-0.3 m off); and behind the
+        rover, where it never looked, a rock is not in the map at all (moon seed 5 with
+        the camera blind backed into one)."""
+        m, res = self.m, self.res
+        blind, most = m["blind_margin_m"], m["blind_drift_max_m"]
+        half_l, half_w = self.model.length_m / 2, self.model.width_m / 2
+        reach = math.hypot(half_l + blind + most, half_w + most) + res
+        ahead, left, drift = self._cells_near(reach, "lethal")
         # A cell is res across: its nearest point is up to half of it nearer than its centre.
+        ahead = sign * ahead
         near = (
             (ahead > half_l)
             & (ahead <= half_l + blind + drift + res / 2)
-            & (aside <= half_w + drift + res / 2)
+            & (np.abs(left) <= half_w + drift + res / 2)
         )
-        return bool(near.any())
+        if near.any():
+            return True
+        if not m["unknown_is_obstacle"]:
+            return False
+        ahead, left, _ = self._cells_near(reach, "unknown")
+        ahead = sign * ahead
+        unseen = (ahead > half_l) & (ahead <= half_l + blind) & (np.abs(left) <= half_w)
+        return bool(unseen.any())
 
     @property
     def state(self) -> str:
@@ -808,7 +827,7 @@ class Navigator:
             # short of a cell it holds lethal.
             blocked = self.guard.enters_lethal_at(
                 self._pose3(), self.base_map, self.covered, back_m=-m["blind_margin_m"] * sign
-            ) or self._stale_behind(sign)
+            ) or self._blind_blocked(sign)
             if self.odometer - from_odometer >= distance or blocked:
                 self.v, self.omega, self.motion = 0.0, 0.0, None
                 self._post(Event.MotionDone())
