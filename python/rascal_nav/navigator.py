@@ -391,6 +391,17 @@ class Navigator:
         unseen = (ahead > half_l) & (ahead <= half_l + blind) & (np.abs(left) <= half_w)
         return bool(unseen.any())
 
+    def _turn_on_stale_map(self) -> bool:
+        """A lethal cell within mission.turn_margin_m of the circle the corners sweep
+        turning in place, once that margin is widened by how far the map may have moved
+        since it saw the cell: the turn would trust a map that may be off by more than
+        its margin (mars seed 6 under GPS multipath turned into a rock held 0.3 m off,
+        3 m of driving after the sweep that saw it)."""
+        radius = math.hypot(self.model.length_m / 2, self.model.width_m / 2)
+        radius += self.m["turn_margin_m"]
+        ahead, left, drift = self._cells_near(radius + self.m["blind_drift_max_m"], "lethal")
+        return bool((np.hypot(ahead, left) <= radius + drift).any())
+
     @property
     def state(self) -> str:
         return self.machine.state
@@ -663,7 +674,8 @@ class Navigator:
         if isinstance(a, Action.Stop):
             self.v, self.omega, self.motion = 0.0, 0.0, None
         elif isinstance(a, Action.FaceGoal):
-            self.motion = ("face", (a.x, a.y))
+            self.motion = ("face", (a.x, a.y, False))  # (not yet looked: see _act)
+            self.sweep_from = None
         elif isinstance(a, Action.Sweep):
             self.v, self.omega, self.motion = 0.0, 0.0, None
             self.sweep_from = len(self.scans["t"])
@@ -802,19 +814,30 @@ class Navigator:
         """Do what the state asks."""
         m, est, motion = self.m, self.est, self.motion
         if motion and motion[0] == "face":
-            target = motion[1]
+            target, looked = motion[1][:2], motion[1][2]
             err = _wrap(math.atan2(target[1] - est[2], target[0] - est[1]) - est[3])
             # Turning in place sweeps the footprint's corners round a circle: with an
             # obstacle inside it, scan where it stands (the LIDAR sees 270 degrees).
             near = self.guard.obstacle_in_turning_circle(
                 self._pose3(), self.base_map, m["turn_margin_m"]
             )
+            if abs(err) >= m["face_tolerance_rad"] and not near and not looked:
+                if self._turn_on_stale_map():
+                    # Look before turning: a sweep where it stands puts what it can see
+                    # where it is now, and the turn is checked on that.
+                    # (sweep_from: the scans are not trimmed under a sweep.)
+                    self.v, self.omega, self.motion = 0.0, 0.0, ("look", target)
+                    self.sweep_from = len(self.scans["t"])
+                    return
             if abs(err) < m["face_tolerance_rad"] or near:
                 self.v, self.omega, self.motion = 0.0, 0.0, None
                 self._post(Event.Faced())
             else:
                 rate = m["face_max_rate_radps"]
                 self.v, self.omega = 0.0, max(-rate, min(rate, m["face_gain_per_s"] * err))
+        elif motion and motion[0] == "look":
+            if self._integrate_sweep(self.sweep_from, out) is not None:
+                self.sweep_from, self.motion = None, ("face", (*motion[1], True))
         elif self.state == "Scan/sweeping" and self.sweep_from is not None:
             self._sweep(out)
         elif motion and motion[0] == "follow" and self.path is not None:
