@@ -224,8 +224,8 @@ def test_blind_moves_keep_further_from_what_the_map_saw_long_ago_and_off_the_uns
     """The map moves against the rover as it drives (the map frame follows the filter,
     the odometry drifts): backing up, a lethal cell behind it is kept the blind margin
     off when the last sweep saw it, and more, up to blind_drift_max_m, the farther the
-    rover has driven since the map last saw it. Behind it, a cell it has never seen
-    stops it too."""
+    rover has driven since the map last saw it; turning in place, round the circle the
+    corners sweep. Behind it, a cell it has never seen stops it too."""
     cfg = mission.mission_config("rockyard")
     robot = SimRobot(cfg, seed=1)
     nav = Navigator(cfg, robot.describe())
@@ -254,6 +254,15 @@ def test_blind_moves_keep_further_from_what_the_map_saw_long_ago_and_off_the_uns
     base[r, c] = 254
     nav.seen_drift[r * cols + c] = nav._drift_allowance() - 10.0
     assert not nav._blind_blocked(-1.0)
+    base[r, c] = 0
+    # Turning in place: the corners' circle, widened likewise (see "look before turning").
+    corner = math.hypot(rear, nav.model.width_m / 2) + m["turn_margin_m"]
+    r, c = _cell_at(nav, x + (corner + 0.1) * math.cos(h), y + (corner + 0.1) * math.sin(h))
+    base[r, c] = 254
+    nav.seen_drift[r * cols + c] = nav._drift_allowance()
+    assert not nav._turn_on_stale_map()
+    nav.seen_drift[r * cols + c] = nav._drift_allowance() - 10.0
+    assert nav._turn_on_stale_map()
     base[r, c] = 0
     # A cell never seen just behind it (the driven overlay marks where it has been).
     unseen = rear + 0.5 * m["blind_margin_m"]
