@@ -225,7 +225,7 @@ def test_blind_moves_keep_further_from_what_the_map_saw_long_ago_and_off_the_uns
     the odometry drifts): backing up, a lethal cell behind it is kept the blind margin
     off when the last sweep saw it, and more, up to blind_drift_max_m, the farther the
     rover has driven since the map last saw it; turning in place, round the circle the
-    corners sweep. Behind it, a cell it has never seen stops it too."""
+    corners sweep."""
     cfg = mission.mission_config("rockyard")
     robot = SimRobot(cfg, seed=1)
     nav = Navigator(cfg, robot.describe())
@@ -264,12 +264,12 @@ def test_blind_moves_keep_further_from_what_the_map_saw_long_ago_and_off_the_uns
     nav.seen_drift[r * cols + c] = nav._drift_allowance() - 10.0
     assert nav._turn_on_stale_map()
     base[r, c] = 0
-    # A cell never seen just behind it (the driven overlay marks where it has been).
+    # A cell never seen just behind it does not stop it (behind is where it never
+    # looks: refusing those, it could not back off a phantom obstacle in front).
     unseen = rear + 0.5 * m["blind_margin_m"]
     r, c = _cell_at(nav, x - unseen * math.cos(h), y - unseen * math.sin(h))
-    assert not nav._blind_blocked(-1.0)
     base[r, c] = 255
-    assert nav._blind_blocked(-1.0)
+    assert not nav._blind_blocked(-1.0)
 
 
 def test_the_api_and_the_cli_give_the_same_mission(tmp_path):

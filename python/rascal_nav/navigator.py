@@ -337,10 +337,9 @@ class Navigator:
         self.seen_drift[changed] = self._drift_allowance()
         self._seen_as = seen_as
 
-    def _cells_near(self, reach: float, kind: str):
-        """The cells of `kind` ("lethal" or "unknown", the driven overlay applied) within
-        `reach` of the rover: their centres in the body frame (ahead, left) [m] and, for
-        lethal ones, how far the map may have moved since it saw each (at most
+    def _lethal_near(self, reach: float):
+        """The lethal cells within `reach` of the rover: their centres in the body frame
+        (ahead, left) [m] and how far the map may have moved since it saw each (at most
         mission.blind_drift_max_m; see _note_seen)."""
         est, res = self.est, self.res
         rows, cols = self.base.shape
@@ -348,15 +347,12 @@ class Navigator:
         c0, r0 = max(int(col - reach / res), 0), max(int(row - reach / res), 0)
         c1, r1 = min(int(col + reach / res) + 2, cols), min(int(row + reach / res) + 2, rows)
         window = self.base[r0:r1, c0:c1]
-        unknown = window == UNKNOWN
-        rr, cc = np.nonzero(unknown if kind == "unknown" else (window >= LETHAL) & ~unknown)
+        rr, cc = np.nonzero((window >= LETHAL) & (window != UNKNOWN))
         rr, cc = rr + r0, cc + c0
         dx = self.origin[0] + (cc + 0.5) * res - est[1]
         dy = self.origin[1] + (rr + 0.5) * res - est[2]
         cos_h, sin_h = math.cos(est[3]), math.sin(est[3])
         ahead, left = dx * cos_h + dy * sin_h, -dx * sin_h + dy * cos_h
-        if kind == "unknown":
-            return ahead, left, None
         drift = self._drift_allowance() - self.seen_drift[rr * cols + cc]
         return ahead, left, np.clip(drift, 0.0, self.m["blind_drift_max_m"])
 
@@ -364,17 +360,17 @@ class Navigator:
         """Backing up (sign -1; forward +1) blind, beyond the guard's check of the
         footprint moved the blind margin back: a lethal cell lies within that margin of
         the rear (front) edge, widened on every side by how far the map may have moved
-        since it saw that cell, or (with mission.unknown_is_obstacle) a cell never seen
-        lies within the margin. The map frame follows the filter and the odometry drifts,
+        since it saw that cell. The map frame follows the filter and the odometry drifts,
         so a rock mapped many metres ago is not quite where the map holds it (rockyard
-        seed 6 under LIDAR dropouts backed into one held 0.15-0.3 m off); and behind the
-        rover, where it never looked, a rock is not in the map at all (moon seed 5 with
-        the camera blind backed into one)."""
+        seed 6 under LIDAR dropouts backed into one held 0.15-0.3 m off). Cells never
+        seen do not stop it: behind the rover they are the rule, and a rover that may not
+        back off a phantom obstacle in front is trapped (every LIDAR-spurious mission
+        stood still so)."""
         m, res = self.m, self.res
         blind, most = m["blind_margin_m"], m["blind_drift_max_m"]
         half_l, half_w = self.model.length_m / 2, self.model.width_m / 2
         reach = math.hypot(half_l + blind + most, half_w + most) + res
-        ahead, left, drift = self._cells_near(reach, "lethal")
+        ahead, left, drift = self._lethal_near(reach)
         # A cell is res across: its nearest point is up to half of it nearer than its centre.
         ahead = sign * ahead
         near = (
@@ -382,14 +378,7 @@ class Navigator:
             & (ahead <= half_l + blind + drift + res / 2)
             & (np.abs(left) <= half_w + drift + res / 2)
         )
-        if near.any():
-            return True
-        if not m["unknown_is_obstacle"]:
-            return False
-        ahead, left, _ = self._cells_near(reach, "unknown")
-        ahead = sign * ahead
-        unseen = (ahead > half_l) & (ahead <= half_l + blind) & (np.abs(left) <= half_w)
-        return bool(unseen.any())
+        return bool(near.any())
 
     def _turn_on_stale_map(self) -> bool:
         """A lethal cell within mission.turn_margin_m of the circle the corners sweep
@@ -399,7 +388,7 @@ class Navigator:
         3 m of driving after the sweep that saw it)."""
         radius = math.hypot(self.model.length_m / 2, self.model.width_m / 2)
         radius += self.m["turn_margin_m"]
-        ahead, left, drift = self._cells_near(radius + self.m["blind_drift_max_m"], "lethal")
+        ahead, left, drift = self._lethal_near(radius + self.m["blind_drift_max_m"])
         return bool((np.hypot(ahead, left) <= radius + drift).any())
 
     @property
