@@ -28,7 +28,9 @@ from rascal_nav.campaign.faults import fault_keys
         ("rockyard", 5, "lidar-spurious", 200.0, 2),
     ],
 )
-def test_fault_missions_that_touched_a_rock_moving_blind_keep_clear(scenario, seed, fault, until_s):
+def test_fault_missions_that_touched_a_rock_moving_blind_keep_clear(
+    scenario, seed, fault, until_s, goals
+):
     # The fault as the campaign injects it into a 10-minute mission.
     s = mission.run(scenario, seed, until_s, overrides=fault_keys(fault, 600.0)).summary
     assert s["collisions"] == 0 and s["tip_overs"] == 0, s["events"]
