@@ -51,6 +51,20 @@ def test_contacts_and_tip_overs_are_counted_once_per_episode():
     )
 
 
+def test_a_tip_over_between_ticks_is_counted_from_the_simulator():
+    """The simulator checks the body's attitude at every physics step; a tilt past the
+    limit shorter than a tick leaves no sample over it in the trajectory, and the
+    simulator's own tip-over events count."""
+    world = flat_world()
+    x = np.linspace(2.0, 4.0, 20)
+    traj = np.column_stack([np.arange(20) * 0.1, x, np.full_like(x, 5.0), *[np.zeros_like(x)] * 6])
+    traj[10, 8] = 0.59  # the tick's sample just under the 0.6 rad limit
+    assert audit.audit(world, PARAMS, traj, [])["tip_overs"] == 0
+    assert audit.audit(world, PARAMS, traj, [], sim_tip_overs=1)["tip_overs"] == 1
+    traj[12:14, 8] = 0.7  # and one the samples show: the same episode, counted once
+    assert audit.audit(world, PARAMS, traj, [], sim_tip_overs=1)["tip_overs"] == 1
+
+
 def test_a_goal_behind_a_cliff_is_unreachable_and_one_beside_it_reachable():
     h = np.zeros((100, 100))
     h[:, 50:] = 2.0  # a 2 m step across the whole world at x = 5 m

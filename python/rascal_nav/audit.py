@@ -91,10 +91,15 @@ def _episodes(mask: np.ndarray) -> int:
     return int(np.count_nonzero(mask[1:] & ~mask[:-1]) + mask[:1].sum())
 
 
-def audit(world: dict, params: dict, trajectory: np.ndarray, goals: list[dict]) -> dict:
+def audit(
+    world: dict, params: dict, trajectory: np.ndarray, goals: list[dict], sim_tip_overs: int = 0
+) -> dict:
     """The mission's trajectory (MissionResult.trajectory) and goal records checked
     against the true world (the world before the mission: rocks collected on the way
-    were in place until then)."""
+    were in place until then). `sim_tip_overs`: the simulator's own tip-over events,
+    from its body's attitude at every physics step; the trajectory has one sample per
+    tick and misses a tilt past the limit shorter than that (three missions of `make
+    faults` pitched past 0.6 rad for less than a tick, their ticks at 33.5 deg)."""
     length, width = float(params["rover.length_m"]), float(params["rover.width_m"])
     clearance = float(params["rover.clearance_m"])
     gap = footprint_clearance(world, trajectory[:, [1, 2, 3]], length, width, clearance)
@@ -110,7 +115,7 @@ def audit(world: dict, params: dict, trajectory: np.ndarray, goals: list[dict]) 
     return {
         "contacts": _episodes(gap < CONTACT_M),
         "min_clearance_m": float(gap.min()) if len(gap) else None,
-        "tip_overs": _episodes(tipped),
+        "tip_overs": max(_episodes(tipped), int(sim_tip_overs)),
         "max_tilt_deg": float(np.degrees(max(roll.max(), pitch.max()))) if len(roll) else None,
         "goals_ended": len(ended),
         "goals_reachable": len(reachable),

@@ -534,7 +534,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     )  # fmt: skip
     plot_state_timeline(folder / "states.png", result.transitions, args.duration)
     # Checked against the true world, not only the rover's own report.
-    checked = audit.audit(world, cfg.values, result.trajectory, result.summary["goals"])
+    checked = audit.audit(
+        world, cfg.values, result.trajectory, result.summary["goals"],
+        sim_tip_overs=result.summary["tip_overs"],
+    )  # fmt: skip
     summary = result.summary | {
         "audit": checked, "collected": result.collected, "transitions": result.transitions,
     }  # fmt: skip

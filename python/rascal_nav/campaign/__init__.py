@@ -44,7 +44,9 @@ def one(m: Mission, keep: tuple = ()) -> dict:
     r = mission.run(m.scenario, m.seed, m.duration_s, config=config)
     s = r.summary
     # r.world is the world as the mission found it, every rock in place.
-    checked = audit.audit(r.world, config.values, r.trajectory, s["goals"])
+    checked = audit.audit(
+        r.world, config.values, r.trajectory, s["goals"], sim_tip_overs=s["tip_overs"]
+    )
     failed = [
         {k: g.get(k) for k in ("id", "kind", "x", "y", "t_given", "t_end", "reason")}
         for g in s["goals"]

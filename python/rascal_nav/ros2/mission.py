@@ -129,7 +129,9 @@ def audit_pair(sim_dir: Path, drive_dir: Path, out: Path, *, wall_s: float | Non
         goals.append({**g, "rover_true_xy": (float(truth[k, 1]), float(truth[k, 2]))})
     trajectory = np.zeros((len(truth), 12))
     trajectory[:, [0, 1, 2, 3, 7, 8]] = truth
-    checked = audit.audit(world, config.values, trajectory, goals)
+    checked = audit.audit(
+        world, config.values, trajectory, goals, sim_tip_overs=robot.get("tip_overs", 0)
+    )
     result = {
         "lockstep": robot["lockstep"],
         "scenario": robot["scenario"],
