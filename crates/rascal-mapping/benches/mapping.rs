@@ -44,6 +44,9 @@ fn record() -> Recorded {
         }),
         _ => {}
     });
+    // Scans within the truth stream only: the last may come after the last pose.
+    let last_pose = poses.last().map_or(0.0, |p: &Pose3| p.t_s);
+    scans.retain(|s| s.t_s <= last_pose);
     let tilts = scans.iter().map(|s| Tilt { t_s: s.t_s, tilt_rad: s.tilt_rad }).collect();
     Recorded { scans, tilts, poses, mount }
 }
