@@ -245,9 +245,9 @@ class Navigator:
         # Cells the footprint has covered (with mission.unknown_is_obstacle): ground it
         # stood on, whatever the sweeps saw of it.
         self.driven = np.zeros(rows * cols, dtype=bool) if m["unknown_is_obstacle"] else None
-        # Backing up blind, a lethal cell is kept further off the longer since the map
-        # saw it (see _stale_behind): the drift allowance when each cell last changed or
-        # had a return, and the map as it was then.
+        # Moving on the map alone (backing up, turning in place), a lethal cell is kept
+        # further off the longer since the map saw it (see _blind_blocked): the drift
+        # allowance when each cell last changed or had a return, and the map as it was.
         self.seen_drift = np.zeros(rows * cols, dtype=np.float32)
         self._seen_as = None
         self._refresh_view()
