@@ -220,7 +220,7 @@ def _use_base(nav, base):
     nav.base_map = _core.Costmap(base, resolution=nav.res, origin=nav.origin)
 
 
-def test_blind_moves_keep_further_from_what_the_map_saw_long_ago_and_off_the_unseen():
+def test_blind_moves_keep_further_from_what_the_map_saw_long_ago():
     """The map moves against the rover as it drives (the map frame follows the filter,
     the odometry drifts): backing up, a lethal cell behind it is kept the blind margin
     off when the last sweep saw it, and more, up to blind_drift_max_m, the farther the
