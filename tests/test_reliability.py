@@ -422,7 +422,14 @@ def test_ctrl_c_on_evaluate_stops_the_queue_and_keeps_the_finished(tmp_path):
     out = tmp_path / "e"
     argv = [sys.executable, "-m", "rascal_nav.cli", "evaluate", "--scenarios", "moon"]
     argv += ["--seeds", "4", "--duration", "60", "--jobs", "1", "--out", str(out), "--quiet"]
-    proc = subprocess.Popen(argv, stderr=subprocess.PIPE, text=True)
+    # Ctrl-C as at a terminal: a shell that started the tests in the background set
+    # SIGINT ignored, and Python keeps an ignored SIGINT ignored in the child.
+    proc = subprocess.Popen(
+        argv,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     results = out / "results.json"
     deadline = time.perf_counter() + 120
     while not stored_missions(out) and time.perf_counter() < deadline:
