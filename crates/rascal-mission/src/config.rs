@@ -32,7 +32,8 @@ params! {
         blind_margin_m: f64 = 0.15, "m", 0.0, 2.0;
         /// ... and, round a lethal cell the map last saw a while ago, this much more per
         /// metre driven since (the map frame moves against what it mapped, by up to
-        /// anchor_step_per_m, and the odometry drifts besides) ...
+        /// anchor_step_per_m, and the odometry drifts besides); turning in place where
+        /// the corners' circle widened so comes near one, the rover sweeps first ...
         blind_drift_per_m: f64 = 0.05, "m/m", 0.0, 1.0;
         /// ... and per radian turned since (anchor_step_per_rad, and the heading's drift
         /// at a metre) ...
