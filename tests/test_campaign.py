@@ -523,3 +523,31 @@ def test_a_store_run_under_two_builds_is_compared_by_its_last(tmp_path):
     assert r.returncode == 0, r.stderr
     page = (tmp_path / "c" / "compare.md").read_text()
     assert "earlier builds of the code left out" in page
+
+
+def test_the_table_of_faults_has_a_row_per_fault_from_the_missions():
+    from rascal_nav.campaign import fault_table
+
+    def record(scenario, fault, reached, reachable, contacts, tips, rocks, raised):
+        return {
+            "scenario": scenario, "fault": fault, "duration_s": 300.0, "rocks_collected": rocks,
+            "audit": {"goals_reached": reached, "goals_reachable": reachable,
+                      "contacts": contacts, "tip_overs": tips},
+            "summary": {"degraded": [{"condition": c} for c in raised]},
+        }  # fmt: skip
+
+    rows = [
+        record("mars", "none", 4, 4, 0, 0, 1, []),
+        record("moon", "none", 1, 2, 0, 0, 0, []),
+        record("mars", "gps-dropout", 3, 4, 1, 0, 2, ["gps.no_fix", "gps.no_fix"]),
+        record("moon", "gps-dropout", 0, 0, 0, 1, 0, ["gps.no_fix", "wheels.slip"]),
+        {"scenario": "moon", "fault": "gps-dropout", "status": "failed"},  # a crash: left out
+    ]
+    lines = fault_table(rows).splitlines()
+    assert lines[0].startswith("| fault | mars: goals reached | moon: goals reached |")
+    assert lines[2] == "| none | 4/4 (100%) | 1/2 (50%) | 0 | 0 | 1.0 | nothing |"
+    # Rocks per 10 minutes from 5-minute missions; a condition counted once per mission.
+    assert lines[3] == (
+        "| gps-dropout | 3/4 (75%) | - | 1 | 1 | 2.0 | gps.no_fix (2), wheels.slip (1) |"
+    )
+    assert len(lines) == 4

@@ -331,13 +331,50 @@ def _timings(rows: list[dict], key: str, what: str) -> list[float]:
     return [r["timings_ms"][key][what] for r in rows if key in r["timings_ms"]] or [0.0]
 
 
+def fault_table(results: list[dict]) -> str:
+    """A row per fault (docs/benchmarks.md's table of faults): reachable goals reached
+    per scenario, collisions and tip-overs from the truth, rocks per 10 minutes, and the
+    conditions the navigator raised (in how many missions)."""
+    done = [r for r in results if r.get("status", "done") == "done"]
+    scenarios = list(dict.fromkeys(r["scenario"] for r in done))
+    head = [f"{name}: goals reached" for name in scenarios]
+    head += ["collisions (truth)", "tip-overs", "rocks / 10 min", "raised (missions)"]
+    lines = ["| fault | " + " | ".join(head) + " |", "|---|" + "---|" * len(head)]
+    for fault in dict.fromkeys(r.get("fault", "none") for r in done):
+        rows = [r for r in done if r.get("fault", "none") == fault]
+        cells = []
+        for name in scenarios:
+            here = [r for r in rows if r["scenario"] == name]
+            reached = sum(r["audit"]["goals_reached"] for r in here)
+            reachable = sum(r["audit"]["goals_reachable"] for r in here)
+            cells.append(
+                f"{reached}/{reachable} ({100 * reached / reachable:.0f}%)" if reachable else "-"
+            )
+        raised = {}
+        for r in rows:
+            for condition in {d["condition"] for d in r.get("summary", {}).get("degraded", [])}:
+                raised[condition] = raised.get(condition, 0) + 1
+        by_count = sorted(raised.items(), key=lambda kv: (-kv[1], kv[0]))
+        cells += [
+            str(sum(r["audit"]["contacts"] for r in rows)),
+            str(sum(r["audit"]["tip_overs"] for r in rows)),
+            f"{statistics.mean(r['rocks_collected'] * 600.0 / r['duration_s'] for r in rows):.1f}",
+            ", ".join(f"{c} ({n})" for c, n in by_count) or "nothing",
+        ]
+        lines.append(f"| {fault} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def write(results: list[dict], folder: Path, order: list | None = None) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     if order is not None:
         rank = {m.key: k for k, m in enumerate(order)}
         results = sorted(results, key=lambda r: rank.get(_record_key(r), len(rank)))
     write_json(folder / "results.json", results)
-    write_text(folder / "table.md", table(results) + "\n")
+    text = table(results) + "\n"
+    if len({r.get("fault", "none") for r in results}) > 1:
+        text += "\nBy fault:\n\n" + fault_table(results) + "\n"
+    write_text(folder / "table.md", text)
 
 
 def _record_key(r: dict) -> tuple:
