@@ -47,6 +47,12 @@ params! {
         miss_log_odds: f64 = -0.4, "-", -10.0, 0.0;
         /// Log-odds above which a global cell is lethal.
         lethal_log_odds: f64 = 0.6, "-", -10.0, 10.0;
+        /// Global map: neighbouring ground cells whose fused heights differ by more than the
+        /// clearance are a ledge (the higher one lethal), looked for this near each sweep's
+        /// sensor: there the heights carry little of the attitude's error, and there the
+        /// rover drives next. A ledge seen from its top and its foot by different sweeps
+        /// is ground to each of them.
+        ledge_reach_m: f64 = 4.0, "m", 0.0, 100.0;
         /// Log-odds bounds (so that evidence can be overturned).
         log_odds_limit: f64 = 3.5, "-", 0.1, 100.0;
     }

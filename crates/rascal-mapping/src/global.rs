@@ -8,6 +8,10 @@
 //! that misreads it, and an obstacle passed earlier stays until something shows it gone. The
 //! terrain cost and ground height of the latest sweep that saw ground are kept; sweeps
 //! are registered vertically on the ground they share with the map (the pose has no z).
+//! Each sweep sees ground on either side of a ledge only from one side of it (from the
+//! top the face is hidden, from the foot the top), so the ledge shows in the fused
+//! heights alone: neighbouring ground cells, near the sweep's sensor, whose heights
+//! differ by more than the clearance (`ledge_reach_m`; the higher cell is lethal).
 //! After each sweep only the window it touched is re-inflated.
 
 use crate::MappingError;
@@ -48,6 +52,8 @@ pub struct GlobalMap {
     ground_z: Vec<f32>,
     /// Sweeps whose returns landed in the cell.
     observations: Vec<u16>,
+    /// The cell's fused ground is higher than a neighbour's by more than the clearance.
+    ledge: Vec<bool>,
     base: Vec<u8>,
     inflated: Vec<u8>,
     scratch: Scratch,
@@ -81,6 +87,7 @@ impl GlobalMap {
             terrain_cost: vec![cost::UNKNOWN; len],
             ground_z: vec![f32::NAN; len],
             observations: vec![0; len],
+            ledge: vec![false; len],
             base: vec![cost::UNKNOWN; len],
             inflated: vec![cost::UNKNOWN; len],
             scratch: Scratch::default(),
@@ -203,18 +210,77 @@ impl GlobalMap {
                     // The blind zone, where nothing was ever seen: assumed, not observed.
                     self.terrain_cost[gi] = t.assumed[li];
                 }
-                // Lethal when the latest sweep says so (safety first) or when the evidence
-                // says so (one sweep seeing ground does not erase a rock seen many times).
-                let is_lethal = self.last_lethal[gi] || self.log_odds[gi] > lethal;
-                self.base[gi] = if is_lethal { cost::LETHAL } else { self.terrain_cost[gi] };
+                self.base[gi] = self.base_of(gi, lethal);
             }
         }
+        self.mark_ledges(sweep, (r0, r1, c0, c1), lethal);
         let r = self.inflation.radius_cells();
         let rows = (r0.saturating_sub(r), (r1 + r).min(g.rows));
         let cols = (c0.saturating_sub(r), (c1 + r).min(g.cols));
         self.inflation.inflate_window(&self.base, g.cols, rows, cols, &mut self.inflated, &mut self.scratch);
         self.sweeps += 1;
         Some(Update { terrain: t, row0: r0, col0: c0, z_offset_m: f64::from(offset), shared_ground: diffs.len() })
+    }
+
+    /// A cell's cost before inflation: lethal when the latest sweep says so (safety
+    /// first), when the evidence says so (one sweep seeing ground does not erase a rock
+    /// seen many times) or at a ledge; its terrain's cost otherwise.
+    fn base_of(&self, gi: usize, lethal_log_odds: f32) -> u8 {
+        if self.last_lethal[gi] || self.log_odds[gi] > lethal_log_odds || self.ledge[gi] {
+            cost::LETHAL
+        } else {
+            self.terrain_cost[gi]
+        }
+    }
+
+    /// Ledges in the fused heights within `ledge_reach_m` of the sweep's sensor (inside
+    /// the sweep's window, and a cell round it): found anew there, kept elsewhere.
+    fn mark_ledges(&mut self, sweep: &Sweep, (r0, r1, c0, c1): (usize, usize, usize, usize), lethal: f32) {
+        let g = self.geometry;
+        let reach = self.config.ledge_reach_m;
+        if sweep.origins.is_empty() || reach <= 0.0 {
+            return;
+        }
+        let n = sweep.origins.len() as f64;
+        let sx = sweep.origins.iter().map(|o| o[0]).sum::<f64>() / n;
+        let sy = sweep.origins.iter().map(|o| o[1]).sum::<f64>() / n;
+        let step = self.config.clearance_m as f32;
+        let (r0, r1) = (r0.saturating_sub(1), (r1 + 1).min(g.rows));
+        let (c0, c1) = (c0.saturating_sub(1), (c1 + 1).min(g.cols));
+        for r in r0..r1 {
+            let y = g.origin.1 + (r as f64 + 0.5) * g.resolution_m;
+            for c in c0..c1 {
+                let x = g.origin.0 + (c as f64 + 0.5) * g.resolution_m;
+                if (x - sx).hypot(y - sy) > reach {
+                    continue;
+                }
+                let gi = r * g.cols + c;
+                let z = self.ground_z[gi];
+                let mut ledge = false;
+                if z.is_finite() {
+                    'neighbours: for dr in -1i64..=1 {
+                        for dc in -1i64..=1 {
+                            let (nr, nc) = (r as i64 + dr, c as i64 + dc);
+                            if (dr, dc) == (0, 0) || !g.contains(nr, nc) {
+                                continue;
+                            }
+                            // (NaN compares false: a neighbour never seen as ground is no ledge.)
+                            if z - self.ground_z[nr as usize * g.cols + nc as usize] > step {
+                                ledge = true;
+                                break 'neighbours;
+                            }
+                        }
+                    }
+                }
+                if ledge != self.ledge[gi] {
+                    self.ledge[gi] = ledge;
+                    if ledge && !self.last_lethal[gi] {
+                        self.lethal_class[gi] = CellClass::Negative;
+                    }
+                    self.base[gi] = self.base_of(gi, lethal);
+                }
+            }
+        }
     }
 
     /// A square window of the inflated map centred on (x, y), `size_m` across: the

@@ -236,6 +236,72 @@ fn the_global_map_keeps_obstacles_and_forgets_a_spurious_return() {
     assert_eq!(map.sweeps, 4);
 }
 
+/// The points of `sweep` that `keep` (by position).
+fn part_of(sweep: &rascal_mapping::Sweep, keep: impl Fn([f32; 3]) -> bool) -> rascal_mapping::Sweep {
+    let mut part = sweep.clone();
+    let kept: Vec<usize> = (0..sweep.points.len()).filter(|&i| keep(sweep.points[i])).collect();
+    part.points = kept.iter().map(|&i| sweep.points[i]).collect();
+    part.scan_of = kept.iter().map(|&i| sweep.scan_of[i]).collect();
+    part.ray_of = kept.iter().map(|&i| sweep.ray_of[i]).collect();
+    part
+}
+
+#[test]
+fn a_ledge_seen_from_its_top_and_its_foot_by_different_sweeps_is_lethal_at_its_top() {
+    // The robot on a 0.6 m high shelf that ends 2 m ahead. One sweep sees only the shelf,
+    // the next only the ground below it: level ground each, a 0.6 m step together.
+    let shelf = |x: f64, _: f64| if x < 2.0 { 0.6 } else { 0.0 };
+    let c = config();
+    let from_top = sweep(&Scene { ground: Box::new(shelf), boxes: vec![] }, &c);
+    // (From the shelf its foot is in its shadow: the foot as seen from below it.)
+    let from_below = sweep(&Scene { ground: Box::new(|_, _| 0.0), boxes: vec![] }, &c);
+    let (top, foot) = (part_of(&from_top, |p| p[0] < 2.0), part_of(&from_below, |p| p[0] >= 2.0));
+    let lethal_at = |map: &GlobalMap| -> Vec<(f64, f64)> {
+        let g = map.geometry;
+        (0..g.len()).filter(|&i| map.base()[i] == cost::LETHAL).map(|i| g.cell_to_world(g.cell(i))).collect()
+    };
+    let mut map = GlobalMap::new(geometry(), c.clone()).unwrap();
+    map.integrate(&top).unwrap();
+    assert!(lethal_at(&map).is_empty(), "the shelf alone: {:?}", lethal_at(&map));
+    map.integrate(&foot).unwrap();
+    let g = map.geometry;
+    let lethal = lethal_at(&map);
+    // The shelf's last cells ahead (within the ledge reach, 4 m, of the sensor) ...
+    let edge: Vec<_> = lethal.iter().filter(|(x, y)| (1.85..2.0).contains(x) && y.abs() < 3.0).collect();
+    assert!(edge.len() >= 40, "{} edge cells lethal of {lethal:?}", edge.len());
+    let classes = map.classes();
+    let edge_cell = g.index(g.world_to_cell(1.95, 0.05).unwrap());
+    assert_eq!(classes[edge_cell], CellClass::Negative);
+    // ... and nothing else: not the ground at its foot, not the shelf farther back.
+    for &(x, y) in &lethal {
+        assert!((1.85..2.0).contains(&x) && (x.hypot(y) < 4.2), "lethal cell at ({x:.2}, {y:.2})");
+    }
+    // A sweep that sees the shelf level with the ground beyond it: the ledge is gone.
+    map.integrate(&from_below).unwrap();
+    assert!(lethal_at(&map).is_empty(), "after the level sweep: {:?}", lethal_at(&map));
+    // Beyond the reach, a ledge is not looked for (the heights there carry the attitude's error).
+    let near = MappingConfig { ledge_reach_m: 1.5, ..c.clone() };
+    let mut map = GlobalMap::new(geometry(), near).unwrap();
+    map.integrate(&top).unwrap();
+    map.integrate(&foot).unwrap();
+    assert!(lethal_at(&map).is_empty(), "reach 1.5 m: {:?}", lethal_at(&map));
+}
+
+#[test]
+fn the_ledge_check_adds_no_lethal_cell_on_a_steep_but_traversable_slope() {
+    let c = config();
+    let tan = 19f64.to_radians().tan();
+    let scene = Scene { ground: Box::new(move |x, _| if x > 1.0 { (x - 1.0) * tan } else { 0.0 }), boxes: vec![] };
+    let swept = sweep(&scene, &c);
+    let lethal = |reach: f64| {
+        let mut map = GlobalMap::new(geometry(), MappingConfig { ledge_reach_m: reach, ..c.clone() }).unwrap();
+        map.integrate(&swept).unwrap();
+        map.integrate(&swept).unwrap();
+        map.base().iter().filter(|&&b| b == cost::LETHAL).count()
+    };
+    assert_eq!(lethal(c.ledge_reach_m), lethal(0.0));
+}
+
 #[test]
 fn the_blind_zone_in_front_is_assumed_only_when_the_ground_beyond_it_is_level() {
     // Cells in front of the robot (the origin, facing +x) that no ray can reach: from its
