@@ -132,6 +132,11 @@ class Mapper:
         return self._core.observations
 
     @property
+    def ledges(self) -> np.ndarray:
+        """Cells the fused ground heights show as a ledge's top (rows x cols, bool)."""
+        return self._core.ledges
+
+    @property
     def sweeps(self) -> int:
         return self._core.sweeps
 

@@ -47,11 +47,16 @@ params! {
         miss_log_odds: f64 = -0.4, "-", -10.0, 0.0;
         /// Log-odds above which a global cell is lethal.
         lethal_log_odds: f64 = 0.6, "-", -10.0, 10.0;
-        /// Global map: neighbouring ground cells whose fused heights differ by more than the
-        /// clearance are a ledge (the higher one lethal), looked for this near each sweep's
-        /// sensor: there the heights carry little of the attitude's error, and there the
-        /// rover drives next. A ledge seen from its top and its foot by different sweeps
-        /// is ground to each of them.
+        /// Global map: a ground cell whose fused height stands this much over a neighbour's,
+        /// the ground running on from each no steeper than the slope limit, is a ledge's
+        /// top (lethal). A ledge seen from its top and from its foot by different sweeps is
+        /// ground to each of them. A drop this deep under one side tips the rover (its
+        /// track, 0.55 m, by the tan of its 0.6 rad tip roll is 0.38 m); lower steps show
+        /// as obstacles to a sweep from below, and two sweeps' heights on a crater's
+        /// wall, each seen obliquely, disagree by up to 0.3 m.
+        ledge_step_m: f64 = 0.35, "m", 0.01, 10.0;
+        /// ... looked for this near each sweep's sensor: there the heights carry little of
+        /// the attitude's error, and there the rover drives next.
         ledge_reach_m: f64 = 4.0, "m", 0.0, 100.0;
         /// Log-odds bounds (so that evidence can be overturned).
         log_odds_limit: f64 = 3.5, "-", 0.1, 100.0;

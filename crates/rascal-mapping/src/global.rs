@@ -10,8 +10,9 @@
 //! are registered vertically on the ground they share with the map (the pose has no z).
 //! Each sweep sees ground on either side of a ledge only from one side of it (from the
 //! top the face is hidden, from the foot the top), so the ledge shows in the fused
-//! heights alone: neighbouring ground cells, near the sweep's sensor, whose heights
-//! differ by more than the clearance (`ledge_reach_m`; the higher cell is lethal).
+//! heights alone: a ground cell near the sweep's sensor (`ledge_reach_m`) that stands
+//! more than `ledge_step_m` over a neighbour, the ground running on from each of the
+//! two no steeper than the slope limit, is the ledge's top, and lethal.
 //! After each sweep only the window it touched is re-inflated.
 
 use crate::MappingError;
@@ -129,6 +130,11 @@ impl GlobalMap {
         &self.observations
     }
 
+    /// Cells found to be a ledge's top in the fused heights (see `mark_ledges`).
+    pub fn ledges(&self) -> &[bool] {
+        &self.ledge
+    }
+
     /// The window of the grid a sweep covers: its points and sensor positions plus a cell.
     fn window(&self, sweep: &Sweep) -> Option<(usize, usize, usize, usize)> {
         let g = &self.geometry;
@@ -244,7 +250,12 @@ impl GlobalMap {
         let n = sweep.origins.len() as f64;
         let sx = sweep.origins.iter().map(|o| o[0]).sum::<f64>() / n;
         let sy = sweep.origins.iter().map(|o| o[1]).sum::<f64>() / n;
-        let step = self.config.clearance_m as f32;
+        let step = self.config.ledge_step_m as f32;
+        // Either side of the step, ground no steeper than the slope limit: a step between
+        // two traversable runs of ground, not two sweeps' heights disagreeing on a steep
+        // slope (a crater's wall seen obliquely). (The heights are planes fitted over
+        // plane_window_m: smooth from cell to cell.)
+        let rise_per_cell = (self.config.max_slope_deg.to_radians().tan() * g.resolution_m) as f32;
         let (r0, r1) = (r0.saturating_sub(1), (r1 + 1).min(g.rows));
         let (c0, c1) = (c0.saturating_sub(1), (c1 + 1).min(g.cols));
         for r in r0..r1 {
@@ -264,8 +275,20 @@ impl GlobalMap {
                             if (dr, dc) == (0, 0) || !g.contains(nr, nc) {
                                 continue;
                             }
-                            // (NaN compares false: a neighbour never seen as ground is no ledge.)
-                            if z - self.ground_z[nr as usize * g.cols + nc as usize] > step {
+                            // A step down to the neighbour, and level ground on the other
+                            // side: the edge of higher ground, not a lone raised cell (a
+                            // spurious return taken for ground). (NaN compares false: a
+                            // neighbour never seen as ground is no ledge.)
+                            let (or, oc) = (r as i64 - dr, c as i64 - dc);
+                            let (fr, fc) = (nr + dr, nc + dc);
+                            let at = |r: i64, c: i64| self.ground_z[r as usize * g.cols + c as usize];
+                            let rise = rise_per_cell * if dr != 0 && dc != 0 { std::f32::consts::SQRT_2 } else { 1.0 };
+                            if z - at(nr, nc) > step
+                                && g.contains(or, oc)
+                                && g.contains(fr, fc)
+                                && (at(or, oc) - z).abs() <= rise
+                                && (at(fr, fc) - at(nr, nc)).abs() <= rise
+                            {
                                 ledge = true;
                                 break 'neighbours;
                             }

@@ -1,5 +1,5 @@
-//! Clearing: a ray that passes within the clearance of the ground it lands on shows that
-//! nothing taller stands in the cells it crossed there. Only that last stretch of each
+//! Clearing: a ray that passes within the lethal step (the clearance less its margin) of
+//! the ground it lands on shows that nothing lethal stands in the cells it crossed there. Only that last stretch of each
 //! ray is traced (a ray higher up says nothing about low obstacles), and only every
 //! `clear_ray_stride`-th ray: neighbours cross the same cells. Each cleared cell keeps
 //! the lowest landing height of the rays that cleared it.
@@ -22,7 +22,7 @@ const SHADOW_REACH_M: f64 = 3.0;
 
 /// What the traced rays show over a window.
 pub struct Cleared {
-    /// Cells a ray crossed within the clearance of the ground it landed on.
+    /// Cells a ray crossed within the lethal step of the ground it landed on.
     pub cleared: Vec<bool>,
     /// The lowest landing height of the rays that cleared each cell (+inf where none).
     pub floor_z: Vec<f32>,
@@ -52,9 +52,12 @@ pub fn clear(sweep: &Sweep, geometry: &GridGeometry, config: &MappingConfig) -> 
         if horizontal < res || dz >= 0.0 {
             continue;
         }
-        // The ray is within the clearance of the landing height over the last `reach`
-        // (capped: a grazing ray far out says little about cells metres before it lands).
-        let reach = (config.clearance_m * horizontal / -dz).min(horizontal).min(MAX_REACH_M);
+        // The ray is within the lethal step (the clearance less its margin) of the landing
+        // height over the last `reach` (capped: a grazing ray far out says little about
+        // cells metres before it lands). Passing higher, over a rock's flank, it does not
+        // show that a rock the sweeps found lethal is gone.
+        let lethal_step = (config.clearance_m - config.step_margin_m).max(0.0);
+        let reach = (lethal_step * horizontal / -dz).min(horizontal).min(MAX_REACH_M);
         let steps = (reach / step).floor() as usize;
         let shadow_steps = (horizontal.min(SHADOW_REACH_M) / step).floor() as usize;
         let (ux, uy) = (dx / horizontal * step, dy / horizontal * step);

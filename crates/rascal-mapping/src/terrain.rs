@@ -21,7 +21,7 @@
 //!    cells standing that high above an obstacle's foot next to it are its top.
 //!    Other observed cells cost `1 + 251 r^2`, r the largest of slope / limit,
 //!    roughness / critical roughness and step / clearance. Never-seen cells are 255.
-//! 5. Rays traced over their last stretch, where they pass within the clearance of the
+//! 5. Rays traced over their last stretch, where they pass within the lethal step of the
 //!    ground they land on, clear the cells they cross (used by the global map to forget
 //!    obstacles that are no longer there).
 //! 6. A cell no return reached, passed over by a ray well below the ground seen next to
@@ -101,7 +101,7 @@ pub struct Terrain {
     pub slope_rad: Vec<f32>,
     /// RMS residual of the local ground plane [m] (NaN where none).
     pub roughness_m: Vec<f32>,
-    /// Crossed by a ray within the clearance of the ground.
+    /// Crossed by a ray within the lethal step (clearance less its margin) of the ground.
     pub cleared: Vec<bool>,
     /// Lowest landing height of the rays that cleared the cell [m] (+inf if none).
     pub cleared_floor_z: Vec<f32>,
@@ -511,7 +511,7 @@ fn mark_shadows(t: &mut Terrain, ray_z: &[f32], config: &MappingConfig) {
 }
 
 /// Cells the tilt steps skipped: far out, successive scans land cells apart. A cell
-/// without returns is ground when a ray crossed it within the clearance of the ground
+/// without returns is ground when a ray crossed it within the lethal step of the ground
 /// and ground cells bracket it within `GAP` cells on both sides along a row, a column or
 /// a diagonal, the rays that crossed it landed at its ground's level, and nothing lethal
 /// lies within `GAP` cells (a sampling gap, not a pit: rays over a pit land lower, on

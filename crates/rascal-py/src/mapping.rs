@@ -182,6 +182,13 @@ impl PyMapper {
         grid(py, self.map.observations(), g.rows, g.cols)
     }
 
+    /// Cells the fused heights show as a ledge's top (lethal for that alone or not).
+    #[getter]
+    fn ledges<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<bool>>> {
+        let g = self.map.geometry;
+        grid(py, self.map.ledges(), g.rows, g.cols)
+    }
+
     #[getter]
     fn sweeps(&self) -> u64 {
         self.map.sweeps
