@@ -47,6 +47,12 @@ from rascal_nav.rotations import Rigid2
 
 #: Scans kept for the next sweep while none is under way (a full tilt cycle and more).
 SCANS_KEPT, SCANS_MAX = 200, 400
+#: The trail a recovery backs out along: a pose every TRAIL_STEP_M of forward travel,
+#: the last TRAIL_POINTS of them (20 m); backing out heads for the point TRAIL_LEAD_M
+#: back (under half the rover's length: the rear edge stays on the ground it covered).
+TRAIL_STEP_M, TRAIL_POINTS, TRAIL_LEAD_M = 0.1, 200, 0.3
+#: ... restarted when the rover comes to drive forward this far from its end.
+TRAIL_BREAK_M = 0.6
 #: Never seen; and what a cell the footprint has covered costs instead (flat ground).
 UNKNOWN, LETHAL, DRIVEN_COST = 255, 254, 1
 
@@ -275,6 +281,9 @@ class Navigator:
         self.turn_odometer = 0.0  # and the angle turned [rad]
         self.anchored_at = (0.0, 0.0)  # both at the last anchoring
         self.last_odom = None
+        # The way the rover came: odometry poses every TRAIL_STEP_M of forward travel
+        # (the ground its footprint covered), for a recovery to back out along.
+        self.trail = deque(maxlen=TRAIL_POINTS)
         self.guard_stops = {}
         self.margins = {"safe": 0, "footprint": 0}  # plans by the margin they keep
         self.covered = None  # cells under the footprint at the pose the step ends with
@@ -336,6 +345,37 @@ class Navigator:
             changed = (seen_as[0] != self._seen_as[0]) | (seen_as[1] != self._seen_as[1])
         self.seen_drift[changed] = self._drift_allowance()
         self._seen_as = seen_as
+
+    def _extend_trail(self, odom) -> None:
+        """Driving forward, the rover's pose goes on its trail every TRAIL_STEP_M."""
+        if not self.trail:
+            self.trail.append(tuple(odom))
+            return
+        x, y, _ = self.trail[-1]
+        dx, dy = odom[0] - x, odom[1] - y
+        if math.hypot(dx, dy) > TRAIL_BREAK_M:
+            # (Driven off elsewhere, by turns and reversing: not one way back any more.)
+            self.trail.clear()
+            self.trail.append(tuple(odom))
+            return
+        if (
+            math.hypot(dx, dy) >= TRAIL_STEP_M
+            and dx * math.cos(odom[2]) + dy * math.sin(odom[2]) > 0
+        ):
+            self.trail.append(tuple(odom))
+
+    def _trail_target(self):
+        """Backing out along the trail: the newest trail point at least TRAIL_LEAD_M from
+        the rover, in the map frame (those nearer are passed, and dropped); None when the
+        trail is spent."""
+        if self.anchor is None:
+            return None
+        while self.trail:
+            x, y, _ = self.anchor.pose(self.trail[-1])
+            if math.hypot(x - self.est[1], y - self.est[2]) >= TRAIL_LEAD_M:
+                return x, y
+            self.trail.pop()
+        return None
 
     def _lethal_near(self, reach: float):
         """The lethal cells within `reach` of the rover: their centres in the body frame
@@ -553,6 +593,7 @@ class Navigator:
             self.odometer += math.dist(self.last_odom[:2], odom[:2])
             self.turn_odometer += abs(_wrap(odom[2] - self.last_odom[2]))
         self.last_odom = odom
+        self._extend_trail(odom)
         if estimate is not None:
             self.filtered = estimate
             if self.anchor is None or self.state == "Initial":
@@ -674,6 +715,8 @@ class Navigator:
         elif isinstance(a, Action.FollowPlan):
             self.motion = ("follow", None)
             self.moving_from = len(self.scans["t"])
+        elif isinstance(a, Action.BackUp) and a.retrace and self._trail_target() is not None:
+            self.motion = ("retrace", (a.distance_m, self.odometer))
         elif isinstance(a, Action.BackUp | Action.Forward):
             sign = -1.0 if isinstance(a, Action.BackUp) else 1.0
             self.motion = ("straight", (sign, a.distance_m, self.odometer))
@@ -845,6 +888,22 @@ class Navigator:
                 self._post(Event.MotionDone())
             else:
                 self.v, self.omega = m["straight_speed_mps"] * sign, 0.0
+        elif motion and motion[0] == "retrace":
+            # A recovery backs out the way it came: its footprint covered that ground,
+            # where backing straight may be blind into the side of a dead end (a ramp's
+            # top, ledges on three sides, stood trapped so). The guard still checks
+            # every command against the map.
+            distance, from_odometer = motion[1]
+            target = self._trail_target()
+            if self.odometer - from_odometer >= distance or target is None:
+                self.v, self.omega, self.motion = 0.0, 0.0, None
+                self._post(Event.MotionDone())
+            else:
+                bearing = math.atan2(target[1] - est[2], target[0] - est[1])
+                err = _wrap(bearing - est[3] - math.pi)  # the rear towards the trail
+                rate = m["face_max_rate_radps"]
+                self.omega = max(-rate, min(rate, m["face_gain_per_s"] * err))
+                self.v = -m["straight_speed_mps"] * max(0.0, math.cos(err))
         elif motion and motion[0] == "turn":
             self.v, self.omega, self.motion = 0.0, 0.0, None
             self._post(Event.MotionDone())
@@ -945,7 +1004,7 @@ class Navigator:
             self._post(Event.Blocked(out.guard))
         elif was and was[0] == "face":
             self._post(Event.Faced())
-        elif was and was[0] == "straight":
+        elif was and was[0] in ("straight", "retrace"):
             self._post(Event.MotionDone())
         self._drain()
 

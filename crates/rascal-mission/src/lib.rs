@@ -145,6 +145,9 @@ pub enum Action {
     },
     BackUp {
         distance_m: f64,
+        /// A recovery's: back along the way the robot came (the ground it drove is
+        /// known), not straight back blind. An operator's backs up straight.
+        retrace: bool,
     },
     /// The goal is reached (collect it, score it).
     GoalDone {
@@ -293,7 +296,7 @@ impl Mission {
         self.recoveries += 1;
         self.recovering = true;
         self.go(State::BackUp, format!("{why}: backing up (recovery {})", self.recoveries));
-        actions.push(Action::BackUp { distance_m: self.config.backup_distance_m });
+        actions.push(Action::BackUp { distance_m: self.config.backup_distance_m, retrace: true });
     }
 
     /// Takes one event; returns what to do.
@@ -411,7 +414,7 @@ impl Mission {
             (Event::OperatorBackUp { distance_m }, s) if s != State::Initial => {
                 self.go(State::BackUp, format!("operator: back up {distance_m:.1} m"));
                 self.recovering = false;
-                actions.push(Action::BackUp { distance_m: *distance_m });
+                actions.push(Action::BackUp { distance_m: *distance_m, retrace: false });
             }
             (Event::MotionDone, State::BackUp) if self.recovering => {
                 let g = self.goal.expect("a recovery has a goal");

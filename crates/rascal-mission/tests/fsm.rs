@@ -129,7 +129,7 @@ fn blocked_or_stuck_backs_up_rescans_and_after_n_tries_waits_with_the_reason() {
     scan_to_follow(&mut m);
     for attempt in 1..=3 {
         let actions = m.handle(Event::Blocked { reason: "rock ahead".into() }).unwrap();
-        assert_eq!(actions, vec![Action::BackUp { distance_m: 0.6 }], "attempt {attempt}");
+        assert_eq!(actions, vec![Action::BackUp { distance_m: 0.6, retrace: true }], "attempt {attempt}");
         assert_eq!(m.state(), State::BackUp);
         assert_eq!(m.handle(Event::MotionDone).unwrap(), vec![Action::FaceGoal { x: 5.0, y: 1.0 }]);
         scan_to_follow(&mut m);
@@ -171,7 +171,9 @@ fn simple_commanded_states_and_impossible_transitions() {
     m.handle(Event::Goal(goal(1, GoalSource::Operator))).unwrap();
     assert!(m.handle(Event::GoalReached).unwrap_err().to_string().contains("not possible in Scan"));
     // An operator's motion during a goal resumes the goal with a fresh scan.
-    m.handle(Event::OperatorBackUp { distance_m: 0.5 }).unwrap();
+    // (straight back: an operator's back up is not a recovery's retrace)
+    let backing = m.handle(Event::OperatorBackUp { distance_m: 0.5 }).unwrap();
+    assert!(backing.contains(&Action::BackUp { distance_m: 0.5, retrace: false }), "{backing:?}");
     assert_eq!(m.handle(Event::MotionDone).unwrap(), vec![Action::FaceGoal { x: 5.0, y: 1.0 }]);
     m.handle(Event::Cancel).unwrap();
     assert_eq!((m.state(), m.goal()), (State::Wait, None));

@@ -177,7 +177,7 @@ pub enum PyAction {
     FollowPlan {},
     Forward { distance_m: f64 },
     Turn { angle_rad: f64 },
-    BackUp { distance_m: f64 },
+    BackUp { distance_m: f64, retrace: bool },
     GoalDone { id: u64 },
     GoalAbandoned { id: u64, reason: String },
 }
@@ -191,7 +191,7 @@ fn action_of(a: &Action) -> PyAction {
         Action::FollowPlan => PyAction::FollowPlan {},
         Action::Forward { distance_m } => PyAction::Forward { distance_m },
         Action::Turn { angle_rad } => PyAction::Turn { angle_rad },
-        Action::BackUp { distance_m } => PyAction::BackUp { distance_m },
+        Action::BackUp { distance_m, retrace } => PyAction::BackUp { distance_m, retrace },
         Action::GoalDone { id } => PyAction::GoalDone { id },
         Action::GoalAbandoned { id, reason } => PyAction::GoalAbandoned { id, reason },
     }
