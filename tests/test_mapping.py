@@ -62,6 +62,23 @@ def test_maps_match_the_true_world(scenario):
             assert m["hazard_recall"] >= 0.75
 
 
+@pytest.mark.parametrize("scenario", ["rockyard", "mars", "moon"])
+def test_maps_taken_on_the_move_match_the_true_world(scenario):
+    """Sweeps taken while the rover drives a figure of eight (true poses, every scan at
+    its own): they find the rocks and hardly take ground for obstacles; their lethal
+    cells are less often a hazard than a standing sweep's far out (docs/benchmarks.md,
+    issue 17's 0.9 not yet met on mars and moon)."""
+    result = evaluate(scenario, locations=2, moving=True)
+    g, s = result["global"], result["per_sweep"]
+    print(f"\n{scenario} moving: global {g}\nper sweep {s}")
+    assert result["moving"] and s["counts"]["seen_cells"] > 20_000
+    for m in (g, s):
+        if m["counts"]["rock_cells_seen"] >= 20:
+            assert m["rock_recall"] >= 0.9
+        assert m["lethal_precision"] >= 0.7
+        assert m["ground_false_obstacle"] <= 0.02
+
+
 @pytest.fixture(scope="module")
 def sim_log(tmp_path_factory):
     folder = tmp_path_factory.mktemp("sim")

@@ -272,6 +272,46 @@ def test_blind_moves_keep_further_from_what_the_map_saw_long_ago():
     assert not nav._blind_blocked(-1.0)
 
 
+def test_a_recovery_backs_out_the_way_it_came():
+    """A recovery's back up follows the trail of the rover's forward travel (the ground
+    its footprint covered), the rear first, round the trail's bends; an operator's backs
+    up straight."""
+    cfg = mission.mission_config("rockyard")
+    robot = SimRobot(cfg, seed=1)
+    nav = Navigator(cfg, robot.describe())
+    _drive(nav, robot, 40.0)
+    ox, oy, oh = nav.localizer.odometry
+    back = (-math.cos(oh), -math.sin(oh))
+    left = (-math.sin(oh), math.cos(oh))
+    # The way it came (odometry frame): 1 m straight to where it is, before that from the
+    # left of that line.
+    older = [(ox + back[0] + (1 - k / 10) * left[0], oy + back[1] + (1 - k / 10) * left[1], oh)
+             for k in range(10)]  # fmt: skip
+    newer = [(ox + (1 - k / 10) * back[0], oy + (1 - k / 10) * back[1], oh) for k in range(11)]
+    nav.trail.clear()
+    nav.trail.extend([*older, *newer])
+    tx, ty = nav._trail_target()
+    x, y, h = nav.est[1:4]
+    # The newest points under the rover are passed: the target is behind, 0.3 m back.
+    assert math.hypot(tx - x, ty - y) == pytest.approx(0.3, abs=0.06)
+    assert (tx - x) * math.cos(h) + (ty - y) * math.sin(h) < -0.25
+    out = nav._out
+    nav.sweep_from, nav.motion = None, ("retrace", (5.0, nav.odometer))
+    nav._act(out)
+    assert nav.v < 0 and abs(nav.omega) < 0.05  # straight back along the newer stretch
+    # Further back the trail bends to the rover's left: reversing, the rear turns that
+    # way (the rover turns clockwise, its rear swinging left).
+    nav.trail.clear()
+    nav.trail.extend(older)
+    nav.motion = ("retrace", (5.0, nav.odometer))
+    nav._act(out)
+    assert nav.v <= 0 and nav.omega < -0.05
+    # The trail spent: done.
+    nav.trail.clear()
+    nav._act(out)
+    assert nav.motion is None and (nav.v, nav.omega) == (0.0, 0.0)
+
+
 def test_the_api_and_the_cli_give_the_same_mission(tmp_path):
     a = mission.run("mars", 2, 60.0).summary
     b = mission.run("mars", 2, 60.0).summary

@@ -468,15 +468,55 @@ def scan_in_place(scenario: str, seed: int, start_xy, headings: int = 4):
     return mapper, sweeps, world, Truth.of(world)
 
 
-def evaluate(scenario: str, locations: int, seed0: int = 1) -> dict:
+def drive_and_map(scenario: str, seed: int, start_xy, duration_s: float = 60.0):
+    """Sweeps on the move at `start_xy` of a seeded world: the rover drives a figure of
+    eight (`rascal_nav.sim.figure_eight`: 3 m circles at 0.4 m/s) while the LIDAR
+    tilts, and every pass of the servo (a half sweep, as Follow takes them) goes into the
+    map, each scan placed with the true pose at its own time. Returns (mapper, sweeps,
+    world, truth), as `scan_in_place` does."""
+    from rascal_nav import sim
+
+    overrides = {
+        "camera.enabled": False,
+        "world.start_x_m": float(start_xy[0]),
+        "world.start_y_m": float(start_xy[1]),
+        "world.start_clear_m": 1.0,
+    }
+    s = sim.Simulator(scenario, seed=seed, overrides=overrides)
+    world = s.world()
+    parts, t = [], 0.0
+    while t < duration_s - 1e-9:
+        s.command(*sim.figure_eight(t))
+        t = min(duration_s, t + 0.1)
+        parts.append(s.run(t))
+    b = {k: np.concatenate([p[k] for p in parts]) for k in ("truth", "scan_t", "scan_tilt")}
+    ranges = np.concatenate([p["scan_ranges"] for p in parts])
+    h = world["heightmap"]
+    mapper = Mapper(
+        h.shape[0], h.shape[1], world["heightmap_resolution"], world["heightmap_origin"],
+        mount=world["lidar_mount"],
+    )  # fmt: skip
+    poses, tilts = b["truth"][:, :7], np.column_stack([b["scan_t"], b["scan_tilt"]])
+    inside = (b["scan_t"] >= poses[0, 0]) & (b["scan_t"] <= poses[-1, 0])
+    sweeps = [
+        mapper.integrate(b["scan_t"][a:e], ranges[a:e], world["lidar_angles"], tilts, poses)
+        for a, e in sweep_bounds(b["scan_tilt"], half=True)
+        if inside[a] and inside[e - 1]
+    ]
+    return mapper, sweeps, world, Truth.of(world)
+
+
+def evaluate(scenario: str, locations: int, seed0: int = 1, moving: bool = False) -> dict:
     """Mapping accuracy over `locations` seeded worlds and random starts: per-sweep and
-    global-map counts and rates (see `rates`)."""
+    global-map counts and rates (see `rates`). Standing sweeps (`scan_in_place`), or
+    with `moving` sweeps taken on the move (`drive_and_map`)."""
     rng = np.random.default_rng(seed0)
     per_sweep = dict.fromkeys(SCORE_COUNTS, 0)
     global_map = dict.fromkeys(SCORE_COUNTS, 0)
     for seed in range(seed0, seed0 + locations):
         start = rng.uniform(-15, 15, 2)
-        mapper, sweeps, _world, truth = scan_in_place(scenario, seed, start)
+        survey = drive_and_map if moving else scan_in_place
+        mapper, sweeps, _world, truth = survey(scenario, seed, start)
         for sweep in sweeps:
             for k, v in score_sweep(sweep, truth, mapper.origin).items():
                 per_sweep[k] += v
@@ -485,6 +525,7 @@ def evaluate(scenario: str, locations: int, seed0: int = 1) -> dict:
     return {
         "scenario": scenario,
         "locations": locations,
+        "moving": moving,
         "per_sweep": rates(per_sweep) | {"counts": per_sweep},
         "global": rates(global_map) | {"counts": global_map},
     }

@@ -364,6 +364,16 @@ class Navigator:
         ):
             self.trail.append(tuple(odom))
 
+    def _straight_back_blocked(self) -> bool:
+        """Backing straight would stop where it starts (see the "straight" motion), and
+        there is a trail to back out along instead."""
+        if self.est is None or self.covered is None:
+            return False
+        blocked = self.guard.enters_lethal_at(
+            self._pose3(), self.base_map, self.covered, back_m=self.m["blind_margin_m"]
+        ) or self._blind_blocked(-1.0)
+        return blocked and self._trail_target() is not None
+
     def _trail_target(self):
         """Backing out along the trail: the newest trail point at least TRAIL_LEAD_M from
         the rover, in the map frame (those nearer are passed, and dropped); None when the
@@ -715,7 +725,8 @@ class Navigator:
         elif isinstance(a, Action.FollowPlan):
             self.motion = ("follow", None)
             self.moving_from = len(self.scans["t"])
-        elif isinstance(a, Action.BackUp) and a.retrace and self._trail_target() is not None:
+        elif isinstance(a, Action.BackUp) and a.retrace and self._straight_back_blocked():
+            # Backing straight is blocked where it stands: back out the way it came.
             self.motion = ("retrace", (a.distance_m, self.odometer))
         elif isinstance(a, Action.BackUp | Action.Forward):
             sign = -1.0 if isinstance(a, Action.BackUp) else 1.0
@@ -889,9 +900,9 @@ class Navigator:
             else:
                 self.v, self.omega = m["straight_speed_mps"] * sign, 0.0
         elif motion and motion[0] == "retrace":
-            # A recovery backs out the way it came: its footprint covered that ground,
-            # where backing straight may be blind into the side of a dead end (a ramp's
-            # top, ledges on three sides, stood trapped so). The guard still checks
+            # A recovery whose straight back is blocked backs out the way it came: its
+            # footprint covered that ground (on a ramp's top, ledges ahead and a wall
+            # behind its straight back, the rover stood trapped). The guard still checks
             # every command against the map.
             distance, from_odometer = motion[1]
             target = self._trail_target()
