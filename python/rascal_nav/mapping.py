@@ -132,6 +132,15 @@ class Mapper:
         return self._core.observations
 
     @property
+    def ledge_reach_m(self) -> float:
+        """How near each sweep's sensor ledges are looked for (0: not at all)."""
+        return self._core.ledge_reach_m
+
+    @ledge_reach_m.setter
+    def ledge_reach_m(self, reach_m: float) -> None:
+        self._core.ledge_reach_m = float(reach_m)
+
+    @property
     def ledges(self) -> np.ndarray:
         """Cells the fused ground heights show as a ledge's top (rows x cols, bool)."""
         return self._core.ledges

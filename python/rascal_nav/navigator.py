@@ -954,8 +954,13 @@ class Navigator:
         a, b = a + since, b + since
         t0 = time.perf_counter()
         ranges = np.array(scans["ranges"][a:b])
-        if "lidar.spurious" in self.health.active:
+        spurious = "lidar.spurious" in self.health.active
+        if spurious:
             ranges = despeckle(ranges)  # (clean scans keep every return)
+        # Spurious returns that survive put ground where it is not, and the fused heights
+        # show ledges that are not there (moon seed 4 stood among them): none looked for
+        # while they come.
+        self.mapper.ledge_reach_m = 0.0 if spurious else self.mapper_config["ledge_reach_m"]
         self.mapper.integrate(
             np.array(scans["t"][a:b]),
             ranges,

@@ -50,10 +50,10 @@ params! {
         /// Global map: a ground cell whose fused height stands this much over a neighbour's,
         /// the ground running on from each no steeper than the slope limit, is a ledge's
         /// top (lethal). A ledge seen from its top and from its foot by different sweeps is
-        /// ground to each of them. A drop this deep under one side tips the rover (its
-        /// track, 0.55 m, by the tan of its 0.6 rad tip roll is 0.38 m); lower steps show
-        /// as obstacles to a sweep from below, and two sweeps' heights on a crater's
-        /// wall, each seen obliquely, disagree by up to 0.3 m.
+        /// ground to each of them. About the drop that tips the default rover sideways
+        /// (its track by the tan of its tip roll); lower steps show as obstacles to a
+        /// sweep from below, and two sweeps' heights on a crater's wall, each seen
+        /// obliquely, disagree by nearly as much.
         ledge_step_m: f64 = 0.35, "m", 0.01, 10.0;
         /// ... looked for this near each sweep's sensor: there the heights carry little of
         /// the attitude's error, and there the rover drives next.

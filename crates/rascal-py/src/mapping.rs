@@ -194,6 +194,25 @@ impl PyMapper {
         self.map.sweeps
     }
 
+    /// How near each sweep's sensor ledges are looked for in the fused heights
+    /// (mapping.ledge_reach_m; 0: not at all). Spurious returns put ground at heights
+    /// it is not, so a navigator that knows of them stops looking.
+    #[getter]
+    fn ledge_reach_m(&self) -> f64 {
+        self.map.config.ledge_reach_m
+    }
+
+    #[setter]
+    fn set_ledge_reach_m(&mut self, reach_m: f64) -> PyResult<()> {
+        if !(reach_m.is_finite() && reach_m >= 0.0) {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "ledge_reach_m = {reach_m}: must be a finite distance of 0 m or more"
+            )));
+        }
+        self.map.config.ledge_reach_m = reach_m;
+        Ok(())
+    }
+
     /// local_costmap(x, y, size) -> (cells, origin): the inflated map's window centred on
     /// (x, y), `size` metres across (unknown outside the grid).
     fn local_costmap<'py>(&self, py: Python<'py>, x: f64, y: f64, size: f64) -> PyResult<CellsAndOrigin<'py>> {
