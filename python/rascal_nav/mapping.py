@@ -433,12 +433,10 @@ def map_log(log, *, pose: str = "estimate", progress=None, **config_in) -> MapRu
     return run
 
 
-def scan_in_place(scenario: str, seed: int, start_xy, headings: int = 4):
-    """The paper's Scan state at `start_xy` of a seeded world: the rover turns to each of
-    `headings` directions and stands still through one full tilt sweep there. Sweeps are
-    placed with the true pose; those taken while turning are left out. Returns (mapper,
-    sweeps, world, truth): the protocol of the mapping accuracy figures (tests,
-    docs/benchmarks.md)."""
+def _survey(scenario: str, seed: int, start_xy, segments, step_s: float):
+    """The rover of a seeded world started at `start_xy` (no rocks within 1 m of it),
+    driven through `segments` of (duration, v, omega) in steps of `step_s`: (world,
+    streams, ranges, an empty Mapper over the world's heightmap)."""
     from rascal_nav import sim
 
     overrides = {
@@ -449,15 +447,13 @@ def scan_in_place(scenario: str, seed: int, start_xy, headings: int = 4):
     }
     s = sim.Simulator(scenario, seed=seed, overrides=overrides)
     world = s.world()
-    turn_s, still_s, omega = 2 * np.pi / headings / 0.5, 6.2, 0.5
     parts, t = [], 0.0
-    for _ in range(headings):
-        for duration, w in ((turn_s, omega), (still_s, 0.0)):
-            end = t + duration
-            while t < end - 1e-9:
-                s.command(0.0, w)
-                t = min(end, t + 0.5)
-                parts.append(s.run(t))
+    for duration, v, omega in segments:
+        end = t + duration
+        while t < end - 1e-9:
+            s.command(v, omega)
+            t = min(end, t + step_s)
+            parts.append(s.run(t))
     b = {k: np.concatenate([p[k] for p in parts]) for k in ("truth", "scan_t", "scan_tilt")}
     ranges = np.concatenate([p["scan_ranges"] for p in parts])
     h = world["heightmap"]
@@ -465,6 +461,18 @@ def scan_in_place(scenario: str, seed: int, start_xy, headings: int = 4):
         h.shape[0], h.shape[1], world["heightmap_resolution"], world["heightmap_origin"],
         mount=world["lidar_mount"],
     )  # fmt: skip
+    return world, b, ranges, mapper
+
+
+def scan_in_place(scenario: str, seed: int, start_xy, headings: int = 4):
+    """The paper's Scan state at `start_xy` of a seeded world: the rover turns to each of
+    `headings` directions and stands still through one full tilt sweep there. Sweeps are
+    placed with the true pose; those taken while turning are left out. Returns (mapper,
+    sweeps, world, truth): the protocol of the mapping accuracy figures (tests,
+    docs/benchmarks.md)."""
+    turn_s, still_s, omega = 2 * np.pi / headings / 0.5, 6.2, 0.5
+    segments = [(turn_s, 0.0, omega), (still_s, 0.0, 0.0)] * headings
+    world, b, ranges, mapper = _survey(scenario, seed, start_xy, segments, 0.5)
     poses, tilts = b["truth"][:, :7], np.column_stack([b["scan_t"], b["scan_tilt"]])
     sweeps = []
     for a, e in sweep_bounds(b["scan_tilt"]):
@@ -485,26 +493,9 @@ def drive_and_map(scenario: str, seed: int, start_xy, duration_s: float = 60.0):
     world, truth), as `scan_in_place` does."""
     from rascal_nav import sim
 
-    overrides = {
-        "camera.enabled": False,
-        "world.start_x_m": float(start_xy[0]),
-        "world.start_y_m": float(start_xy[1]),
-        "world.start_clear_m": 1.0,
-    }
-    s = sim.Simulator(scenario, seed=seed, overrides=overrides)
-    world = s.world()
-    parts, t = [], 0.0
-    while t < duration_s - 1e-9:
-        s.command(*sim.figure_eight(t))
-        t = min(duration_s, t + 0.1)
-        parts.append(s.run(t))
-    b = {k: np.concatenate([p[k] for p in parts]) for k in ("truth", "scan_t", "scan_tilt")}
-    ranges = np.concatenate([p["scan_ranges"] for p in parts])
-    h = world["heightmap"]
-    mapper = Mapper(
-        h.shape[0], h.shape[1], world["heightmap_resolution"], world["heightmap_origin"],
-        mount=world["lidar_mount"],
-    )  # fmt: skip
+    ticks = int(round(duration_s / 0.1))
+    segments = [(0.1, *sim.figure_eight(k * 0.1)) for k in range(ticks)]
+    world, b, ranges, mapper = _survey(scenario, seed, start_xy, segments, 0.1)
     poses, tilts = b["truth"][:, :7], np.column_stack([b["scan_t"], b["scan_tilt"]])
     inside = (b["scan_t"] >= poses[0, 0]) & (b["scan_t"] <= poses[-1, 0])
     sweeps = [
