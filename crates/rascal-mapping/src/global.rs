@@ -53,7 +53,7 @@ pub struct GlobalMap {
     ground_z: Vec<f32>,
     /// Sweeps whose returns landed in the cell.
     observations: Vec<u16>,
-    /// The cell's fused ground is higher than a neighbour's by more than the clearance.
+    /// The cell is a ledge's top in the fused heights (`mark_ledges`).
     ledge: Vec<bool>,
     base: Vec<u8>,
     inflated: Vec<u8>,
@@ -275,10 +275,11 @@ impl GlobalMap {
                             if (dr, dc) == (0, 0) || !g.contains(nr, nc) {
                                 continue;
                             }
-                            // A step down to the neighbour, and level ground on the other
-                            // side: the edge of higher ground, not a lone raised cell (a
-                            // spurious return taken for ground). (NaN compares false: a
-                            // neighbour never seen as ground is no ledge.)
+                            // A step down to the neighbour, the ground running on from both
+                            // (the cell beyond the neighbour, the one opposite it) within
+                            // the slope limit: the edge of higher ground, not a lone raised
+                            // cell. (NaN compares false: a cell never seen as ground makes
+                            // no ledge.)
                             let (or, oc) = (r as i64 - dr, c as i64 - dc);
                             let (fr, fc) = (nr + dr, nc + dc);
                             let at = |r: i64, c: i64| self.ground_z[r as usize * g.cols + c as usize];
