@@ -364,15 +364,20 @@ class Navigator:
         ):
             self.trail.append(tuple(odom))
 
+    def _straight_blocked(self, sign: float) -> bool:
+        """Moving straight back (sign -1) or forward (+1) on the map alone, blind behind
+        (the LIDAR sees 270 degrees ahead), stops short of a cell it holds lethal: the
+        guard's check of the footprint moved the blind margin, and the drift allowance."""
+        return self.guard.enters_lethal_at(
+            self._pose3(), self.base_map, self.covered, back_m=-self.m["blind_margin_m"] * sign
+        ) or self._blind_blocked(sign)
+
     def _straight_back_blocked(self) -> bool:
         """Backing straight would stop where it starts (see the "straight" motion), and
         there is a trail to back out along instead."""
         if self.est is None or self.covered is None:
             return False
-        blocked = self.guard.enters_lethal_at(
-            self._pose3(), self.base_map, self.covered, back_m=self.m["blind_margin_m"]
-        ) or self._blind_blocked(-1.0)
-        return blocked and self._trail_target() is not None
+        return self._straight_blocked(-1.0) and self._trail_target() is not None
 
     def _trail_target(self):
         """Backing out along the trail: the newest trail point at least TRAIL_LEAD_M from
@@ -889,11 +894,7 @@ class Navigator:
             self._follow()
         elif motion and motion[0] == "straight":
             sign, distance, from_odometer = motion[1]
-            # Blind behind (the LIDAR sees 270 degrees ahead), but not to the map: stop
-            # short of a cell it holds lethal.
-            blocked = self.guard.enters_lethal_at(
-                self._pose3(), self.base_map, self.covered, back_m=-m["blind_margin_m"] * sign
-            ) or self._blind_blocked(sign)
+            blocked = self._straight_blocked(sign)
             if self.odometer - from_odometer >= distance or blocked:
                 self.v, self.omega, self.motion = 0.0, 0.0, None
                 self._post(Event.MotionDone())

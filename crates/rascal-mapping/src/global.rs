@@ -256,8 +256,17 @@ impl GlobalMap {
         // slope (a crater's wall seen obliquely). (The heights are planes fitted over
         // plane_window_m: smooth from cell to cell.)
         let rise_per_cell = (self.config.max_slope_deg.to_radians().tan() * g.resolution_m) as f32;
-        let (r0, r1) = (r0.saturating_sub(1), (r1 + 1).min(g.rows));
-        let (c0, c1) = (c0.saturating_sub(1), (c1 + 1).min(g.cols));
+        let (straight, diagonal) = (rise_per_cell, rise_per_cell * std::f32::consts::SQRT_2);
+        // The window and a cell round it, cut to the reach's square (cells beyond it are
+        // skipped below anyway).
+        let reach_cells = (reach / g.resolution_m).ceil() as usize + 1;
+        let row_of = |y: f64| ((y - g.origin.1) / g.resolution_m).floor().max(0.0) as usize;
+        let col_of = |x: f64| ((x - g.origin.0) / g.resolution_m).floor().max(0.0) as usize;
+        let (sr, sc) = (row_of(sy), col_of(sx));
+        let (r0, r1) =
+            (r0.saturating_sub(1).max(sr.saturating_sub(reach_cells)), (r1 + 1).min(g.rows).min(sr + reach_cells + 1));
+        let (c0, c1) =
+            (c0.saturating_sub(1).max(sc.saturating_sub(reach_cells)), (c1 + 1).min(g.cols).min(sc + reach_cells + 1));
         for r in r0..r1 {
             let y = g.origin.1 + (r as f64 + 0.5) * g.resolution_m;
             for c in c0..c1 {
@@ -283,7 +292,7 @@ impl GlobalMap {
                             let (or, oc) = (r as i64 - dr, c as i64 - dc);
                             let (fr, fc) = (nr + dr, nc + dc);
                             let at = |r: i64, c: i64| self.ground_z[r as usize * g.cols + c as usize];
-                            let rise = rise_per_cell * if dr != 0 && dc != 0 { std::f32::consts::SQRT_2 } else { 1.0 };
+                            let rise = if dr != 0 && dc != 0 { diagonal } else { straight };
                             if z - at(nr, nc) > step
                                 && g.contains(or, oc)
                                 && g.contains(fr, fc)

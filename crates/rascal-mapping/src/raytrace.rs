@@ -1,7 +1,8 @@
 //! Clearing: a ray that passes within the lethal step (the clearance less its margin) of
-//! the ground it lands on shows that nothing lethal stands in the cells it crossed there. Only that last stretch of each
-//! ray is traced (a ray higher up says nothing about low obstacles), and only every
-//! `clear_ray_stride`-th ray: neighbours cross the same cells. Each cleared cell keeps
+//! the ground it lands on shows that nothing lethal stands in the cells it crossed
+//! there. Only that last stretch of each ray is traced (a ray higher up says nothing
+//! about low obstacles), and only every `clear_ray_stride`-th ray: neighbours cross the
+//! same cells. Each cleared cell keeps
 //! the lowest landing height of the rays that cleared it.
 //!
 //! Farther back (up to `SHADOW_REACH_M`), each traced ray also bounds the ground of every

@@ -279,7 +279,7 @@ fn a_ledge_seen_from_its_top_and_its_foot_by_different_sweeps_is_lethal_at_its_t
     // A sweep that sees the shelf level with the ground beyond it: the ledge is gone.
     map.integrate(&from_below).unwrap();
     assert!(lethal_at(&map).is_empty(), "after the level sweep: {:?}", lethal_at(&map));
-    // A step under ledge_step_m (0.3 m) is left to the sweeps that see its face.
+    // A step under ledge_step_m (0.35 m) is left to the sweeps that see its face.
     let low = |x: f64, _: f64| if x < 2.0 { 0.2 } else { 0.0 };
     let low_top = part_of(&sweep(&Scene { ground: Box::new(low), boxes: vec![] }, &c), |p| p[0] < 2.0);
     let mut map = GlobalMap::new(geometry(), c.clone()).unwrap();
