@@ -281,13 +281,17 @@ def test_a_recovery_backs_out_the_way_it_came():
     nav = Navigator(cfg, robot.describe())
     _drive(nav, robot, 40.0)
     ox, oy, oh = nav.localizer.odometry
+    # (The pose where the odometry is now: driving, the estimate may be a tick behind.)
+    nav.est = (nav.est[0], *nav.anchor.pose((ox, oy, oh)), *nav.est[4:])
     back = (-math.cos(oh), -math.sin(oh))
     left = (-math.sin(oh), math.cos(oh))
     # The way it came (odometry frame): 1 m straight to where it is, before that from the
     # left of that line.
     older = [(ox + back[0] + (1 - k / 10) * left[0], oy + back[1] + (1 - k / 10) * left[1], oh)
              for k in range(10)]  # fmt: skip
-    newer = [(ox + (1 - k / 10) * back[0], oy + (1 - k / 10) * back[1], oh) for k in range(11)]
+    # (Half a step off the 0.1 m grid: no point at exactly TRAIL_LEAD_M.)
+    newer = [(ox + (1.05 - k / 10) * back[0], oy + (1.05 - k / 10) * back[1], oh)
+             for k in range(11)]  # fmt: skip
     nav.trail.clear()
     nav.trail.extend([*older, *newer])
     tx, ty = nav._trail_target()

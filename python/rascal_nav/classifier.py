@@ -5,9 +5,11 @@ the shading of a painted rock changes the value but hardly its hue or saturation
 confidence of a pixel is exp(-d^2 / 2) of its Mahalanobis distance. Pixels confidently
 of one class form blobs (scipy.ndimage.label); a blob's lowest point is where the rock
 meets the ground, and the ray through it, from the camera's pose on the rover, meets
-the ground plane under the rover at the rock. Repeated sightings within `MERGE_M` of a
-track of the same class are merged; `Tracker.best` proposes the most valuable rock per
-metre away that is not collected or given up.
+the ground (the mapped heights, else the plane under the rover) at the rock. Repeated
+sightings within `MERGE_M` of a track of the same class are merged. Only sightings on the
+mapped ground and within `CONFIRM_RANGE_M` confirm and place a track; `Tracker.best`
+proposes the most valuable confirmed rock per metre away that is not collected or given
+up, `Tracker.lead` the most valuable track seen only from afar (a place to look from).
 """
 
 from __future__ import annotations
@@ -32,9 +34,26 @@ HUE_SIGMA, SATURATION_SIGMA = 0.025, 0.12
 #: 0.7 leaves out (it cost 18 ms a frame there, now 3.5, with the same detections).
 MIN_SATURATION, MIN_VALUE = 0.7, 0.12
 MIN_CONFIDENCE, MIN_PIXELS = 0.1, 2
+#: A blob is a rock of its class only if its pixels are, on average, this sure of it.
+#: Painted rocks' blobs score 0.97 and more; shaded Martian ground, whose dark pixels'
+#: saturation the 8-bit quantisation pushes over MIN_SATURATION, scores 0.1-0.14 as
+#: orange (1,500 of 1,800 orange sightings on three Mars missions, none a rock).
+MIN_BLOB_CONFIDENCE = 0.5
 #: Sightings of one class merge within this distance, plus a share of the range (a far
 #: sighting's ground point errs with the terrain's relief, in proportion to range^2).
 MERGE_M, MERGE_PER_M = 0.8, 0.25
+#: A sighting places its rock where its ray met the mapped ground, and this near: only
+#: such sightings confirm a track and place it. Measured on three missions each of rock
+#: yard, Mars and Moon: within 6 m, 80% of such sightings lie within 0.4-1.0 m of their
+#: rock and at most 3% more than 3 m off; at 7-8 m, up to 23% more than 3 m off (the
+#: relief, and the pitch's error times range^2 over the camera's height); beyond the map,
+#: half. Sent to tracks confirmed from afar, the rover found no rock in half of all its
+#: rock goals in `make evaluate` at d34ce1c. A track seen only farther is a lead: a
+#: place to look from.
+CONFIRM_RANGE_M = 6.0
+#: A ray that comes out this far above the mapped ground within this distance past where
+#: it met it only grazed a crest [m].
+GRAZE_GAP_M, GRAZE_AFTER_M = 0.05, 0.5
 
 
 def rgb_to_hsv(image: np.ndarray) -> np.ndarray:
@@ -121,12 +140,15 @@ def detect(image: np.ndarray, models: list[ColourModel] | None = None) -> list[D
             if sizes[i] < MIN_PIXELS:
                 continue
             blob = labels[sl] == i
+            confidence = float(conf[sl][blob].mean())
+            if confidence < MIN_BLOB_CONFIDENCE:
+                continue
             count = int(sizes[i])
             rows, cols = np.nonzero(blob)
             out.append(
                 Detection(
                     colour=model.name,
-                    confidence=float(conf[sl][blob].mean()),
+                    confidence=confidence,
                     pixels=count,
                     u=float(sl[1].start + cols.mean() + 0.5),
                     v=float(sl[0].start + rows.max() + 1.0),
@@ -164,14 +186,24 @@ class Camera:
             float(params.get("rover.wheel_radius_m", 0.15)),
         )
 
+    def nearest_ground_m(self) -> float:
+        """How far ahead of the body origin the bottom row of the image meets level
+        ground [m]."""
+        vfov = 2 * math.atan(math.tan(math.radians(self.fov_deg) / 2) * self.height / self.width)
+        down = math.radians(self.pitch_deg) + vfov / 2
+        if down <= 0:
+            return math.inf
+        return self.mount_x + (self.mount_z + self.ground_below_origin) / math.tan(down)
+
     def ground_point(
         self, u: float, v: float, pose, ground=None, rover_z: float = 0.0
-    ) -> tuple[float, float] | None:
-        """Where the ray through pixel (u, v) meets the ground. `pose` = (x, y, heading,
-        roll, pitch); `ground(x, y)` gives the mapped ground height (NaN where unknown) in
-        the frame in which the rover's body origin is at `rover_z`: the ray is marched
-        against it, and where it finds no mapped ground, meets the plane under the rover
-        (which, far out, places a rock short or long by the terrain's relief)."""
+    ) -> tuple[tuple[float, float], bool] | None:
+        """Where the ray through pixel (u, v) meets the ground, and whether that was on
+        the mapped ground. `pose` = (x, y, heading, roll, pitch); `ground(x, y)` gives the
+        mapped ground height (NaN where unknown) in the frame in which the rover's body
+        origin is at `rover_z`: the ray is marched against it, and where it finds no
+        mapped ground, meets the plane under the rover (which, far out, places a rock
+        short or long by the terrain's relief)."""
         from rascal_nav.rotations import rotation_matrix
 
         x, y, heading, roll, pitch = pose
@@ -191,11 +223,17 @@ class Camera:
         if ray[2] >= -1e-6:
             return None
         t = (rover_z - self.ground_below_origin - centre[2]) / ray[2]
-        return float(centre[0] + t * ray[0]), float(centre[1] + t * ray[1])
+        return (float(centre[0] + t * ray[0]), float(centre[1] + t * ray[1])), False
 
 
 def _march(centre: np.ndarray, ray: np.ndarray, ground, step_m: float = 0.1, reach_m: float = 20.0):
-    """The first crossing of the ray below the mapped ground, linearly interpolated."""
+    """The first crossing of the ray below the mapped ground, linearly interpolated, and
+    whether the ray stays below the mapped ground past it: where it comes out above the
+    ground again within GRAZE_AFTER_M, or no ground is mapped there (the LIDAR's shadow
+    behind a crest), it may only have grazed a crest, and the blob's lowest point is
+    where the crest hides the rock, which stands somewhere beyond (mars seed 1 placed a
+    rock 5.7 m short so, from 7-9 m away). A rock's own foot is mapped: the ray runs on
+    into its cells."""
     horizontal = math.hypot(ray[0], ray[1])
     if horizontal < 1e-9:
         return None
@@ -210,10 +248,18 @@ def _march(centre: np.ndarray, ray: np.ndarray, ground, step_m: float = 0.1, rea
         gap = p[2] - g
         if gap <= 0:
             if prev is None:
-                return float(p[0]), float(p[1])
-            f = prev[1] / (prev[1] - gap)
-            q = prev[0] + f * (p - prev[0])
-            return float(q[0]), float(q[1])
+                q = p
+            else:
+                q = prev[0] + prev[1] / (prev[1] - gap) * (p - prev[0])
+            below = False
+            for j in range(k + 1, k + 1 + int(round(GRAZE_AFTER_M / step_m))):
+                after = centre + j * dt * ray
+                g = ground(after[0], after[1])
+                if math.isfinite(g):
+                    if after[2] - g > GRAZE_GAP_M:
+                        return (float(q[0]), float(q[1])), False
+                    below = True
+            return (float(q[0]), float(q[1])), below
         prev = (p, gap)
     return None
 
@@ -226,9 +272,17 @@ class Track:
     y: float
     sightings: int = 1
     confidence: float = 0.0
-    state: str = "seen"  # seen, goal, collected, abandoned
-    #: Sum of the sightings' weights (1 / range^2: near sightings dominate).
+    state: str = "seen"  # seen, goal, collected, missed, abandoned, looked
+    #: Sum of the weights of the sightings that place it (1 / range^2: near sightings
+    #: dominate): the near ones (CONFIRM_RANGE_M) once there is one, else the far ones.
     weight: float = 0.0
+    #: Sightings near enough to confirm it (on the mapped ground, within CONFIRM_RANGE_M).
+    near_sightings: int = 0
+    #: The nearest range it was seen from [m] (its place errs in proportion).
+    min_range_m: float = math.inf
+
+    def confirmed(self, min_sightings: int) -> bool:
+        return self.near_sightings >= min_sightings
 
 
 @dataclass
@@ -237,28 +291,70 @@ class Tracker:
     tracks: list[Track] = field(default_factory=list)
     max_range_m: float = 12.0
 
-    def add(self, colour: str, xy, confidence: float, robot_xy) -> Track | None:
+    def add(self, colour: str, xy, confidence: float, robot_xy, on_map=True) -> Track | None:
+        """A sighting at `xy` seen from `robot_xy`; `on_map`: placed on the mapped ground."""
         rng = math.dist(xy, robot_xy)
         if rng > self.max_range_m:
             return None
+        near = on_map and rng <= CONFIRM_RANGE_M
         w = 1.0 / max(rng, 0.5) ** 2
         for t in self.tracks:
-            if t.colour == colour and math.dist((t.x, t.y), xy) <= MERGE_M + MERGE_PER_M * rng:
+            # Either may be the one that errs: the farther seen sets the tolerance.
+            tolerance = MERGE_M + MERGE_PER_M * max(rng, t.min_range_m)
+            if t.colour != colour or math.dist((t.x, t.y), xy) > tolerance:
+                continue
+            t.sightings += 1
+            t.confidence = max(t.confidence, confidence)
+            t.min_range_m = min(t.min_range_m, rng)
+            if near and not t.near_sightings:
+                # The first sighting that can place it replaces the far ones' guess.
+                t.x, t.y, t.weight = float(xy[0]), float(xy[1]), w
+            elif near or not t.near_sightings:
                 total = t.weight + w
                 t.x = (t.x * t.weight + xy[0] * w) / total
                 t.y = (t.y * t.weight + xy[1] * w) / total
                 t.weight = total
-                t.sightings += 1
-                t.confidence = max(t.confidence, confidence)
-                return t
-        t = Track(len(self.tracks), colour, float(xy[0]), float(xy[1]), 1, confidence, weight=w)
+            t.near_sightings += int(near)
+            return t
+        t = Track(
+            len(self.tracks), colour, float(xy[0]), float(xy[1]), 1, confidence, weight=w,
+            near_sightings=int(near), min_range_m=rng,
+        )  # fmt: skip
         self.tracks.append(t)
         return t
 
-    def best(self, robot_xy, min_sightings: int = 2) -> Track | None:
-        """The most valuable confirmed rock per metre away, not yet collected or given up."""
-        live = [t for t in self.tracks if t.state == "seen" and t.sightings >= min_sightings]
-        if not live:
-            return None
-        value = lambda t: self.points.get(t.colour, 1) / (1.0 + math.dist((t.x, t.y), robot_xy))  # noqa: E731
-        return max(live, key=value)
+    def _value(self, t: Track, robot_xy) -> float:
+        return self.points.get(t.colour, 1) / (1.0 + math.dist((t.x, t.y), robot_xy))
+
+    def best(self, robot_xy, min_sightings: int = 2, distance=None) -> Track | None:
+        """The most valuable confirmed rock per metre away, not yet collected or given up.
+        With `distance` (track -> metres of the way there, None where there is none), per
+        metre of that way: tracks are taken by their value per straight-line metre, an
+        upper bound of the other, until none can beat the best found; where no track has
+        a way, the best by the straight line."""
+        live = [
+            t for t in self.tracks
+            if t.state in ("seen", "looked") and t.confirmed(min_sightings)
+        ]  # fmt: skip
+        live.sort(key=lambda t: -self._value(t, robot_xy))
+        if distance is None or not live:
+            return live[0] if live else None
+        best, best_value = None, -math.inf
+        for t in live:
+            if self._value(t, robot_xy) <= best_value:
+                break
+            metres = distance(t)
+            if metres is not None:
+                value = self.points.get(t.colour, 1) / (1.0 + metres)
+                if value > best_value:
+                    best, best_value = t, value
+        return best if best is not None else live[0]
+
+    def lead(self, robot_xy, min_sightings: int = 2) -> Track | None:
+        """The most valuable lead per metre away: a track seen `min_sightings` times, but
+        from too far or off the map to be confirmed, not yet looked at from near."""
+        live = [
+            t for t in self.tracks
+            if t.state == "seen" and t.sightings >= min_sightings and not t.confirmed(min_sightings)
+        ]  # fmt: skip
+        return max(live, key=lambda t: self._value(t, robot_xy), default=None)

@@ -36,8 +36,9 @@ import numpy as np
 
 from rascal_nav import _core
 from rascal_nav._core import Action, Decision, Event, Pose2
-from rascal_nav.classifier import Tracker, detect
+from rascal_nav.classifier import CONFIRM_RANGE_M, Tracker, detect
 from rascal_nav.errors import InvalidConfig, MissionTransitionError, PlanningError
+from rascal_nav.exploration import CameraCoverage
 from rascal_nav.health import Health, WheelRepair, despeckle
 from rascal_nav.localization import OdometryFusion, magnetic_field_enu
 from rascal_nav.mapping import Mapper, grid_around, sweep_bounds
@@ -53,6 +54,17 @@ SCANS_KEPT, SCANS_MAX = 200, 400
 TRAIL_STEP_M, TRAIL_POINTS, TRAIL_LEAD_M = 0.1, 200, 0.3
 #: ... restarted when the rover comes to drive forward this far from its end.
 TRAIL_BREAK_M = 0.6
+#: A lead (a rock seen from afar only) is looked at from this far short of it: half the
+#: range within which sightings confirm a rock (classifier.CONFIRM_RANGE_M).
+LOOK_STANDOFF_M = 0.5 * CONFIRM_RANGE_M
+#: Places to explore from lie this far inside the site's edge: the map frame drifts from
+#: the world's by a few metres (MapAnchor), and a rock is rarely at the very edge.
+EXPLORE_MARGIN_M = 6.0
+#: With sweeps on the move, Scan stands to sweep only where the last sweep is more than
+#: SKIP_SWEEP_AFTER_M of driving old, or more than SKIP_SWEEP_UNSEEN of the corridor of
+#: the rover's width ahead up to SKIP_SWEEP_AHEAD_M is unseen (after turning to face a
+#: goal, the LIDAR's blind sector may have been there).
+SKIP_SWEEP_AFTER_M, SKIP_SWEEP_AHEAD_M, SKIP_SWEEP_UNSEEN = 2.0, 4.0, 0.2
 #: Never seen; and what a cell the footprint has covered costs instead (flat ground).
 UNKNOWN, LETHAL, DRIVEN_COST = 255, 254, 1
 
@@ -177,6 +189,11 @@ class Navigator:
             m["control_padding_m"], m["control_padding_per_width"] * self.model.width_m
         )
         self.inscribed_m = self.model.inscribed_radius_m + self.padding_m
+        # Turning in place keeps mission.turn_margin_m more than the footprint, and as
+        # much more again as a wide rover's padding grows past the base padding (a 1.3 x
+        # 1.2 m rover turned its corner to 0.25-0.27 m of rocks with the margin alone,
+        # inside the 0.3 m its padding keeps driving).
+        self.turn_margin_m = m["turn_margin_m"] + self.padding_m - m["control_padding_m"]
         scaling = float(m["cost_scaling_per_m"])
         self.safe_cost = int(round(252 * math.exp(-scaling * m["safe_margin_m"])))
         reach = self.model.reach_from_centre_m
@@ -247,7 +264,16 @@ class Navigator:
         self.guard = _core.Guard(
             self.model, m["guard_margin_m"], m["guard_command_s"], m["guard_step_s"]
         )
-        self.waypoints = _explore_waypoints(robot.start_xy, half, m)
+        # Exploration: where the camera has not looked (a robot without one: rings of
+        # waypoints round the start).
+        camera = robot.camera
+        self.coverage = (
+            None if camera is None
+            else CameraCoverage(half, camera.nearest_ground_m(), CONFIRM_RANGE_M,
+                                math.radians(camera.fov_deg))
+        )  # fmt: skip
+        self.waypoints = [] if camera is not None else _explore_waypoints(robot.start_xy, half, m)
+        self.views = {}  # goal id -> the place, in the map frame, it was to look from
         # Cells the footprint has covered (with mission.unknown_is_obstacle): ground it
         # stood on, whatever the sweeps saw of it.
         self.driven = np.zeros(rows * cols, dtype=bool) if m["unknown_is_obstacle"] else None
@@ -275,9 +301,13 @@ class Navigator:
         self.goals = {}  # goal id -> its record: where, when, how it ended
         self.next_id = 1
         self.collected, self.abandoned = [], []
-        self.timings = {"plan_ms": [], "control_ms": [], "map_ms": []}
+        self.timings = {"plan_ms": [], "control_ms": [], "map_ms": [], "rank_ms": []}
         self.last_detect = -1.0
         self.odometer = 0.0  # distance driven by the odometry [m]
+        self.swept_at_odometer = -math.inf  # ... when the last sweep went into the map
+        self.backed_up = False  # a recovery or an operator's move since the last sweep
+        self.sweeps_skipped = 0
+        self.swept_on_the_move = False  # this Scan took the moving sweeps' map
         self.turn_odometer = 0.0  # and the angle turned [rad]
         self.anchored_at = (0.0, 0.0)  # both at the last anchoring
         self.last_odom = None
@@ -436,13 +466,13 @@ class Navigator:
         return bool(near.any())
 
     def _turn_on_stale_map(self) -> bool:
-        """A lethal cell within mission.turn_margin_m of the circle the corners sweep
-        turning in place, once that margin is widened by how far the map may have moved
+        """A lethal cell within the turning margin of the circle the corners sweep turning
+        in place, once that margin is widened by how far the map may have moved
         since it saw the cell: the turn would trust a map that may be off by more than
         its margin (mars seed 6 under GPS multipath turned into a rock held 0.3 m off,
         3 m of driving after the sweep that saw it)."""
         radius = math.hypot(self.model.length_m / 2, self.model.width_m / 2)
-        radius += self.m["turn_margin_m"]
+        radius += self.turn_margin_m
         ahead, left, drift = self._lethal_near(radius + self.m["blind_drift_max_m"])
         return bool((np.hypot(ahead, left) <= radius + drift).any())
 
@@ -524,12 +554,16 @@ class Navigator:
             self.last_detect = t
             self._classify(frame.images[-1][1], out)
         if self.state == "Wait" and self.mode == "auto" and self.accepts_goals:
-            best = self.tracker.best(
-                (self.est[1], self.est[2]), min_sightings=m["rock_min_sightings"]
-            )
+            here, sightings = (self.est[1], self.est[2]), m["rock_min_sightings"]
+            best = self.tracker.best(here, sightings, distance=self._way_to)
+            lead = None if best is not None else self.tracker.lead(here, min_sightings=sightings)
             if best is not None:
                 best.state = "goal"
                 self._give_goal("rock", best.x, best.y, "classifier", track=best.id)
+            elif lead is not None:
+                self._look_at(lead)
+            elif self.coverage is not None:
+                self._explore()
             elif self.waypoints:
                 wx, wy = self.waypoints.pop(0)
                 self._give_goal("waypoint", wx, wy, "classifier")
@@ -633,10 +667,13 @@ class Navigator:
         under = ground(est[1], est[2])
         rover_z = under + self.robot.wheel_radius_m if math.isfinite(under) else 0.0
         for d in detect(image):
-            xy = camera.ground_point(d.u, d.v, pose5, ground, rover_z)
-            if xy is not None:
-                self.tracker.add(d.colour, xy, d.confidence, (est[1], est[2]))
+            placed = camera.ground_point(d.u, d.v, pose5, ground, rover_z)
+            if placed is not None:
+                xy, on_map = placed
+                self.tracker.add(d.colour, xy, d.confidence, (est[1], est[2]), on_map)
                 out.detections.append((d.colour, float(xy[0]), float(xy[1])))
+        if self.coverage is not None and "camera.blind" not in self.health.active:
+            self.coverage.look(est[1], est[2], est[3])
 
     # Operator inputs.
 
@@ -723,14 +760,30 @@ class Navigator:
             self.sweep_from = None
         elif isinstance(a, Action.Sweep):
             self.v, self.omega, self.motion = 0.0, 0.0, None
-            self.sweep_from = len(self.scans["t"])
             self._reanchor()
+            self.swept_on_the_move = self._map_fresh_ahead()
+            if self.swept_on_the_move:
+                # Sweeps on the move have mapped what lies ahead: no stop to sweep.
+                self.sweeps_skipped += 1
+                self._post(Event.SweepDone())
+            else:
+                self.sweep_from = len(self.scans["t"])
+            self.backed_up = False
         elif isinstance(a, Action.Plan):
             self._plan(self._current_goal((a.x, a.y)))
         elif isinstance(a, Action.FollowPlan):
             self.motion = ("follow", None)
             self.moving_from = len(self.scans["t"])
-        elif isinstance(a, Action.BackUp) and a.retrace and self._straight_back_blocked():
+        elif isinstance(a, Action.BackUp | Action.Forward | Action.Turn):
+            self.backed_up = True  # (a recovery or an operator's move: sweep after it)
+            self._move(a)
+        elif isinstance(a, Action.GoalDone):
+            self._finish_goal(a.id, reached=True)
+        elif isinstance(a, Action.GoalAbandoned):
+            self._finish_goal(a.id, reached=False, reason=a.reason)
+
+    def _move(self, a: Action) -> None:
+        if isinstance(a, Action.BackUp) and a.retrace and self._straight_back_blocked():
             # Backing straight is blocked where it stands: back out the way it came.
             self.motion = ("retrace", (a.distance_m, self.odometer))
         elif isinstance(a, Action.BackUp | Action.Forward):
@@ -738,10 +791,30 @@ class Navigator:
             self.motion = ("straight", (sign, a.distance_m, self.odometer))
         elif isinstance(a, Action.Turn):
             self.motion = ("turn", a.angle_rad)
-        elif isinstance(a, Action.GoalDone):
-            self._finish_goal(a.id, reached=True)
-        elif isinstance(a, Action.GoalAbandoned):
-            self._finish_goal(a.id, reached=False, reason=a.reason)
+
+    def _map_fresh_ahead(self) -> bool:
+        """Scan, standing still, only where it is needed (mission.map_while_following):
+        not after a recovery or an operator's move, and not where a sweep on the move
+        has mapped, within SKIP_SWEEP_AFTER_M of driving, the corridor of the rover's
+        width ahead of it up to SKIP_SWEEP_AHEAD_M (unseen in at most
+        SKIP_SWEEP_UNSEEN of its cells)."""
+        if not self.m["map_while_following"] or self.backed_up:
+            return False
+        if self.odometer - self.swept_at_odometer > SKIP_SWEEP_AFTER_M:
+            return False
+        _, x, y, heading = self.est[:4]
+        along = np.arange(0.5, SKIP_SWEEP_AHEAD_M + 1e-9, self.res)
+        across = np.linspace(-self.model.width_m / 2, self.model.width_m / 2, 5)
+        a, c = np.meshgrid(along, across)
+        cos, sin = math.cos(heading), math.sin(heading)
+        rows = ((y + a * sin + c * cos - self.origin[1]) // self.res).astype(int).ravel()
+        cols = ((x + a * cos - c * sin - self.origin[0]) // self.res).astype(int).ravel()
+        n_rows, n_cols = self.costmap.shape
+        inside = (rows >= 0) & (rows < n_rows) & (cols >= 0) & (cols < n_cols)
+        if not inside.all():
+            return False
+        unseen = float((self.costmap[rows, cols] == UNKNOWN).mean())
+        return unseen <= SKIP_SWEEP_UNSEEN
 
     def _give_goal(self, kind: str, x: float, y: float, source: str, track=None, frame="world"):
         """A goal in the map frame (a rock's track, an operator's in "map") or in the
@@ -759,6 +832,37 @@ class Navigator:
         }  # fmt: skip
         self._post(Event.Goal(goal_id, x, y, source))
         self._out.goals.append({"id": goal_id, "x": x, "y": y, "source": source, "t": self.t})
+
+    def _explore(self) -> None:
+        """The next place to look from (exploration.CameraCoverage.next_view): a waypoint
+        not on a lethal cell (unseen is fine), inside the site by the map frame's drift
+        and more."""
+        lethal = self.safe_cost
+
+        def usable(x, y):
+            r, c = self._cell_of(x, y)
+            inside = 0 <= r < self.costmap.shape[0] and 0 <= c < self.costmap.shape[1]
+            return inside and (int(self.costmap[r, c]) < lethal or self.costmap[r, c] == UNKNOWN)
+
+        view = self.coverage.next_view((self.est[1], self.est[2]), EXPLORE_MARGIN_M, usable)
+        if view is not None:
+            self.views[self.next_id] = view
+            self._give_goal("waypoint", view[0], view[1], "classifier", frame="map")
+
+    def _look_at(self, lead) -> None:
+        """A lead (a rock seen only from afar) is looked at from LOOK_STANDOFF_M short of
+        it, on the way from here: a waypoint from which its sightings fall on the mapped
+        ground and within the confirming range. Its far sightings' error runs along the
+        bearing, so the rock, if there is one, lies ahead of that point too. Within the
+        standoff it counts as looked at."""
+        self.tracker.tracks[lead.id].state = "looked"
+        x, y = self.est[1], self.est[2]
+        d = math.dist((x, y), (lead.x, lead.y))
+        if d <= LOOK_STANDOFF_M + self.arrived_m["waypoint"]:
+            return
+        f = (d - LOOK_STANDOFF_M) / d
+        wx, wy = x + f * (lead.x - x), y + f * (lead.y - y)
+        self._give_goal("waypoint", wx, wy, "classifier", track=lead.id, frame="map")
 
     def _reanchor(self) -> None:
         """Before a sweep (the rover stands still) the map frame moves towards the
@@ -803,6 +907,9 @@ class Navigator:
             record["outcome"] = "replaced" if reason.startswith("replaced") else "abandoned"
             record["reason"] = reason
         kind, ref = what
+        view = self.views.pop(goal_id, None)
+        if view is not None and not reached and not reason.startswith("replaced"):
+            self.coverage.fail(*view)
         if kind != "rock":
             return
         track = self.tracker.tracks[ref]
@@ -813,6 +920,27 @@ class Navigator:
         track.state = "abandoned"
         self.abandoned.append({"t": self.t, "track": ref, "reason": reason})
 
+    def _way_to(self, track) -> float | None:
+        """Metres of the plan from the rover to `track` on the current map (the safe
+        margin, a rock's slack), None where there is none: what ranks rocks to collect."""
+        t0 = time.perf_counter()
+        cells, res = self.costmap, self.res
+        slack = int(round(self.slack_m["rock"] / res))
+        start_slack = int(round(self.m["start_slack_m"] / res))
+        try:
+            target = _nearest_free(cells, self._cell_of(track.x, track.y), slack, self.safe_cost)
+            here = _nearest_free(
+                cells, self._cell_of(self.est[1], self.est[2]), start_slack, self.safe_cost
+            )
+            return float(plan(cells, here, target, resolution=res, lethal=self.safe_cost).length_m)
+        except PlanningError:
+            return None
+        finally:
+            self.timings["rank_ms"].append(1e3 * (time.perf_counter() - t0))
+
+    def _cell_of(self, x: float, y: float) -> tuple[int, int]:
+        return int((y - self.origin[1]) // self.res), int((x - self.origin[0]) // self.res)
+
     def _find_path(self, goal) -> tuple[np.ndarray, float]:
         """A* from the rover to `goal` on the current map: the path's cell centres (N, 2)
         [m] and its length [m]. The safe margin first; the footprint's own where the safe
@@ -820,11 +948,7 @@ class Navigator:
 
         Raises PlanningError (every planning failure)."""
         t0 = time.perf_counter()
-        cells, res, origin = self.costmap, self.res, self.origin
-
-        def to_cell(x, y):
-            return int((y - origin[1]) // res), int((x - origin[0]) // res)
-
+        cells, res, origin, to_cell = self.costmap, self.res, self.origin, self._cell_of
         active = self.goals.get(self.machine.goal.id) if self.machine.goal is not None else None
         slack = int(round((active["slack_m"] if active else 1.0) / res))
         start_slack = int(round(self.m["start_slack_m"] / res))
@@ -853,6 +977,13 @@ class Navigator:
         try:
             self.path, length_m = self._find_path(goal)
         except PlanningError as e:  # every planning failure is the same event
+            if self.swept_on_the_move:
+                # No plan on the map the moving sweeps made: the plan is blocked, and a
+                # sweep standing still decides (see _map_fresh_ahead).
+                self.swept_on_the_move = False
+                self.v, self.omega, self.sweep_from = 0.0, 0.0, len(self.scans["t"])
+                self.motion = ("resweep", goal)
+                return
             self._post(Event.PlanFailed(str(e)))
             return
         self._out.plan = self.path
@@ -867,7 +998,7 @@ class Navigator:
             # Turning in place sweeps the footprint's corners round a circle: with an
             # obstacle inside it, scan where it stands (the LIDAR sees 270 degrees).
             near = self.guard.obstacle_in_turning_circle(
-                self._pose3(), self.base_map, m["turn_margin_m"]
+                self._pose3(), self.base_map, self.turn_margin_m
             )
             if abs(err) >= m["face_tolerance_rad"] and not near and not looked:
                 if self._turn_on_stale_map():
@@ -883,6 +1014,10 @@ class Navigator:
             else:
                 rate = m["face_max_rate_radps"]
                 self.v, self.omega = 0.0, max(-rate, min(rate, m["face_gain_per_s"] * err))
+        elif motion and motion[0] == "resweep":
+            if self._integrate_sweep(self.sweep_from, out) is not None:
+                self.sweep_from, self.motion = None, None
+                self._plan(motion[1])
         elif motion and motion[0] == "look":
             if self._integrate_sweep(self.sweep_from, out) is not None:
                 self.sweep_from, self.motion = None, ("face", (*motion[1], True))
@@ -970,6 +1105,7 @@ class Navigator:
             np.array(self.poses),
         )
         self.timings["map_ms"].append(1e3 * (time.perf_counter() - t0))
+        self.swept_at_odometer = self.odometer
         self._refresh_view()
         self._note_seen()
         out.costmap = self.costmap
@@ -1028,7 +1164,9 @@ class Navigator:
     def summary(self) -> dict:
         """The navigator's own account of its mission (no truth in it)."""
         return {
-            "rocks_seen": sum(1 for tr in self.tracker.tracks if tr.sightings >= 2),
+            "rocks_seen": sum(
+                1 for tr in self.tracker.tracks if tr.confirmed(self.m["rock_min_sightings"])
+            ),
             "rocks_collected": len(self.collected),
             "points": int(sum(c["points"] for c in self.collected)),
             "guard_stops_by_state": self.guard_stops,

@@ -12,7 +12,8 @@ params! {
         scan_timeout_s: f64 = 60.0, "s", 1.0, 1e6;
         /// Longest time in Follow (since the last Scan) before giving up the goal.
         follow_timeout_s: f64 = 180.0, "s", 1.0, 1e6;
-        /// Travel in Follow after which the robot scans again (the paper's 2 m).
+        /// Travel in Follow after which the robot scans again (the paper's 2 m; not
+        /// with map_while_following, which sweeps all the while).
         rescan_distance_m: f64 = 2.0, "m", 0.1, 1000.0;
         /// Distance BackUp reverses when recovering.
         backup_distance_m: f64 = 0.6, "m", 0.05, 10.0;

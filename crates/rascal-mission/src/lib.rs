@@ -323,7 +323,8 @@ impl Mission {
                     State::Follow if age > c.follow_timeout_s => {
                         self.abandon(format!("Follow timed out after {age:.0} s"), &mut actions);
                     }
-                    State::Follow if self.travelled_m > c.rescan_distance_m => {
+                    // Mapping on the move, Follow sweeps all the while: no stop to rescan.
+                    State::Follow if !c.map_while_following && self.travelled_m > c.rescan_distance_m => {
                         let reason = format!("travelled {:.1} m since the last scan", self.travelled_m);
                         let g = self.goal.expect("Follow has a goal");
                         self.go(State::Scan(ScanPhase::Facing), reason);

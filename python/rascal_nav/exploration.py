@@ -1,0 +1,110 @@
+"""Exploration that finds rocks: where the camera has looked, and where to look next.
+
+The rocks are found by the camera, so exploration is over what the camera has covered,
+not over the LIDAR's map (which sees 270 degrees and farther): `CameraCoverage` marks the
+ground the camera's view has swept, out to the range within which a sighting confirms a
+rock (classifier.CONFIRM_RANGE_M); `CameraCoverage.next_view` picks the place to go next,
+the most ground never looked at around a candidate per metre of the way to it (a greedy
+next-best-view, after Yamauchi's frontiers weighed by their information gain). Places
+the rover could not reach are not proposed again.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: Cell of the coverage grid [m]: about what a camera frame's footprint resolves far out.
+COVERAGE_CELL_M = 1.0
+#: Candidate places to look from, on a square grid of this spacing [m] inside the site.
+CANDIDATE_SPACING_M = 2.0
+#: A candidate's gain: the ground never looked at within this distance of it [m], along
+#: either axis (where the camera, turned there, confirms what it sees).
+GAIN_RADIUS_M = 6.0
+#: Places nearer than this are not worth a goal of their own (each goal costs a turn and
+#: a sweep): the camera covers them on the way.
+MIN_STEP_M = 4.0
+#: The way to a place costs as if it were this much longer [m] (the turn and sweep at its
+#: start): gain / (distance + this) ranks the candidates.
+GOAL_OVERHEAD_M = 5.0
+#: Proposals abandoned within this distance [m] of a failed one are skipped.
+FAILED_RADIUS_M = 3.0
+#: Candidates with less ground than this never looked at around them [m^2] are not worth
+#: a visit.
+MIN_GAIN_M2 = 10.0
+
+
+class CameraCoverage:
+    """The ground the camera has looked at, on a grid over the square site of half-size
+    `half_size_m` centred on the map frame's origin (cells outside are never proposed)."""
+
+    def __init__(self, half_size_m: float, near_m: float, far_m: float, fov_rad: float):
+        self.half = float(half_size_m)
+        self.n = max(1, int(math.ceil(2 * self.half / COVERAGE_CELL_M)))
+        self.seen = np.zeros((self.n, self.n), dtype=bool)
+        self.near, self.far, self.half_fov = float(near_m), float(far_m), 0.5 * float(fov_rad)
+        centres = -self.half + (np.arange(self.n) + 0.5) * COVERAGE_CELL_M
+        self._cx, self._cy = np.meshgrid(centres, centres)  # [row, col]: y along rows
+        self.failed: list[tuple[float, float]] = []
+
+    def look(self, x: float, y: float, heading: float) -> None:
+        """The camera at (x, y) facing `heading` looked at the ground of its view."""
+        r0, r1, c0, c1 = self._box(x, y, self.far)
+        if r0 >= r1 or c0 >= c1:
+            return
+        dx, dy = self._cx[r0:r1, c0:c1] - x, self._cy[r0:r1, c0:c1] - y
+        rng = np.hypot(dx, dy)
+        off = np.abs((np.arctan2(dy, dx) - heading + math.pi) % (2 * math.pi) - math.pi)
+        self.seen[r0:r1, c0:c1] |= (rng >= self.near) & (rng <= self.far) & (off <= self.half_fov)
+
+    def covered_share(self) -> float:
+        return float(self.seen.mean())
+
+    def fail(self, x: float, y: float) -> None:
+        """A proposal at (x, y) could not be reached: none is made near it again."""
+        self.failed.append((float(x), float(y)))
+
+    def next_view(self, here, margin_m: float, usable=None) -> tuple[float, float] | None:
+        """The place to look from next: of the candidates at least MIN_STEP_M from `here`
+        and `margin_m` inside the site, the one with the most ground never looked at in
+        the square of half-side GAIN_RADIUS_M round it per metre of the way (straight,
+        plus GOAL_OVERHEAD_M); `usable(x, y)` may veto one (a lethal cell). None when no
+        candidate gains MIN_GAIN_M2."""
+        span = self.half - margin_m
+        if span <= 0:
+            return None
+        ticks = np.arange(-span, span + 1e-9, CANDIDATE_SPACING_M)
+        gx, gy = np.meshgrid(ticks, ticks)
+        gx, gy = gx.ravel(), gy.ravel()
+        distance = np.hypot(gx - here[0], gy - here[1])
+        gain = self._unseen_within(gx, gy, GAIN_RADIUS_M) * COVERAGE_CELL_M**2
+        worth = (distance >= MIN_STEP_M) & (gain >= MIN_GAIN_M2)
+        score = np.where(worth, gain / (distance + GOAL_OVERHEAD_M), -1.0)
+        for fx, fy in self.failed:
+            score[np.hypot(gx - fx, gy - fy) <= FAILED_RADIUS_M] = -1
+        for k in np.argsort(-score):
+            if score[k] <= 0:
+                return None
+            if usable is None or usable(gx[k], gy[k]):
+                return float(gx[k]), float(gy[k])
+        return None
+
+    def _box(self, x: float, y: float, radius: float) -> tuple[int, int, int, int]:
+        lo_c = int(math.floor((x - radius + self.half) / COVERAGE_CELL_M))
+        hi_c = int(math.floor((x + radius + self.half) / COVERAGE_CELL_M)) + 1
+        lo_r = int(math.floor((y - radius + self.half) / COVERAGE_CELL_M))
+        hi_r = int(math.floor((y + radius + self.half) / COVERAGE_CELL_M)) + 1
+        clip = lambda v: min(max(v, 0), self.n)  # noqa: E731
+        return clip(lo_r), clip(hi_r), clip(lo_c), clip(hi_c)
+
+    def _unseen_within(self, xs: np.ndarray, ys: np.ndarray, radius: float) -> np.ndarray:
+        """Cells never looked at, inside the site, within the square of half-side
+        `radius` of each point (a summed-area table: one lookup per point)."""
+        unseen = np.pad((~self.seen).astype(np.int32).cumsum(0).cumsum(1), ((1, 0), (1, 0)))
+        k = radius / COVERAGE_CELL_M
+        c0 = np.clip(np.floor((xs + self.half) / COVERAGE_CELL_M - k), 0, self.n).astype(int)
+        c1 = np.clip(np.floor((xs + self.half) / COVERAGE_CELL_M + k) + 1, 0, self.n).astype(int)
+        r0 = np.clip(np.floor((ys + self.half) / COVERAGE_CELL_M - k), 0, self.n).astype(int)
+        r1 = np.clip(np.floor((ys + self.half) / COVERAGE_CELL_M + k) + 1, 0, self.n).astype(int)
+        return unseen[r1, c1] - unseen[r0, c1] - unseen[r1, c0] + unseen[r0, c0]

@@ -1,0 +1,127 @@
+"""Finding rocks (issue 17, item 2): the colour classifier against shaded ground, tracks
+confirmed only from near sightings on the mapped ground (far ones are leads to look
+from), rocks ranked by the plan's length, and exploration over what the camera has not
+yet looked at."""
+
+import math
+
+import numpy as np
+
+from rascal_nav import mission
+from rascal_nav.classifier import CLASS_RGB, CONFIRM_RANGE_M, Camera, Tracker, detect
+from rascal_nav.exploration import MIN_STEP_M, CameraCoverage
+
+
+def _image(background, patch=None, rgb=None):
+    img = np.empty((240, 320, 3), np.uint8)
+    img[:] = background
+    if patch is not None:
+        r0, r1, c0, c1 = patch
+        img[r0:r1, c0:c1] = rgb
+    return img
+
+
+def test_shaded_martian_ground_is_no_rock_and_a_painted_rock_is():
+    # Shaded Mars ground as the simulator renders it: saturation 0.64-0.7 at value 0.23
+    # (the 8-bit quantisation of dark pixels), which passed as orange before.
+    ground = _image((120, 80, 60), (150, 160, 100, 130), (58, 34, 21))
+    assert detect(ground) == []
+    orange = tuple(int(255 * c * 0.6) for c in CLASS_RGB["orange"])  # painted, in shade
+    found = detect(_image((120, 80, 60), (150, 160, 100, 110), orange))
+    assert [d.colour for d in found] == ["orange"]
+    assert found[0].confidence > 0.9 and found[0].v == 160.0
+
+
+def test_far_sightings_make_a_lead_and_near_ones_confirm_and_place_the_rock():
+    tracker = Tracker(points={"blue": 3})
+    # Seen from 11 m, off the map: three times, a little apart (the relief's error).
+    for k in range(3):
+        tracker.add("blue", (11.0 + 0.3 * k, 0.0), 0.99, (0.0, 0.0), on_map=False)
+    assert tracker.best((0.0, 0.0), 3) is None
+    lead = tracker.lead((0.0, 0.0), 3)
+    assert lead is not None and lead.near_sightings == 0
+    # On the mapped ground but beyond the confirming range: still a lead.
+    tracker.add("blue", (11.2, 0.0), 0.99, (11.2 - CONFIRM_RANGE_M - 1.0, 0.0), on_map=True)
+    assert tracker.best((0.0, 0.0), 3) is None
+    # From 5 m away, on the map, the rock is 1.5 m beyond the far guess: the near
+    # sightings alone place it.
+    for _ in range(3):
+        tracker.add("blue", (13.4, 0.1), 0.99, (8.4, 0.0), on_map=True)
+    best = tracker.best((8.4, 0.0), 3)
+    assert best is lead
+    assert math.dist((best.x, best.y), (13.4, 0.1)) < 1e-9
+    assert tracker.lead((8.4, 0.0), 3) is None
+
+
+def test_rocks_are_ranked_by_the_way_there_not_the_straight_line():
+    tracker = Tracker(points={"red": 1})
+    near = tracker.add("red", (3.0, 0.0), 0.99, (0.0, 0.0))
+    far = tracker.add("red", (0.0, 6.0), 0.99, (0.0, 0.0))
+    for t in (near, far):
+        t.near_sightings = 3
+    assert tracker.best((0.0, 0.0), 3) is near
+    # A wall between the rover and the near rock: 20 m round it, 6 m to the other.
+    ways = {near.id: 20.0, far.id: 6.0}
+    assert tracker.best((0.0, 0.0), 3, distance=lambda t: ways[t.id]) is far
+    # No way to either: the straight line decides (the mission's recoveries then try).
+    assert tracker.best((0.0, 0.0), 3, distance=lambda t: None) is near
+    # The way is never shorter than the line: a rock whose line already loses is never
+    # planned to.
+    asked = []
+    tracker.best((0.0, 0.0), 3, distance=lambda t: asked.append(t.id) or 3.0)
+    assert asked == [near.id]
+
+
+def test_the_camera_covers_a_wedge_ahead_and_exploration_goes_where_it_has_not_looked():
+    camera = Camera()
+    near = camera.nearest_ground_m()
+    assert 1.0 < near < 2.0  # (the bottom row of the default camera, 20 deg down)
+    coverage = CameraCoverage(20.0, near, CONFIRM_RANGE_M, math.radians(camera.fov_deg))
+    coverage.look(0.0, 0.0, 0.0)  # facing +x
+
+    def seen(x, y):
+        return coverage.seen[int(y + 20.0), int(x + 20.0)]
+
+    assert seen(5.0, 0.0) and seen(CONFIRM_RANGE_M - 0.5, 1.0)
+    assert not seen(-5.0, 0.0) and not seen(0.0, 5.0) and not seen(CONFIRM_RANGE_M + 1.5, 0.0)
+    assert not seen(0.5, 0.0)  # under the camera's bottom row
+    view = coverage.next_view((0.0, 0.0), 2.0)
+    assert view is not None and math.dist(view, (0.0, 0.0)) >= MIN_STEP_M
+    assert view[0] < 0.0  # away from the ground it saw
+    # A place it could not reach is not proposed again, nor one beside it.
+    coverage.fail(*view)
+    again = coverage.next_view((0.0, 0.0), 2.0)
+    assert again is not None and math.dist(again, view) > 3.0
+    # Everything looked at: nowhere to go.
+    coverage.seen[:] = True
+    assert coverage.next_view((0.0, 0.0), 2.0) is None
+
+
+def _world_xy(trajectory, t, xy):
+    """A map-frame point at time t in the world frame (the map frame's offset then)."""
+    row = trajectory[min(len(trajectory) - 1, max(0, int(round(t / 0.1)) - 1))]
+    dyaw = row[3] - row[11]
+    px, py = xy[0] - row[9], xy[1] - row[10]
+    return (
+        row[1] + math.cos(dyaw) * px - math.sin(dyaw) * py,
+        row[2] + math.sin(dyaw) * px + math.cos(dyaw) * py,
+    )
+
+
+def test_confirmed_tracks_on_mars_are_rocks():
+    """Mars seed 1, 200 s: before, shaded ground made orange tracks by the dozen and far
+    sightings placed rocks metres off; each confirmed track now lies within 1.5 m of a
+    rock of its colour (in the world, by the map frame's offset at the end)."""
+    r = mission.run("mars", 1, 200.0)
+    w = r.world
+    names = list(w["rock_columns"])
+    ix, iy = names.index("x"), names.index("y")
+    rocks = [(c, row[ix], row[iy]) for row, c in zip(w["rocks"], w["rock_colours"], strict=True)]
+    confirmed = [t for t in r.tracks if t.confirmed(3)]
+    assert confirmed
+    for t in confirmed:
+        xy = _world_xy(r.trajectory, 200.0, (t.x, t.y))
+        nearest = min(math.dist(xy, (x, y)) for c, x, y in rocks if c == t.colour)
+        assert nearest < 1.5, (t, nearest)
+    misses = [a for a in r.summary["goals_abandoned"] if "within reach" in a["reason"]]
+    assert len(misses) <= 1
