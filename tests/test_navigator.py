@@ -359,21 +359,82 @@ def test_a_big_rover_keeps_its_own_clearance_from_rocks(tmp_path):
 
 def test_mapping_while_following_adds_sweeps_and_repairs_the_plan_on_the_move():
     """`mission.map_while_following`: the sweeps the LIDAR completes in Follow go into the
-    map and the plan is found again from there, without the Scan stop (issue 17, item 1;
-    off by default until moving sweeps match standing ones)."""
+    map and the plan is found again from there; Scan stands to sweep only where the way
+    ahead is not mapped (issue 17, item 1), and never rescans by distance."""
     from rascal_nav import mission
 
-    keys = {"mission.map_while_following": True, "mission.rescan_distance_m": 6.0}
-    on = mission.run("rockyard", 1, 120.0, overrides=keys)
-    off = mission.run("rockyard", 1, 120.0, overrides={"mission.rescan_distance_m": 6.0})
+    on = mission.run("rockyard", 1, 120.0, overrides={"mission.map_while_following": True})
+    off = mission.run("rockyard", 1, 120.0)
     for result in (on, off):
         swept = sum(t["reason"] == "sweep in the map" for t in result.transitions)
         planned = sum(t["to"] == "Follow" for t in result.transitions)
         timings = result.summary["timings_ms"]
-        extra_maps = timings["map_ms"]["count"] - swept
+        standing = swept - result.summary["sweeps_skipped"]
+        extra_maps = timings["map_ms"]["count"] - standing
         extra_plans = timings["plan_ms"]["count"] - planned
         if result is on:
             assert extra_maps >= 10 and extra_plans >= 5, (extra_maps, extra_plans)
+            assert result.summary["sweeps_skipped"] >= 3
+            assert not any(t["reason"].startswith("travelled") for t in result.transitions)
         else:
-            assert extra_maps == 0
+            assert result.summary["sweeps_skipped"] == 0
+            assert any(t["reason"].startswith("travelled") for t in result.transitions)
+    scan_on, scan_off = (r.summary["time_in_states_s"]["Scan"] for r in (on, off))
+    assert scan_on < 0.6 * scan_off, (scan_on, scan_off)
     assert on.summary["collisions"] == 0
+
+
+def test_the_way_the_rover_came_stays_a_way_back():
+    """Cells the footprint covered stay passable where the map now holds them too steep
+    or too near a hazard (a crater's wall seen from its floor reads steeper than on the
+    way in: moon seed 6 stood trapped inside for 250 s), but not where it holds a rock or
+    a drop."""
+    from rascal_nav.mapping import GROUND, NEGATIVE, OBSTACLE, SLOPE
+    from rascal_nav.planning import plan
+
+    cfg = mission.mission_config("moon")
+    robot = SimRobot(cfg, seed=1)
+    nav = Navigator(cfg, robot.describe())
+    rows, cols = nav.costmap.shape
+    # A pocket walled by steep ground, its gap the way the rover came in: a corridor of
+    # its footprint's width, every cell of it within a footprint of the walls.
+    classes = np.full((rows, cols), GROUND, np.uint8)
+    base = np.full((rows, cols), 1, np.uint8)
+    inflated = np.full((rows, cols), 1, np.uint8)
+    r0, c0 = rows // 2, cols // 2
+    wall = np.zeros((rows, cols), bool)
+    wall[r0 - 30 : r0 + 31, c0 - 30 : c0 + 31] = True
+    wall[r0 - 25 : r0 + 26, c0 - 25 : c0 + 26] = False
+    corridor = np.zeros((rows, cols), bool)
+    corridor[r0 - 3 : r0 + 4, c0 : c0 + 40] = True
+    classes[wall] = SLOPE
+    base[wall] = 254
+    inflated[wall] = 254
+    inflated[corridor] = 253
+    classes[r0 - 3 : r0 + 4, c0 + 28] = SLOPE  # the wall under the gap: driven over
+    nav.driven = np.zeros(rows * cols, bool)
+    nav.driven[np.flatnonzero(corridor)] = True
+
+    class Map:  # the mapper's layers (copies, as the mapper hands out)
+        base = property(lambda self: base.copy())
+        costmap = property(lambda self: inflated.copy())
+        classes = property(lambda self: classes.copy())
+        ground_z = np.zeros((rows, cols), np.float32)
+
+    nav.mapper = Map()
+    nav._refresh_view()
+    assert (nav.costmap[corridor] <= 252).all()
+    assert (nav.base[r0 - 3 : r0 + 4, c0 + 28] == 1).all()  # ground to the guard
+    assert (nav.costmap[wall & ~corridor] == 254).all()
+    # Out of the pocket along the trail (on the map alone, there is no way out).
+    with pytest.raises(errors.PlanningError):
+        plan(inflated, (r0, c0 + 5), (r0, c0 + 38), resolution=nav.res, lethal=253)
+    out = plan(nav.costmap, (r0, c0 + 5), (r0, c0 + 38), resolution=nav.res, lethal=253)
+    through_wall = wall[out.cells[:, 0], out.cells[:, 1]]
+    assert through_wall.any() and corridor[out.cells[:, 0], out.cells[:, 1]][through_wall].all()
+    # A rock or a drop on the trail stays what it is.
+    classes[r0, c0 + 28] = OBSTACLE
+    classes[r0 + 1, c0 + 28] = NEGATIVE
+    inflated[corridor] = 253
+    nav._refresh_view()
+    assert nav.costmap[r0, c0 + 28] > 252 and nav.costmap[r0 + 1, c0 + 28] > 252

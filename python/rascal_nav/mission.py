@@ -184,7 +184,15 @@ def run(
         "moves_into_own_lethal_cells": entered_lethal,
         "moves_into_own_lethal_cells_by_state": lethal_states,
         "moves_into_own_lethal_cells_at": lethal_moves,
-        **{k: mine[k] for k in ("guard_stops_by_state", "plans_by_margin", "time_in_states_s")},
+        **{
+            k: mine[k]
+            for k in (
+                "guard_stops_by_state",
+                "plans_by_margin",
+                "time_in_states_s",
+                "sweeps_skipped",
+            )
+        },
         "localization_error_m": _error_stats(traj[:, 1:3], traj[:, 4:6]),
         "map_frame_error_m": _error_stats(traj[:, 1:3], traj[:, 9:11]),
         "timings_ms": mine["timings_ms"],

@@ -41,7 +41,7 @@ from rascal_nav.errors import InvalidConfig, MissionTransitionError, PlanningErr
 from rascal_nav.exploration import CameraCoverage
 from rascal_nav.health import Health, WheelRepair, despeckle
 from rascal_nav.localization import OdometryFusion, magnetic_field_enu
-from rascal_nav.mapping import Mapper, grid_around, sweep_bounds
+from rascal_nav.mapping import NEGATIVE, OBSTACLE, SLOPE, Mapper, grid_around, sweep_bounds
 from rascal_nav.planning import Costmap, plan
 from rascal_nav.robot import CollectRequest, CollectResult, RobotDescription, SensorFrame
 from rascal_nav.rotations import Rigid2
@@ -67,6 +67,9 @@ EXPLORE_MARGIN_M = 6.0
 SKIP_SWEEP_AFTER_M, SKIP_SWEEP_AHEAD_M, SKIP_SWEEP_UNSEEN = 2.0, 4.0, 0.2
 #: Never seen; and what a cell the footprint has covered costs instead (flat ground).
 UNKNOWN, LETHAL, DRIVEN_COST = 255, 254, 1
+#: The highest cost of a cell the footprint may cover (253 is the inscribed footprint
+#: touching a lethal cell, Nav2's INSCRIBED_INFLATED_OBSTACLE).
+FOOTPRINT_FREE = 252
 
 
 # Operator inputs.
@@ -339,7 +342,9 @@ class Navigator:
         self.base = self.mapper.base
         self.costmap = self.mapper.costmap
         if self.driven is not None:
-            self._mark_driven(np.flatnonzero(self.driven))
+            driven = np.flatnonzero(self.driven)
+            self._mark_driven(driven)
+            self._keep_way_back(driven)
         self.ground = self.mapper.ground_z
         self.base_map = Costmap(self.base, resolution=self.res, origin=self.origin)
         self.controller_map = Costmap(self.costmap, resolution=self.res, origin=self.origin)
@@ -357,6 +362,21 @@ class Navigator:
         for grid in (self.base, self.costmap):
             flat = grid.reshape(-1)
             flat[cells[flat[cells] == UNKNOWN]] = DRIVEN_COST
+
+    def _keep_way_back(self, driven: np.ndarray) -> None:
+        """The way the rover came stays a way back: of the cells its footprint covered
+        (flat indices), those the map now holds too steep (a crater's wall, seen from its
+        floor, reads steeper than on the way in) or within a footprint of a hazard cost
+        at most the footprint's margin (252), to the planner and the controller; steep
+        ones are ground to the guard. Not where the map holds a rock or a drop (a ledge
+        driven down is no way up). Moon seed 6 drove into a crater and stood in a pocket
+        of 10 m2 for 250 s, the gap it came in by 407 trail cells too close to the walls."""
+        cls = self.mapper.classes.reshape(-1)[driven]
+        passable = driven[(cls != OBSTACLE) & (cls != NEGATIVE)]
+        steep = driven[cls == SLOPE]
+        flat = self.costmap.reshape(-1)
+        flat[passable] = np.minimum(flat[passable], FOOTPRINT_FREE)
+        self.base.reshape(-1)[steep] = DRIVEN_COST
 
     def _drift_allowance(self) -> float:
         """How far the map may have moved against the rover since the start [m] (the
@@ -1172,6 +1192,7 @@ class Navigator:
             "guard_stops_by_state": self.guard_stops,
             "plans_by_margin": self.margins,
             "time_in_states_s": dict(self.machine.time_in_states),
+            "sweeps_skipped": self.sweeps_skipped,
             "timings_ms": {
                 k: {"median": float(np.median(v)), "max": float(np.max(v)), "count": len(v)}
                 for k, v in self.timings.items()
