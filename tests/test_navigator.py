@@ -363,8 +363,8 @@ def test_mapping_while_following_adds_sweeps_and_repairs_the_plan_on_the_move():
     ahead is not mapped (issue 17, item 1), and never rescans by distance."""
     from rascal_nav import mission
 
-    on = mission.run("rockyard", 1, 120.0, overrides={"mission.map_while_following": True})
-    off = mission.run("rockyard", 1, 120.0)
+    on = mission.run("rockyard", 1, 120.0)  # (the default)
+    off = mission.run("rockyard", 1, 120.0, overrides={"mission.map_while_following": False})
     for result in (on, off):
         swept = sum(t["reason"] == "sweep in the map" for t in result.transitions)
         planned = sum(t["to"] == "Follow" for t in result.transitions)

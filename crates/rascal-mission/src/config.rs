@@ -58,8 +58,10 @@ params! {
         half_sweeps: bool = true, "-", 0, 1;
         /// Follow keeps mapping: each sweep the tilting LIDAR completes on the move goes
         /// into the map (every scan with its own pose) and the plan is found again from
-        /// there, so an obstacle ahead repairs the plan without a stop (issue 17, item 1).
-        map_while_following: bool = false, "-", 0, 1;
+        /// there, so an obstacle ahead repairs the plan without a stop; Scan stands to
+        /// sweep only where the way ahead is not mapped, and Follow does not rescan by
+        /// distance (issue 17, item 1). Off: the paper's stop-and-scan loop.
+        map_while_following: bool = true, "-", 0, 1;
         /// Zero-rate updates while the rover stands (rascal_estimation::standstill) in the
         /// mission's pose filter. Off until missions are measured with it: on, at ac4206e,
         /// make evaluate gave 3 contacts in 60 and mars 91.7% of its reachable goals.

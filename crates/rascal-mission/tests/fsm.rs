@@ -82,7 +82,11 @@ fn an_operator_goal_preempts_scan_and_follow_and_outranks_the_classifier() {
 
 #[test]
 fn follow_scans_again_after_two_metres() {
-    let mut m = waiting();
+    // The paper's stop-and-scan loop (without mapping on the move).
+    let config = NavigatorConfig { map_while_following: false, ..NavigatorConfig::default() };
+    let mut m = Mission::new(config);
+    m.handle(tick(0.0, 0.0)).unwrap();
+    m.handle(Event::PoseReady).unwrap();
     m.handle(Event::Goal(goal(1, GoalSource::Operator))).unwrap();
     scan_to_follow(&mut m);
     for k in 1..=20 {
@@ -93,6 +97,17 @@ fn follow_scans_again_after_two_metres() {
     assert_eq!(m.state(), State::Scan(ScanPhase::Facing));
     assert_eq!(actions, vec![Action::FaceGoal { x: 5.0, y: 1.0 }]);
     assert!(m.log().last().unwrap().reason.contains("travelled 2.1 m"));
+}
+
+#[test]
+fn mapping_on_the_move_follow_does_not_rescan_by_distance() {
+    let mut m = waiting();
+    m.handle(Event::Goal(goal(1, GoalSource::Operator))).unwrap();
+    scan_to_follow(&mut m);
+    for k in 1..=100 {
+        assert!(m.handle(tick(k as f64 * 0.25, k as f64 * 0.1)).unwrap().is_empty());
+    }
+    assert_eq!(m.state(), State::Follow, "10 m driven, sweeping all the while");
 }
 
 #[test]
