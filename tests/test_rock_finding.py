@@ -58,7 +58,7 @@ def test_rocks_are_ranked_by_the_way_there_not_the_straight_line():
     near = tracker.add("red", (3.0, 0.0), 0.99, (0.0, 0.0))
     far = tracker.add("red", (0.0, 6.0), 0.99, (0.0, 0.0))
     for t in (near, far):
-        t.near_sightings = 3
+        t.sightings = t.near_sightings = 3
     assert tracker.best((0.0, 0.0), 3) is near
     # A wall between the rover and the near rock: 20 m round it, 6 m to the other.
     ways = {near.id: 20.0, far.id: 6.0}

@@ -37,7 +37,7 @@ MIN_CONFIDENCE, MIN_PIXELS = 0.1, 2
 #: A blob is a rock of its class only if its pixels are, on average, this sure of it.
 #: Painted rocks' blobs score 0.97 and more; shaded Martian ground, whose dark pixels'
 #: saturation the 8-bit quantisation pushes over MIN_SATURATION, scores 0.1-0.14 as
-#: orange (1,500 of 1,800 orange sightings on three Mars missions, none a rock).
+#: orange (1,700 sightings more than 3 m from any orange rock on three Mars missions).
 MIN_BLOB_CONFIDENCE = 0.5
 #: Sightings of one class merge within this distance, plus a share of the range (a far
 #: sighting's ground point errs with the terrain's relief, in proportion to range^2).
@@ -282,7 +282,9 @@ class Track:
     min_range_m: float = math.inf
 
     def confirmed(self, min_sightings: int) -> bool:
-        return self.near_sightings >= min_sightings
+        """Seen `min_sightings` times, once at least near enough to place it (a lead
+        looked at from its standoff has a few near sightings: one places it)."""
+        return self.sightings >= min_sightings and self.near_sightings >= 1
 
 
 @dataclass
