@@ -12,7 +12,11 @@ fn tick(t_s: f64, x: f64) -> Event {
 
 /// A mission in Wait at t = 0.
 fn waiting() -> Mission {
-    let mut m = Mission::new(NavigatorConfig::default());
+    waiting_with(NavigatorConfig::default())
+}
+
+fn waiting_with(config: NavigatorConfig) -> Mission {
+    let mut m = Mission::new(config);
     m.handle(tick(0.0, 0.0)).unwrap();
     m.handle(Event::PoseReady).unwrap();
     m
@@ -83,10 +87,7 @@ fn an_operator_goal_preempts_scan_and_follow_and_outranks_the_classifier() {
 #[test]
 fn follow_scans_again_after_two_metres() {
     // The paper's stop-and-scan loop (without mapping on the move).
-    let config = NavigatorConfig { map_while_following: false, ..NavigatorConfig::default() };
-    let mut m = Mission::new(config);
-    m.handle(tick(0.0, 0.0)).unwrap();
-    m.handle(Event::PoseReady).unwrap();
+    let mut m = waiting_with(NavigatorConfig { map_while_following: false, ..NavigatorConfig::default() });
     m.handle(Event::Goal(goal(1, GoalSource::Operator))).unwrap();
     scan_to_follow(&mut m);
     for k in 1..=20 {
