@@ -12,11 +12,13 @@ Every tick: the localizer takes the IMU, encoder and GPS messages; camera frames
 a second) feed the colour classifier and its tracker; the state machine (rascal-mission)
 takes the events and says what to do, and the navigator does it: the calibration drive
 (Initial), turning to face a goal and standing still through a tilt sweep into the
-global map (Scan), A* on the inflated map, the rollout controller along the plan
-(Follow), backing up (recovery). Goals come from the tracker (the most valuable rock
-per metre away) or, with none in sight, from exploration waypoints; operator goals
-pre-empt them. Events are queued and drained once per tick, so the state machine is
-never re-entered from its own actions.
+global map where the sweeps on the move have not mapped the way (Scan), A* on the
+inflated map, the rollout controller along the plan, mapping as it goes (Follow),
+backing up (recovery). Goals come from the tracker (the most valuable rock per metre of
+plan; a rock seen only from afar is looked at from nearer) or, with none in sight, from
+exploration (where the camera has not looked); operator goals pre-empt them. Events
+are queued and drained once per tick, so the state machine is never re-entered from its
+own actions.
 
 The map, plans and pose are in a frame of their own (REP-105's odom: it moves with the
 wheel odometry and the gyro, never with a GPS fix), which follows the filter's pose by
