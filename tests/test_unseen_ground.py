@@ -37,5 +37,7 @@ def test_the_rover_starts_although_its_first_sweep_leaves_its_front_unseen():
     r = mission.run("rockyard", 1, 30.0)
     first_follow = next(t for t in r.transitions if t["to"] == "Follow")
     drove = [t for t in r.transitions if t["from"] == "Follow"]
-    assert drove and "travelled" in drove[0]["reason"], drove[:1]
+    # (It drove on: to the goal, or 2 m to its next scan without mapping on the move.)
+    assert drove and drove[0]["reason"].startswith(("travelled", "goal")), drove[:1]
+    assert r.summary["distance_driven_m"] > 2.0
     assert first_follow["t"] < 10.0

@@ -67,6 +67,13 @@ EXPLORE_MARGIN_M = 6.0
 #: the rover's width ahead up to SKIP_SWEEP_AHEAD_M is unseen (after turning to face a
 #: goal, the LIDAR's blind sector may have been there).
 SKIP_SWEEP_AFTER_M, SKIP_SWEEP_AHEAD_M, SKIP_SWEEP_UNSEEN = 2.0, 4.0, 0.2
+#: ... and at least once in this long [s]: the health judges the gyro's bias while the
+#: rover stands (an IMU bias jump went unnoticed for 80 s of driving on the move).
+STAND_EVERY_S = 60.0
+#: Turning in place on a map the moving sweeps made since the rover last stood to sweep,
+#: a lethal cell this much farther than the turning margin sends it to look first (a
+#: 1.3 x 1.2 m rover turned its corner to 0.26 m of a rock, its padding 0.3 m) [m].
+MOVING_SWEEP_ERROR_M = 0.2
 #: Never seen; and what a cell the footprint has covered costs instead (flat ground).
 UNKNOWN, LETHAL, DRIVEN_COST = 255, 254, 1
 #: The highest cost of a cell the footprint may cover (253 is the inscribed footprint
@@ -312,6 +319,8 @@ class Navigator:
         self.swept_at_odometer = -math.inf  # ... when the last sweep went into the map
         self.backed_up = False  # a recovery or an operator's move since the last sweep
         self.sweeps_skipped = 0
+        self.stood_at = 0.0  # when the last standing sweep ended ...
+        self.stood_at_odometer = 0.0  # ... and the odometer then
         self.swept_on_the_move = False  # this Scan took the moving sweeps' map
         self.turn_odometer = 0.0  # and the angle turned [rad]
         self.anchored_at = (0.0, 0.0)  # both at the last anchoring
@@ -495,7 +504,11 @@ class Navigator:
         3 m of driving after the sweep that saw it)."""
         radius = math.hypot(self.model.length_m / 2, self.model.width_m / 2)
         radius += self.turn_margin_m
-        ahead, left, drift = self._lethal_near(radius + self.m["blind_drift_max_m"])
+        reach = max(self.m["blind_drift_max_m"], MOVING_SWEEP_ERROR_M)
+        ahead, left, drift = self._lethal_near(radius + reach)
+        if self.odometer > self.stood_at_odometer:
+            # Its map here is the moving sweeps' (they place a rock up to 0.2 m off).
+            drift = np.maximum(drift, MOVING_SWEEP_ERROR_M)
         return bool((np.hypot(ahead, left) <= radius + drift).any())
 
     @property
@@ -815,13 +828,15 @@ class Navigator:
             self.motion = ("turn", a.angle_rad)
 
     def _map_fresh_ahead(self) -> bool:
-        """Scan, standing still, only where it is needed (mission.map_while_following):
-        not after a recovery or an operator's move, and not where a sweep on the move
-        has mapped, within SKIP_SWEEP_AFTER_M of driving, the corridor of the rover's
-        width ahead of it up to SKIP_SWEEP_AHEAD_M (unseen in at most
-        SKIP_SWEEP_UNSEEN of its cells)."""
+        """Whether Scan may skip its standing sweep (mission.map_while_following): not
+        after a recovery or an operator's move, nor when the last standing sweep is
+        more than STAND_EVERY_S old; only where a sweep, within SKIP_SWEEP_AFTER_M of
+        driving, has mapped the corridor of the rover's width ahead of it up to
+        SKIP_SWEEP_AHEAD_M (unseen in at most SKIP_SWEEP_UNSEEN of its cells)."""
         if not self.m["map_while_following"] or self.backed_up:
             return False
+        if self.t - self.stood_at > STAND_EVERY_S:
+            return False  # (the health judges the gyro's bias standing: see STAND_EVERY_S)
         if self.odometer - self.swept_at_odometer > SKIP_SWEEP_AFTER_M:
             return False
         _, x, y, heading = self.est[:4]
@@ -1042,6 +1057,7 @@ class Navigator:
                 self._plan(motion[1])
         elif motion and motion[0] == "look":
             if self._integrate_sweep(self.sweep_from, out) is not None:
+                self.stood_at, self.stood_at_odometer = self.t, self.odometer
                 self.sweep_from, self.motion = None, ("face", (*motion[1], True))
         elif self.state == "Scan/sweeping" and self.sweep_from is not None:
             self._sweep(out)
@@ -1080,6 +1096,7 @@ class Navigator:
     def _sweep(self, out: Published) -> None:
         if self._integrate_sweep(self.sweep_from, out) is None:
             return
+        self.stood_at, self.stood_at_odometer = self.t, self.odometer
         self.sweep_from = None
         self._post(Event.SweepDone())
 
