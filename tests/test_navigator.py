@@ -260,6 +260,11 @@ def test_blind_moves_keep_further_from_what_the_map_saw_long_ago():
     r, c = _cell_at(nav, x + (corner + 0.1) * math.cos(h), y + (corner + 0.1) * math.sin(h))
     base[r, c] = 254
     nav.seen_drift[r * cols + c] = nav._drift_allowance()
+    # On the moving sweeps' map (it has driven since it last stood to sweep), a cell
+    # within MOVING_SWEEP_ERROR_M of the margin sends it to look; swept standing here, not.
+    nav.stood_at_odometer = nav.odometer - 1.0
+    assert nav._turn_on_stale_map()
+    nav.stood_at_odometer = nav.odometer
     assert not nav._turn_on_stale_map()
     nav.seen_drift[r * cols + c] = nav._drift_allowance() - 10.0
     assert nav._turn_on_stale_map()
