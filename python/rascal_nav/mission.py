@@ -191,6 +191,7 @@ def run(
                 "plans_by_margin",
                 "time_in_states_s",
                 "sweeps_skipped",
+                "escapes",
             )
         },
         "localization_error_m": _error_stats(traj[:, 1:3], traj[:, 4:6]),

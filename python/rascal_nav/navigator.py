@@ -40,6 +40,8 @@ from rascal_nav import _core
 from rascal_nav._core import Action, Decision, Event, Pose2
 from rascal_nav.classifier import CONFIRM_RANGE_M, Tracker, detect
 from rascal_nav.errors import InvalidConfig, MissionTransitionError, PlanningError
+from rascal_nav.escape import relax
+from rascal_nav.escape import target as escape_target
 from rascal_nav.exploration import CameraCoverage
 from rascal_nav.health import Health, WheelRepair, despeckle
 from rascal_nav.localization import OdometryFusion, magnetic_field_enu
@@ -74,6 +76,20 @@ STAND_EVERY_S = 60.0
 #: a lethal cell this much farther than the turning margin sends it to look first (a
 #: 1.3 x 1.2 m rover turned its corner to 0.26 m of a rock, its padding 0.3 m) [m].
 MOVING_SWEEP_ERROR_M = 0.2
+#: A rover whose last TRAPPED_GOALS goals were all given up within TRAPPED_MOVED_M of
+#: where it stood when the first was given is trapped on its own map: before another goal
+#: it escapes (rascal_nav.escape) over the slope cells within ESCAPE_RADIUS_M, widened by
+#: ESCAPE_RADIUS_STEP_M for each escape given up from the same place (ESCAPE_TRIES in
+#: all), to a place at least ESCAPE_MIN_M off, arriving within ESCAPE_ARRIVAL_M of it.
+#: (Moon seeds 5, 11, 14 and 16 at e3ad6e0 stood 400 s each and gave up 20-40 goals.)
+TRAPPED_GOALS, TRAPPED_MOVED_M = 2, 0.5
+ESCAPE_RADIUS_M, ESCAPE_RADIUS_STEP_M, ESCAPE_TRIES = 3.0, 2.0, 3
+ESCAPE_MIN_M, ESCAPE_ARRIVAL_M = 1.5, 0.3
+#: Backing or driving straight on the map alone stops where the footprint's edge would
+#: pass this far beyond the site's edge [m] (the map frame is near the world's, within
+#: the map's margin): nothing is ever seen out there (moon seed 1 backed up, one recovery
+#: after another, 4 m out of the site and off its map).
+SITE_EDGE_SLACK_M = 1.0
 #: Never seen; and what a cell the footprint has covered costs instead (flat ground).
 UNKNOWN, LETHAL, DRIVEN_COST = 255, 254, 1
 #: The highest cost of a cell the footprint may cover (253 is the inscribed footprint
@@ -213,13 +229,15 @@ class Navigator:
             "rock": reach - m["rock_slack_inside_reach_m"],
             "operator": m["operator_slack_m"],
             "waypoint": m["waypoint_slack_m"],
+            "escape": 0.0,
         }
         self.arrived_m = {
             "rock": reach - m["rock_arrival_inside_reach_m"],
             "operator": m["operator_arrival_m"],
             "waypoint": m["waypoint_arrival_m"],
+            "escape": ESCAPE_ARRIVAL_M,
         }
-        half = robot.site_half_size_m
+        half = self.site_half_m = robot.site_half_size_m
         # The map frame drifts from the world's by up to a few metres (see MapAnchor): the
         # map reaches that far past the site's edge.
         rows, cols, self.origin = grid_around(
@@ -294,6 +312,8 @@ class Navigator:
         # allowance when each cell last changed or had a return, and the map as it was.
         self.seen_drift = np.zeros(rows * cols, dtype=np.float32)
         self._seen_as = None
+        self.escape = None  # escaping: {"goal", "at" (row, col), "radius_m", ...}
+        self.escapes = []  # each escape's record (see _escape)
         self._refresh_view()
         metres_per_tick = 2 * math.pi * robot.wheel_radius_m / max(robot.ticks_per_rev, 1)
         self.health = Health(robot, track_m=robot.track_m, metres_per_tick=metres_per_tick)
@@ -310,6 +330,7 @@ class Navigator:
         self.motion = None  # (kind, target) for face / straight / turn / follow
         self.path = None
         self.goal_ids = {}  # goal id -> (kind, track id or None)
+        self.goal_from = {}  # goal id -> where the rover was when it was given (map frame)
         self.goals = {}  # goal id -> its record: where, when, how it ended
         self.next_id = 1
         self.collected, self.abandoned = [], []
@@ -352,6 +373,9 @@ class Navigator:
     def _refresh_view(self):
         self.base = self.mapper.base
         self.costmap = self.mapper.costmap
+        if self.escape is not None:
+            relax(self.base, self.costmap, self.mapper.classes, self.escape["at"],
+                  int(round(self.escape["radius_m"] / self.res)), self._inflation())  # fmt: skip
         if self.driven is not None:
             driven = np.flatnonzero(self.driven)
             self._mark_driven(driven)
@@ -359,6 +383,16 @@ class Navigator:
         self.ground = self.mapper.ground_z
         self.base_map = Costmap(self.base, resolution=self.res, origin=self.origin)
         self.controller_map = Costmap(self.costmap, resolution=self.res, origin=self.origin)
+
+    def _inflation(self) -> dict:
+        """The mapper's inflation, as rascal_nav.mapping.inflate's arguments."""
+        c = self.mapper_config
+        return {
+            "resolution": self.res,
+            "inscribed_radius": c["inscribed_radius_m"],
+            "inflation_radius": c["inflation_radius_m"],
+            "cost_scaling_factor": c["cost_scaling_factor"],
+        }
 
     def _drive_over(self, cells) -> None:
         """The footprint covers `cells` (flat indices): those never seen are ground now."""
@@ -429,9 +463,21 @@ class Navigator:
         """Moving straight back (sign -1) or forward (+1) on the map alone, blind behind
         (the LIDAR sees 270 degrees ahead), stops short of a cell it holds lethal: the
         guard's check of the footprint moved the blind margin, and the drift allowance."""
-        return self.guard.enters_lethal_at(
-            self._pose3(), self.base_map, self.covered, back_m=-self.m["blind_margin_m"] * sign
-        ) or self._blind_blocked(sign)
+        return (
+            self.guard.enters_lethal_at(
+                self._pose3(), self.base_map, self.covered, back_m=-self.m["blind_margin_m"] * sign
+            )
+            or self._blind_blocked(sign)
+            or self._leaves_site(sign)
+        )
+
+    def _leaves_site(self, sign: float) -> bool:
+        """Moving straight back (sign -1) or forward (+1), the footprint's edge and the
+        blind margin past it would be more than SITE_EDGE_SLACK_M beyond the site."""
+        reach = self.model.length_m / 2 + self.m["blind_margin_m"]
+        x = self.est[1] + sign * reach * math.cos(self.est[3])
+        y = self.est[2] + sign * reach * math.sin(self.est[3])
+        return max(abs(x), abs(y)) > self.site_half_m + SITE_EDGE_SLACK_M
 
     def _straight_back_blocked(self) -> bool:
         """Backing straight would stop where it starts (see the "straight" motion), and
@@ -589,19 +635,8 @@ class Navigator:
             self.last_detect = t
             self._classify(frame.images[-1][1], out)
         if self.state == "Wait" and self.mode == "auto" and self.accepts_goals:
-            here, sightings = (self.est[1], self.est[2]), m["rock_min_sightings"]
-            best = self.tracker.best(here, sightings, distance=self._way_to)
-            lead = None if best is not None else self.tracker.lead(here, min_sightings=sightings)
-            if best is not None:
-                best.state = "goal"
-                self._give_goal("rock", best.x, best.y, "classifier", track=best.id)
-            elif lead is not None:
-                self._look_at(lead)
-            elif self.coverage is not None:
-                self._explore()
-            elif self.waypoints:
-                wx, wy = self.waypoints.pop(0)
-                self._give_goal("waypoint", wx, wy, "classifier")
+            if not (self._trapped() and self._escape()):
+                self._next_goal()
             self._drain()
         # Cells under the footprint now (the estimate does not change before the guard).
         self.covered = self.guard.cells_under(self._pose3(), self.base_map)
@@ -859,6 +894,7 @@ class Navigator:
         goal_id = self.next_id
         self.next_id += 1
         self.goal_ids[goal_id] = (kind, track)
+        self.goal_from[goal_id] = (self.est[1], self.est[2])
         if kind == "rock" or frame == "map":
             wx, wy = _carried((x, y), self.est, self.filtered)
         else:
@@ -869,6 +905,65 @@ class Navigator:
         }  # fmt: skip
         self._post(Event.Goal(goal_id, x, y, source))
         self._out.goals.append({"id": goal_id, "x": x, "y": y, "source": source, "t": self.t})
+
+    def _next_goal(self) -> None:
+        """The rover's own next goal: the best rock confirmed, else a lead to look at,
+        else the next place to explore from (the next ring waypoint without a camera)."""
+        here, sightings = (self.est[1], self.est[2]), self.m["rock_min_sightings"]
+        best = self.tracker.best(here, sightings, distance=self._way_to)
+        lead = None if best is not None else self.tracker.lead(here, min_sightings=sightings)
+        if best is not None:
+            best.state = "goal"
+            self._give_goal("rock", best.x, best.y, "classifier", track=best.id)
+        elif lead is not None:
+            self._look_at(lead)
+        elif self.coverage is not None:
+            self._explore()
+        elif self.waypoints:
+            wx, wy = self.waypoints.pop(0)
+            self._give_goal("waypoint", wx, wy, "classifier")
+
+    def _trapped(self) -> bool:
+        """The last TRAPPED_GOALS goals (not counting those replaced) were all given up,
+        and the rover is within TRAPPED_MOVED_M of where it was when each was given."""
+        ended = [g for g in self.goals.values() if g["outcome"] != "replaced"]
+        last = ended[-TRAPPED_GOALS:]
+        if len(last) < TRAPPED_GOALS or any(g["outcome"] != "abandoned" for g in last):
+            return False
+        here = (self.est[1], self.est[2])
+        return all(math.dist(self.goal_from[g["id"]], here) < TRAPPED_MOVED_M for g in last)
+
+    def _escape(self) -> bool:
+        """A goal out of the pocket the map has closed round the rover (rascal_nav.escape):
+        the slope cells round it relaxed, the nearest place the map holds free that a
+        plan over them reaches. False when there is none, or the escapes from here are
+        spent (then the rover goes on taking goals)."""
+        here = (self.est[1], self.est[2])
+        before = [e for e in self.escapes if math.dist(e["from"], here) < TRAPPED_MOVED_M]
+        if len(before) >= ESCAPE_TRIES:
+            return False
+        radius = ESCAPE_RADIUS_M + ESCAPE_RADIUS_STEP_M * len(before)
+        normal = self.costmap
+        self.escape = {"at": self._cell_of(*here), "radius_m": radius}
+        self._refresh_view()
+        start = _nearest_free(self.costmap, self.escape["at"],
+                              int(round(self.m["start_slack_m"] / self.res)), 253)  # fmt: skip
+        cell = escape_target(
+            normal, self.costmap, start, int(round(ESCAPE_MIN_M / self.res)),
+            int(round(radius / self.res)), self.safe_cost, self.res,
+        )  # fmt: skip
+        record = {"t": self.t, "from": here, "radius_m": radius, "to": None}
+        self.escapes.append(record)
+        if cell is None:
+            self.escape = None
+            self._refresh_view()
+            record["outcome"] = "no way out"
+            return False
+        x = self.origin[0] + (cell[1] + 0.5) * self.res
+        y = self.origin[1] + (cell[0] + 0.5) * self.res
+        record["to"], self.escape["goal"] = (x, y), self.next_id
+        self._give_goal("escape", x, y, "classifier", frame="map")
+        return True
 
     def _explore(self) -> None:
         """The next place to look from (exploration.CameraCoverage.next_view): a waypoint
@@ -944,6 +1039,11 @@ class Navigator:
             record["outcome"] = "replaced" if reason.startswith("replaced") else "abandoned"
             record["reason"] = reason
         kind, ref = what
+        if self.escape is not None and self.escape.get("goal") == goal_id:
+            # Out (or not): the map as the sweeps have it again.
+            self.escapes[-1]["outcome"] = "reached" if reached else reason
+            self.escape = None
+            self._refresh_view()
         view = self.views.pop(goal_id, None)
         if view is not None and not reached and not reason.startswith("replaced"):
             self.coverage.fail(*view)
@@ -1152,20 +1252,32 @@ class Navigator:
 
     def _follow(self) -> None:
         t0 = time.perf_counter()
-        est, path = self.est, self.path
-        # To the plan's end: the goal itself may be a rock, or inside its margin.
-        end = (float(path[-1, 0]), float(path[-1, 1]), None)
-        decision = self.controller.compute(
-            self._pose3(), (self.v, self.omega), path, end, self.controller_map
-        )
+        est, path, goal = self.est, self.path, self.machine.goal
+        escaping = self.escape is not None and self.escape.get("goal") == goal.id
+        reverse = self._reverse_along(path) if escaping else None
+        if reverse is not None:
+            # The way out is behind the rover (the controller drives forward only).
+            decision = Decision.Drive(*reverse, 0.0, 1)
+        else:
+            # To the plan's end: the goal itself may be a rock, or inside its margin.
+            end = (float(path[-1, 0]), float(path[-1, 1]), None)
+            decision = self.controller.compute(
+                self._pose3(), (self.v, self.omega), path, end, self.controller_map
+            )
         self.timings["control_ms"].append(1e3 * (time.perf_counter() - t0))
         # The goal is reached within its arrival distance of the goal itself, wherever
         # the plan ends: the plan's end is only the nearest cell it could enter, and
         # among rocks the padded footprint may never get there.
-        goal = self.machine.goal
         gx, gy = self._current_goal((goal.x, goal.y))
         if math.dist((est[1], est[2]), (gx, gy)) <= self.arrived_m[self.goals[goal.id]["kind"]]:
             decision = Decision.Reached()
+        if escaping and isinstance(decision, Decision.Drive):
+            # Over slope cells the map holds too steep the IMU judges the ground: tilted
+            # past the slope limit, the escape stops.
+            roll, pitch = est[4], est[5]
+            tilt = math.degrees(math.atan(math.hypot(math.tan(roll), math.tan(pitch))))
+            if tilt > self.mapper_config["max_slope_deg"]:
+                decision = Decision.Blocked(f"escape: tilted {tilt:.0f} deg, over the slope limit")
         if isinstance(decision, Decision.Drive):
             self.v, self.omega = decision.v, decision.omega
         elif isinstance(decision, Decision.Reached):
@@ -1174,6 +1286,22 @@ class Navigator:
         else:
             self.v, self.omega, self.motion = 0.0, 0.0, None
             self._post(Event.Blocked(decision.reason))
+
+    def _reverse_along(self, path):
+        """(v, omega) backing along `path`, its point TRAIL_LEAD_M past the nearest one
+        behind the rover (as a recovery backs along its trail); None when that point is
+        not behind it (then the controller drives)."""
+        est = self.est
+        d = np.hypot(path[:, 0] - est[1], path[:, 1] - est[2])
+        k = int(np.argmin(d))
+        ahead = np.flatnonzero((np.arange(len(path)) > k) & (d >= TRAIL_LEAD_M))
+        x, y = path[ahead[0]] if len(ahead) else path[-1]
+        err = _wrap(math.atan2(y - est[2], x - est[1]) - est[3] - math.pi)
+        if abs(err) >= math.pi / 2:
+            return None
+        rate = self.m["face_max_rate_radps"]
+        omega = max(-rate, min(rate, self.m["face_gain_per_s"] * err))
+        return -self.m["straight_speed_mps"] * math.cos(err), omega
 
     def _guard(self, out: Published) -> None:
         """The guard (Nav2's collision monitor, on the rover's own map): no command, the
@@ -1212,6 +1340,7 @@ class Navigator:
             "plans_by_margin": self.margins,
             "time_in_states_s": dict(self.machine.time_in_states),
             "sweeps_skipped": self.sweeps_skipped,
+            "escapes": self.escapes,
             "timings_ms": {
                 k: {"median": float(np.median(v)), "max": float(np.max(v)), "count": len(v)}
                 for k, v in self.timings.items()
