@@ -377,8 +377,9 @@ class Navigator:
     def _refresh_view(self):
         self.base = self.mapper.base
         self.costmap = self.mapper.costmap
+        self.classes = self.mapper.classes
         if self.escape is not None:
-            relax(self.base, self.costmap, self.mapper.classes, self.escape["at"],
+            relax(self.base, self.costmap, self.classes, self.escape["at"],
                   int(round(self.escape["radius_m"] / self.res)), self._inflation())  # fmt: skip
         if self.driven is not None:
             driven = np.flatnonzero(self.driven)
@@ -420,7 +421,7 @@ class Navigator:
         ones are ground to the guard. Not where the map holds a rock or a drop (a ledge
         driven down is no way up). Moon seed 6 drove into a crater and stood in a pocket
         of 10 m2 for 250 s, the gap it came in by 407 trail cells too close to the walls."""
-        cls = self.mapper.classes.reshape(-1)[driven]
+        cls = self.classes.reshape(-1)[driven]
         passable = driven[(cls != OBSTACLE) & (cls != NEGATIVE)]
         steep = driven[cls == SLOPE]
         flat = self.costmap.reshape(-1)
@@ -1065,19 +1066,26 @@ class Navigator:
         """Metres of the plan from the rover to `track` on the current map (the safe
         margin, a rock's slack), None where there is none: what ranks rocks to collect."""
         t0 = time.perf_counter()
-        cells, res = self.costmap, self.res
-        slack = int(round(self.slack_m["rock"] / res))
-        start_slack = int(round(self.m["start_slack_m"] / res))
         try:
-            target = _nearest_free(cells, self._cell_of(track.x, track.y), slack, self.safe_cost)
-            here = _nearest_free(
-                cells, self._cell_of(self.est[1], self.est[2]), start_slack, self.safe_cost
-            )
-            return float(plan(cells, here, target, resolution=res, lethal=self.safe_cost).length_m)
+            slack = int(round(self.slack_m["rock"] / self.res))
+            return float(self._plan_to((track.x, track.y), slack, self.safe_cost).length_m)
         except PlanningError:
             return None
         finally:
             self.timings["rank_ms"].append(1e3 * (time.perf_counter() - t0))
+
+    def _plan_to(self, goal_xy, slack: int, lethal: int):
+        """A* on the current map from the rover to `goal_xy` through cells under
+        `lethal`: from the nearest free cell within mission.start_slack_m of the rover
+        (inside the margin already, the controller checks the real footprint against
+        lethal cells), to the nearest within `slack` cells of the goal.
+
+        Raises PlanningError."""
+        cells, to_cell = self.costmap, self._cell_of
+        start_slack = int(round(self.m["start_slack_m"] / self.res))
+        target = _nearest_free(cells, to_cell(*goal_xy), slack, lethal)
+        here = _nearest_free(cells, to_cell(self.est[1], self.est[2]), start_slack, lethal)
+        return plan(cells, here, target, resolution=self.res, lethal=lethal)
 
     def _cell_of(self, x: float, y: float) -> tuple[int, int]:
         return int((y - self.origin[1]) // self.res), int((x - self.origin[0]) // self.res)
@@ -1089,18 +1097,13 @@ class Navigator:
 
         Raises PlanningError (every planning failure)."""
         t0 = time.perf_counter()
-        cells, res, origin, to_cell = self.costmap, self.res, self.origin, self._cell_of
+        res, origin = self.res, self.origin
         active = self.goals.get(self.machine.goal.id) if self.machine.goal is not None else None
         slack = int(round((active["slack_m"] if active else 1.0) / res))
-        start_slack = int(round(self.m["start_slack_m"] / res))
         try:
             for k, lethal in enumerate((self.safe_cost, 253)):
-                target = _nearest_free(cells, to_cell(*goal), slack, lethal)
-                # Inside the margin already: plan from the nearest free cell (the
-                # controller checks the real footprint against lethal cells).
-                here = _nearest_free(cells, to_cell(self.est[1], self.est[2]), start_slack, lethal)
                 try:
-                    p = plan(cells, here, target, resolution=res, lethal=lethal)
+                    p = self._plan_to(goal, slack, lethal)
                     break
                 except PlanningError:
                     if k == 1:
