@@ -2,7 +2,6 @@
 sizes itself by, the Robot seam (SimRobot, the arm as a capability), operator inputs,
 and the same mission from the API and the CLI."""
 
-import itertools
 import json
 import math
 
@@ -388,38 +387,6 @@ def test_mapping_while_following_adds_sweeps_and_repairs_the_plan_on_the_move():
     scan_on, scan_off = (r.summary["time_in_states_s"]["Scan"] for r in (on, off))
     assert scan_on < 0.6 * scan_off, (scan_on, scan_off)
     assert on.summary["collisions"] == 0
-
-
-def test_the_map_frame_follows_the_filter_sweep_by_sweep_on_the_move(monkeypatch):
-    """With sweeps on the move the map frame is anchored after each of them, not only
-    when the rover stands: each step at most mission.anchor_* for the driving since the
-    last, the poses kept for the next sweep carried into the new frame (in time order),
-    and the map frame within a metre of the filter's pose."""
-    steps, orders = [], []
-    real = Navigator._reanchor
-
-    def watched(self, moving=False):
-        before, (at_m, at_rad) = self.anchor, self.anchored_at
-        odom = self.localizer.odometry
-        real(self, moving)
-        if before is not None and self.state != "Initial":
-            m = self.m
-            allowed = (m["anchor_step_per_m"] * (self.odometer - at_m)
-                       + m["anchor_step_per_rad"] * (self.turn_odometer - at_rad))  # fmt: skip
-            a, b = before.pose(odom), self.anchor.pose(odom)
-            steps.append((moving, math.dist(a[:2], b[:2]), allowed))
-        orders.append(all(p[0] < q[0] for p, q in itertools.pairwise(self.poses)))
-
-    monkeypatch.setattr(Navigator, "_reanchor", watched)
-    r = mission.run("mars", 3, 150.0)
-    on_the_move = [s for s in steps if s[0]]
-    assert len(on_the_move) >= 10
-    assert all(step <= allowed + 1e-6 for _, step, allowed in steps)
-    assert all(orders)
-    # (The filter's own first fixes move it by a metre: after those.)
-    later = r.trajectory[r.trajectory[:, 0] >= 30.0]
-    gap = np.hypot(*(later[:, 4:6] - later[:, 9:11]).T)
-    assert gap.max() < 1.0, gap.max()
 
 
 def test_the_way_the_rover_came_stays_a_way_back():

@@ -1001,18 +1001,14 @@ class Navigator:
         wx, wy = x + f * (lead.x - x), y + f * (lead.y - y)
         self._give_goal("waypoint", wx, wy, "classifier", track=lead.id, frame="map")
 
-    def _reanchor(self, moving: bool = False) -> None:
-        """Before a sweep standing, and after each sweep on the move (`moving`), the map
-        frame moves towards the filter's pose, by at most a few centimetres per metre
-        driven since the last time (mission.anchor_*): between anchorings the mission's
-        pose moves with the odometry only, so what the sweeps mapped stays where it is
-        relative to the rover while the filter's pose moves with each GPS fix; the map
-        frame follows the filter slowly, so that goals given in the world stay where
-        they are. On the move it follows sweep by sweep: anchored only when it stood,
-        a rover that followed one goal for 150 s on the moon (seed 5, its wheels slipping)
-        had its map frame jump 3 m at the next stop, and stood trapped among the rocks
-        of its own map laid 3 m off."""
-        m, filtered, before = self.m, self.filtered, self.anchor
+    def _reanchor(self) -> None:
+        """Before a sweep (the rover stands still) the map frame moves towards the
+        filter's pose, by at most a few centimetres (mission.anchor_*): between sweeps
+        the mission's pose moves with the odometry only, so what the sweeps mapped stays
+        where it is relative to the rover while the filter's pose moves with each GPS
+        fix; the map frame follows the filter slowly, so that goals given in the world
+        stay where they are."""
+        m, filtered = self.m, self.filtered
         odom, mine = self.localizer.odometry, (filtered[1], filtered[2], filtered[3])
         if self.anchor is None or self.state == "Initial":
             self.anchor = MapAnchor.between(mine, odom)
@@ -1025,24 +1021,6 @@ class Navigator:
             )  # fmt: skip
         self.anchored_at = (self.odometer, self.turn_odometer)
         est = self.est = (filtered[0], *self.anchor.pose(odom), filtered[4], filtered[5])
-        if moving and before is not None:
-            # The next sweep's scans may have begun: the poses since a second before
-            # the first of them, carried into the new anchor's frame (through the
-            # odometry's).
-            since = (
-                self.scans["t"][self.moving_from] - 1.0
-                if self.scans["t"][self.moving_from :]
-                else est[0]
-            )
-
-            def carried(p):
-                x, y, h = self.anchor.pose((*before.local(p[1], p[2]), p[6] - before.heading))
-                return (p[0], x, y, p[3], p[4], p[5], h)
-
-            self.poses[:] = [carried(p) for p in self.poses if p[0] >= since]
-            if not self.poses or self.poses[-1][0] < est[0]:
-                self.poses.append((est[0], est[1], est[2], 0.0, est[4], est[5], est[3]))
-            return
         # The sweep's scans all come after this: poses from the new anchor only.
         self.poses[:] = [(est[0], est[1], est[2], 0.0, est[4], est[5], est[3])]
 
@@ -1239,7 +1217,6 @@ class Navigator:
         if end is None:
             return
         self.moving_from = end
-        self._reanchor(moving=True)
         try:
             goal = self.machine.goal
             self.path, _ = self._find_path(self._current_goal((goal.x, goal.y)))
