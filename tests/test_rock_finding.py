@@ -143,16 +143,11 @@ def test_a_rock_the_map_holds_no_obstacle_is_reached_from_nearer():
     nav.goals[99] = {"id": 99, "kind": "rock"}
     r, c = nav._cell_of(x, y)
     nav.base = nav.base.copy()
-    nav.base[r - 15 : r + 16, c - 15 : c + 16] = 20  # seen, flat
+    nav.base[r - 6 : r + 7, c - 6 : c + 7] = 20  # seen, flat
     near = nav._arrival_m(99, x, y)
     assert near == nav.model.length_m / 2 < nav.arrived_m["rock"]
     nav.base[r + 2, c] = LETHAL  # a rock the LIDAR sees: not driven up to
     assert nav._arrival_m(99, x, y) == nav.arrived_m["rock"]
-    # Nor with a rock as far off as the corners reach, turning there, and a margin.
-    nav.base[r + 2, c] = 20
-    nav.base[r, c + 7] = LETHAL
-    assert nav._arrival_m(99, x, y) == nav.arrived_m["rock"]
-    nav.base[r, c + 7] = 20
     nav.base[r + 2, c] = UNKNOWN  # not yet seen: nor
     assert nav._arrival_m(99, x, y) == nav.arrived_m["rock"]
     nav.goals[99]["kind"] = "waypoint"

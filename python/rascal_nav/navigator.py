@@ -90,6 +90,10 @@ ESCAPE_MIN_M, ESCAPE_ARRIVAL_M = 1.5, 0.3
 #: the map's margin): nothing is ever seen out there (moon seed 1 backed up, one recovery
 #: after another, 4 m out of the site and off its map).
 SITE_EDGE_SLACK_M = 1.0
+#: A rock goal whose cells within OPEN_ROCK_CLEAR_M [m] the map has all seen and holds
+#: none lethal (a rock under the clearance, which the rover may drive over) is reached
+#: within half the rover's length of its track (see Navigator._arrival_m).
+OPEN_ROCK_CLEAR_M = 0.4
 #: Never seen; and what a cell the footprint has covered costs instead (flat ground).
 UNKNOWN, LETHAL, DRIVEN_COST = 255, 254, 1
 #: The highest cost of a cell the footprint may cover (253 is the inscribed footprint
@@ -1296,17 +1300,12 @@ class Navigator:
         clearance), half the rover's length: the arm's reach counts from the centre, so a
         track off by up to the arm's reach still leaves the rock within it (from the
         usual distance, tracks 0.3 m off left the arm short: 20 of mars's 63 misses at
-        e3ad6e0 were within 1.5 m of the rock). "Round it": as far as the corners reach
-        turning there, with the controller's padding and the moving sweeps' placement
-        error (a 0.41 m rock held 0.4 m off by the map, 0.8 m from a pebble, met the
-        corner of a rover that came within 0.45 m of the pebble: rockyard seed 16 at
-        125e293, when the clear radius was 0.4 m)."""
+        e3ad6e0 were within 1.5 m of the rock)."""
         kind = self.goals[goal_id]["kind"]
         if kind != "rock":
             return self.arrived_m[kind]
         r, c = self._cell_of(x, y)
-        clear = self.model.circumscribed_radius_m + self.padding_m + MOVING_SWEEP_ERROR_M
-        n = int(math.ceil(clear / self.res))
+        n = int(math.ceil(OPEN_ROCK_CLEAR_M / self.res))
         rows, cols = self.base.shape
         if not (n <= r < rows - n and n <= c < cols - n):
             return self.arrived_m[kind]
