@@ -51,14 +51,6 @@ MERGE_M, MERGE_PER_M = 0.8, 0.25
 #: rock goals in `make evaluate` at d34ce1c. A track seen only farther is a lead: a
 #: place to look from.
 CONFIRM_RANGE_M = 6.0
-#: Sightings are weighed by 1 / range^SIGHTING_WEIGHT_POWER, the inverse of their
-#: variance: a pitch error e places a ground point off by about e range^2 / height, and
-#: the spread measured on the mapped ground grows so (the 10-90% of the along-bearing
-#: error: +-0.08 m at 2-3 m, +-0.27 m at 3-4, +-0.68 m at 4-6, +-1.1 m at 6-9 on rockyard
-#: seeds 11 and 12, 200 s; `benches/sightings.py`). With 1 / range^2 the many sightings
-#: from 4-6 m outweighed the few from 2-3 m, and tracks stood 0.5-1 m short of small
-#: rocks: the arm missed them from the arrival distance.
-SIGHTING_WEIGHT_POWER = 4
 #: A ray that comes out this far above the mapped ground within this distance past where
 #: it met it only grazed a crest [m].
 GRAZE_GAP_M, GRAZE_AFTER_M = 0.05, 0.5
@@ -281,8 +273,8 @@ class Track:
     sightings: int = 1
     confidence: float = 0.0
     state: str = "seen"  # seen, goal, collected, missed, abandoned, looked
-    #: Sum of the weights of the sightings that place it (1 / range^4, see SIGHTING_WEIGHT_POWER):
-    #: the near ones (CONFIRM_RANGE_M) once there is one, else the far ones.
+    #: Sum of the weights of the sightings that place it (1 / range^2: near sightings
+    #: dominate): the near ones (CONFIRM_RANGE_M) once there is one, else the far ones.
     weight: float = 0.0
     #: Sightings near enough to confirm it (on the mapped ground, within CONFIRM_RANGE_M).
     near_sightings: int = 0
@@ -307,7 +299,7 @@ class Tracker:
         if rng > self.max_range_m:
             return None
         near = on_map and rng <= CONFIRM_RANGE_M
-        w = 1.0 / max(rng, 0.5) ** SIGHTING_WEIGHT_POWER
+        w = 1.0 / max(rng, 0.5) ** 2
         for t in self.tracks:
             # Either may be the one that errs: the farther seen sets the tolerance.
             tolerance = MERGE_M + MERGE_PER_M * max(rng, t.min_range_m)
