@@ -6,13 +6,10 @@ yet looked at."""
 import math
 
 import numpy as np
-from test_navigator import _drive
 
 from rascal_nav import mission
 from rascal_nav.classifier import CLASS_RGB, CONFIRM_RANGE_M, Camera, Tracker, detect
 from rascal_nav.exploration import MIN_STEP_M, CameraCoverage
-from rascal_nav.navigator import LETHAL, UNKNOWN, Navigator
-from rascal_nav.robot import SimRobot
 
 
 def _image(background, patch=None, rgb=None):
@@ -128,27 +125,3 @@ def test_confirmed_tracks_on_mars_are_rocks():
         assert nearest < 1.5, (t, nearest)
     misses = [a for a in r.summary["goals_abandoned"] if "within reach" in a["reason"]]
     assert len(misses) <= 1
-
-
-def test_a_rock_the_map_holds_no_obstacle_is_reached_from_nearer():
-    """A pebble under the clearance (nothing lethal round its track, all of it seen) is
-    reached within half the rover's length, so a track off by 0.3 m still leaves it in
-    the arm's reach; a rock the map holds lethal, or ground not yet seen, keeps the
-    usual distance."""
-    cfg = mission.mission_config("rockyard")
-    robot = SimRobot(cfg, seed=1)
-    nav = Navigator(cfg, robot.describe())
-    _drive(nav, robot, 20.0)
-    x, y = nav.est[1] + 3.0, nav.est[2]
-    nav.goals[99] = {"id": 99, "kind": "rock"}
-    r, c = nav._cell_of(x, y)
-    nav.base = nav.base.copy()
-    nav.base[r - 6 : r + 7, c - 6 : c + 7] = 20  # seen, flat
-    near = nav._arrival_m(99, x, y)
-    assert near == nav.model.length_m / 2 < nav.arrived_m["rock"]
-    nav.base[r + 2, c] = LETHAL  # a rock the LIDAR sees: not driven up to
-    assert nav._arrival_m(99, x, y) == nav.arrived_m["rock"]
-    nav.base[r + 2, c] = UNKNOWN  # not yet seen: nor
-    assert nav._arrival_m(99, x, y) == nav.arrived_m["rock"]
-    nav.goals[99]["kind"] = "waypoint"
-    assert nav._arrival_m(99, x, y) == nav.arrived_m["waypoint"]

@@ -90,10 +90,6 @@ ESCAPE_MIN_M, ESCAPE_ARRIVAL_M = 1.5, 0.3
 #: the map's margin): nothing is ever seen out there (moon seed 1 backed up, one recovery
 #: after another, 4 m out of the site and off its map).
 SITE_EDGE_SLACK_M = 1.0
-#: A rock goal whose cells within OPEN_ROCK_CLEAR_M [m] the map has all seen and holds
-#: none lethal (a rock under the clearance, which the rover may drive over) is reached
-#: within half the rover's length of its track (see Navigator._arrival_m).
-OPEN_ROCK_CLEAR_M = 0.4
 #: Never seen; and what a cell the footprint has covered costs instead (flat ground).
 UNKNOWN, LETHAL, DRIVEN_COST = 255, 254, 1
 #: The highest cost of a cell the footprint may cover (253 is the inscribed footprint
@@ -1276,7 +1272,7 @@ class Navigator:
         # the plan ends: the plan's end is only the nearest cell it could enter, and
         # among rocks the padded footprint may never get there.
         gx, gy = self._current_goal((goal.x, goal.y))
-        if math.dist((est[1], est[2]), (gx, gy)) <= self._arrival_m(goal.id, gx, gy):
+        if math.dist((est[1], est[2]), (gx, gy)) <= self.arrived_m[self.goals[goal.id]["kind"]]:
             decision = Decision.Reached()
         if escaping and isinstance(decision, Decision.Drive):
             # Over slope cells the map holds too steep the IMU judges the ground: tilted
@@ -1293,26 +1289,6 @@ class Navigator:
         else:
             self.v, self.omega, self.motion = 0.0, 0.0, None
             self._post(Event.Blocked(decision.reason))
-
-    def _arrival_m(self, goal_id: int, x: float, y: float) -> float:
-        """How near (x, y) the goal counts as reached: its kind's distance; for a rock
-        the map has seen round it and holds no obstacle there (a pebble under the
-        clearance), half the rover's length: the arm's reach counts from the centre, so a
-        track off by up to the arm's reach still leaves the rock within it (from the
-        usual distance, tracks 0.3 m off left the arm short: 20 of mars's 63 misses at
-        e3ad6e0 were within 1.5 m of the rock)."""
-        kind = self.goals[goal_id]["kind"]
-        if kind != "rock":
-            return self.arrived_m[kind]
-        r, c = self._cell_of(x, y)
-        n = int(math.ceil(OPEN_ROCK_CLEAR_M / self.res))
-        rows, cols = self.base.shape
-        if not (n <= r < rows - n and n <= c < cols - n):
-            return self.arrived_m[kind]
-        window = self.base[r - n : r + n + 1, c - n : c + n + 1]
-        if (window == UNKNOWN).any() or (window == LETHAL).any():
-            return self.arrived_m[kind]
-        return min(self.arrived_m[kind], self.model.length_m / 2)
 
     def _reverse_along(self, path):
         """(v, omega) backing along `path`, its point TRAIL_LEAD_M past the nearest one
