@@ -9,6 +9,7 @@ import pytest
 from test_navigator import _drive
 
 from rascal_nav import escape, mission
+from rascal_nav.errors import PlanningError
 from rascal_nav.mapping import GROUND, OBSTACLE, SLOPE, inflate
 from rascal_nav.navigator import ESCAPE_MIN_M, SITE_EDGE_SLACK_M, Navigator
 from rascal_nav.planning import plan
@@ -58,7 +59,7 @@ def test_the_way_out_is_the_cheapest_to_a_free_place_and_not_through_rocks():
     base, costmap, classes = _pocket()
     normal = costmap.copy()
     here = (60, 60)
-    with pytest.raises(Exception):  # noqa: B017 (closed in: no plan on the map as it is)
+    with pytest.raises(PlanningError):  # closed in: no plan on the map as it is
         plan(normal, here, (60, 20), resolution=RES, lethal=200)
     escape.relax(base, costmap, classes, here, 30, INFLATION)
     cell = escape.target(normal, costmap, here, 15, 30, 200, RES)

@@ -4,7 +4,8 @@ A rover can stand where every motion its map allows is blocked: it drove towards
 that looked flat, and the sweeps near it then read the ground round it over the slope
 limit (a crater's wall seen from its foot, or the small pose errors of sweeps taken on
 the move). It gives up goal after goal without moving (moon seeds 5, 11, 14 and 16 of
-`make evaluate` at e3ad6e0 stood 400 s so, and gave up 20-40 goals each).
+`make evaluate` at e3ad6e0 stood so from about 200 s to the end, and gave up 23-64
+goals in a row: benches/trapped.py).
 
 Of what the map holds lethal, a slope is the one hazard the rover can judge itself: the
 IMU gives the tilt of the ground under it. Rocks and drops stay lethal. So `relax`

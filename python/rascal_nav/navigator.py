@@ -81,7 +81,8 @@ MOVING_SWEEP_ERROR_M = 0.2
 #: it escapes (rascal_nav.escape) over the slope cells within ESCAPE_RADIUS_M, widened by
 #: ESCAPE_RADIUS_STEP_M for each escape given up from the same place (ESCAPE_TRIES in
 #: all), to a place at least ESCAPE_MIN_M off, arriving within ESCAPE_ARRIVAL_M of it.
-#: (Moon seeds 5, 11, 14 and 16 at e3ad6e0 stood 400 s each and gave up 20-40 goals.)
+#: (Moon seeds 5, 11, 14 and 16 at e3ad6e0 stood still from about 200 s to the end, and
+#: gave up 23-64 goals in a row: benches/trapped.py.)
 TRAPPED_GOALS, TRAPPED_MOVED_M = 2, 0.5
 ESCAPE_RADIUS_M, ESCAPE_RADIUS_STEP_M, ESCAPE_TRIES = 3.0, 2.0, 3
 ESCAPE_MIN_M, ESCAPE_ARRIVAL_M = 1.5, 0.3
@@ -947,8 +948,7 @@ class Navigator:
         normal = self.costmap
         self.escape = {"at": self._cell_of(*here), "radius_m": radius}
         self._refresh_view()
-        start = _nearest_free(self.costmap, self.escape["at"],
-                              int(round(self.m["start_slack_m"] / self.res)), 253)  # fmt: skip
+        start = _nearest_free(self.costmap, self.escape["at"], self._start_slack(), 253)
         cell = escape_target(
             normal, self.costmap, start, int(round(ESCAPE_MIN_M / self.res)),
             int(round(radius / self.res)), self.safe_cost, self.res,
@@ -1078,10 +1078,13 @@ class Navigator:
 
         Raises PlanningError."""
         cells, to_cell = self.costmap, self._cell_of
-        start_slack = int(round(self.m["start_slack_m"] / self.res))
         target = _nearest_free(cells, to_cell(*goal_xy), slack, lethal)
-        here = _nearest_free(cells, to_cell(self.est[1], self.est[2]), start_slack, lethal)
+        here = _nearest_free(cells, to_cell(self.est[1], self.est[2]), self._start_slack(), lethal)
         return plan(cells, here, target, resolution=self.res, lethal=lethal)
+
+    def _start_slack(self) -> int:
+        """mission.start_slack_m in cells: how far a plan may start from the rover."""
+        return int(round(self.m["start_slack_m"] / self.res))
 
     def _cell_of(self, x: float, y: float) -> tuple[int, int]:
         return int((y - self.origin[1]) // self.res), int((x - self.origin[0]) // self.res)
@@ -1187,11 +1190,7 @@ class Navigator:
                 self.v, self.omega, self.motion = 0.0, 0.0, None
                 self._post(Event.MotionDone())
             else:
-                bearing = math.atan2(target[1] - est[2], target[0] - est[1])
-                err = _wrap(bearing - est[3] - math.pi)  # the rear towards the trail
-                rate = m["face_max_rate_radps"]
-                self.omega = max(-rate, min(rate, m["face_gain_per_s"] * err))
-                self.v = -m["straight_speed_mps"] * max(0.0, math.cos(err))
+                self.v, self.omega = self._back_towards(*target)
         elif motion and motion[0] == "turn":
             self.v, self.omega, self.motion = 0.0, 0.0, None
             self._post(Event.MotionDone())
@@ -1299,12 +1298,18 @@ class Navigator:
         k = int(np.argmin(d))
         ahead = np.flatnonzero((np.arange(len(path)) > k) & (d >= TRAIL_LEAD_M))
         x, y = path[ahead[0]] if len(ahead) else path[-1]
-        err = _wrap(math.atan2(y - est[2], x - est[1]) - est[3] - math.pi)
-        if abs(err) >= math.pi / 2:
+        if abs(_wrap(math.atan2(y - est[2], x - est[1]) - est[3] - math.pi)) >= math.pi / 2:
             return None
-        rate = self.m["face_max_rate_radps"]
-        omega = max(-rate, min(rate, self.m["face_gain_per_s"] * err))
-        return -self.m["straight_speed_mps"] * math.cos(err), omega
+        return self._back_towards(x, y)
+
+    def _back_towards(self, x: float, y: float) -> tuple[float, float]:
+        """(v, omega) reversing with the rear turned towards (x, y): slower the farther
+        off the rear points, not at all once it points 90 degrees or more away."""
+        est, m = self.est, self.m
+        err = _wrap(math.atan2(y - est[2], x - est[1]) - est[3] - math.pi)
+        rate = m["face_max_rate_radps"]
+        omega = max(-rate, min(rate, m["face_gain_per_s"] * err))
+        return -m["straight_speed_mps"] * max(0.0, math.cos(err)), omega
 
     def _guard(self, out: Published) -> None:
         """The guard (Nav2's collision monitor, on the rover's own map): no command, the
