@@ -45,7 +45,7 @@ from rascal_nav.escape import target as escape_target
 from rascal_nav.exploration import CameraCoverage
 from rascal_nav.health import Health, WheelRepair, despeckle
 from rascal_nav.localization import OdometryFusion, magnetic_field_enu
-from rascal_nav.mapping import NEGATIVE, OBSTACLE, SLOPE, Mapper, grid_around, sweep_bounds
+from rascal_nav.mapping import NEGATIVE, OBSTACLE, SLOPE, Mapper, grid_around, inflate, sweep_bounds
 from rascal_nav.planning import Costmap, plan
 from rascal_nav.robot import CollectRequest, CollectResult, RobotDescription, SensorFrame
 from rascal_nav.rotations import Rigid2
@@ -91,6 +91,35 @@ ESCAPE_MIN_M, ESCAPE_ARRIVAL_M = 1.5, 0.3
 #: the map's margin): nothing is ever seen out there (moon seed 1 backed up, one recovery
 #: after another, 4 m out of the site and off its map).
 SITE_EDGE_SLACK_M = 1.0
+#: Following, the controller's speed under STALL_SPEED_MPS for STALL_S (a tilting sweep's
+#: whole cycle, the moving sweeps' chance to see it) with the plan within STALL_AHEAD_M
+#: ahead on ground no sweep has seen: the LIDAR cannot see it from here (past a crest, a
+#: crater's rim) and the controller keeps off unseen ground, so the rover would stand
+#: there until the stuck watch gives up (moon seed 10 at c554345 stood 80 s so, its plan
+#: 2 m into a crater past the rim, backing up and planning the same way three times).
+#: The unseen cells within UNSEEN_CLOSED_M ahead are closed to the planner (lethal, and
+#: inflated) while they stay unseen, and the plan is blocked.
+STALL_SPEED_MPS, STALL_S, STALL_AHEAD_M, UNSEEN_CLOSED_M = 0.05, 3.0, 1.5, 2.5
+#: The map frame moves (MapAnchor) only while no lethal cell lies within ANCHOR_CLEAR_M of
+#: the circle the footprint's corners reach: a move of the frame moves the rover against
+#: all it mapped, and what lies within about a metre of it (beside it, behind it, and
+#: ahead nearer than the LIDAR's lowest tilt meets the ground) no sweep sees again to
+#: put right; a cell is lethal where the latest sweep that saw it found it so, and
+#: farther out the next sweep does. (Mars seed 16 at c554345 touched a rock 3 s after a
+#: move of 0.23 m, the rock 0.9 m off; with the moves held to the driving since the last
+#: sweep, rockyard seed 5 and moon seed 15 after moves of 0.3 m beside a rock.)
+ANCHOR_CLEAR_M = 1.0
+#: ... the last CLOSED_KEPT such patches.
+CLOSED_KEPT = 20
+#: Following from a standstill with the plan's heading (SHIM_AHEAD_M along it) at least
+#: SHIM_ANGLE_RAD off the rover's, the rover first turns in place to it (to within
+#: mission.face_tolerance_rad), as Nav2's RotationShimController does (its
+#: angular_dist_threshold 0.785 rad, forward_sampling_distance 0.5 m): from a standstill
+#: the rollout controller's window is a short arc, and among inflated cells it scores a
+#: turn worse than standing (moon seed 10 stood 25 s so, facing its goal, its plan
+#: leaving 80 degrees off it round a slope). Not where the corners' circle is blocked or
+#: the map round it stale (as facing a goal).
+SHIM_ANGLE_RAD, SHIM_AHEAD_M = 0.785, 0.5
 #: Never seen; and what a cell the footprint has covered costs instead (flat ground).
 UNKNOWN, LETHAL, DRIVEN_COST = 255, 254, 1
 #: The highest cost of a cell the footprint may cover (253 is the inscribed footprint
@@ -257,6 +286,7 @@ class Navigator:
         self.mapper = Mapper(
             rows, cols, self.res, self.origin, mount=robot.lidar_mount, **self.mapper_config
         )
+        self._close_site_edge(rows, cols)
         self.tracker = Tracker(points=dict(robot.points))
         magnetometer = None
         if robot.magnetic_field is not None:
@@ -312,6 +342,9 @@ class Navigator:
         # further off the longer since the map saw it (see _blind_blocked): the drift
         # allowance when each cell last changed or had a return, and the map as it was.
         self.seen_drift = np.zeros(rows * cols, dtype=np.float32)
+        self.closed = deque(maxlen=CLOSED_KEPT)  # unseen cells closed (flat indices)
+        self.stalled_since = None  # when Follow came to stand before unseen ground
+        self.shimming = False  # Follow turns in place to its plan first
         self._seen_as = None
         self.escape = None  # escaping: {"goal", "at" (row, col), "radius_m", ...}
         self.escapes = []  # each escape's record (see _escape)
@@ -382,9 +415,32 @@ class Navigator:
             driven = np.flatnonzero(self.driven)
             self._mark_driven(driven)
             self._keep_way_back(driven)
+        for cells in self.closed:
+            _close_unseen(self.costmap, cells, self._inflation())
+        flat, band = self.costmap.reshape(-1), self.site_band
+        here, cost = flat[band], self.site_band_cost
+        flat[band] = np.where(
+            cost >= LETHAL, LETHAL, np.where(here == UNKNOWN, here, np.maximum(here, cost))
+        )
         self.ground = self.mapper.ground_z
         self.base_map = Costmap(self.base, resolution=self.res, origin=self.origin)
         self.controller_map = Costmap(self.costmap, resolution=self.res, origin=self.origin)
+
+    def _close_site_edge(self, rows: int, cols: int) -> None:
+        """The cells more than SITE_EDGE_SLACK_M beyond the site are closed to the planner
+        and the controller (lethal, and inflated as the mapper inflates): past the site's
+        edge no sweep sees ground (a simulated world ends there), and a plan along the
+        edge through that unseen ground, with the controller keeping off it, stood the
+        rover still (moon seed 1 at c554345 stood 8 s at a time, ten times, on a plan
+        0.5 m inside the edge). Kept as flat indices and costs of the band the closing
+        reaches (`_refresh_view` lays it over each new costmap)."""
+        centres_x = self.origin[0] + (np.arange(cols) + 0.5) * self.res
+        centres_y = self.origin[1] + (np.arange(rows) + 0.5) * self.res
+        beyond = np.maximum(np.abs(centres_x)[None, :], np.abs(centres_y)[:, None])
+        closed = np.where(beyond > self.site_half_m + SITE_EDGE_SLACK_M, LETHAL, 0)
+        cost = inflate(closed.astype(np.uint8), **self._inflation()).reshape(-1)
+        self.site_band = np.flatnonzero(cost > 0)
+        self.site_band_cost = cost[self.site_band]
 
     def _inflation(self) -> dict:
         """The mapper's inflation, as rascal_nav.mapping.inflate's arguments."""
@@ -832,19 +888,21 @@ class Navigator:
             self.sweep_from = None
         elif isinstance(a, Action.Sweep):
             self.v, self.omega, self.motion = 0.0, 0.0, None
-            self._reanchor()
             self.swept_on_the_move = self._map_fresh_ahead()
             if self.swept_on_the_move:
                 # Sweeps on the move have mapped what lies ahead: no stop to sweep.
+                self._reanchor()
                 self.sweeps_skipped += 1
                 self._post(Event.SweepDone())
             else:
+                self._reanchor()
                 self.sweep_from = len(self.scans["t"])
             self.backed_up = False
         elif isinstance(a, Action.Plan):
             self._plan(self._current_goal((a.x, a.y)))
         elif isinstance(a, Action.FollowPlan):
             self.motion = ("follow", None)
+            self.shimming = False
             self.moving_from = len(self.scans["t"])
         elif isinstance(a, Action.BackUp | Action.Forward | Action.Turn):
             self.backed_up = True  # (a recovery or an operator's move: sweep after it)
@@ -1003,12 +1061,18 @@ class Navigator:
         the mission's pose moves with the odometry only, so what the sweeps mapped stays
         where it is relative to the rover while the filter's pose moves with each GPS
         fix; the map frame follows the filter slowly, so that goals given in the world
-        stay where they are."""
+        stay where they are. The step is earned by the driving and turning since the
+        last anchoring, and waits (kept) while a lethal cell lies within ANCHOR_CLEAR_M
+        of the corners' circle (see there)."""
         m, filtered = self.m, self.filtered
         odom, mine = self.localizer.odometry, (filtered[1], filtered[2], filtered[3])
         if self.anchor is None or self.state == "Initial":
             self.anchor = MapAnchor.between(mine, odom)
         else:
+            reach = math.hypot(self.model.length_m / 2, self.model.width_m / 2) + ANCHOR_CLEAR_M
+            ahead, left, _ = self._lethal_near(reach)
+            if (np.hypot(ahead, left) <= reach).any():
+                return
             moved = self.odometer - self.anchored_at[0]
             turned = self.turn_odometer - self.anchored_at[1]
             self.anchor = self.anchor.towards(
@@ -1257,9 +1321,12 @@ class Navigator:
         est, path, goal = self.est, self.path, self.machine.goal
         escaping = self.escape is not None and self.escape.get("goal") == goal.id
         reverse = self._reverse_along(path) if escaping else None
+        shim = self._rotation_shim(path) if reverse is None else None
         if reverse is not None:
             # The way out is behind the rover (the controller drives forward only).
             decision = Decision.Drive(*reverse, 0.0, 1)
+        elif shim is not None:
+            decision = Decision.Drive(0.0, shim, 0.0, 1)
         else:
             # To the plan's end: the goal itself may be a rock, or inside its margin.
             end = (float(path[-1, 0]), float(path[-1, 1]), None)
@@ -1280,6 +1347,15 @@ class Navigator:
             tilt = math.degrees(math.atan(math.hypot(math.tan(roll), math.tan(pitch))))
             if tilt > self.mapper_config["max_slope_deg"]:
                 decision = Decision.Blocked(f"escape: tilted {tilt:.0f} deg, over the slope limit")
+        if (
+            isinstance(decision, Decision.Drive)
+            and shim is None
+            and self._stalled_before_unseen(decision.v)
+        ):
+            decision = Decision.Blocked(
+                f"the way ahead stays unseen: stood {STALL_S:.0f} s before ground no sweep "
+                "has seen (closed to the planner)"
+            )
         if isinstance(decision, Decision.Drive):
             self.v, self.omega = decision.v, decision.omega
         elif isinstance(decision, Decision.Reached):
@@ -1288,6 +1364,78 @@ class Navigator:
         else:
             self.v, self.omega, self.motion = 0.0, 0.0, None
             self._post(Event.Blocked(decision.reason))
+
+    def _rotation_shim(self, path) -> float | None:
+        """The turn rate [rad/s] of the turn in place to the plan's heading before the
+        controller takes over (see SHIM_ANGLE_RAD), or None: the controller drives."""
+        est, m = self.est, self.m
+        d = np.hypot(path[:, 0] - est[1], path[:, 1] - est[2])
+        k = int(np.argmin(d))
+        ahead = np.flatnonzero((np.arange(len(path)) > k) & (d >= SHIM_AHEAD_M))
+        if len(ahead) == 0:
+            self.shimming = False
+            return None
+        x, y = path[ahead[0]]
+        err = _wrap(math.atan2(y - est[2], x - est[1]) - est[3])
+        if self.shimming:
+            self.shimming = abs(err) >= m["face_tolerance_rad"]
+        elif abs(self.v) < STALL_SPEED_MPS and abs(err) >= SHIM_ANGLE_RAD:
+            self.shimming = not (
+                self.guard.obstacle_in_turning_circle(
+                    self._pose3(), self.base_map, self.turn_margin_m
+                )
+                or self._turn_on_stale_map()
+            )
+        if not self.shimming:
+            return None
+        rate = m["face_max_rate_radps"]
+        return max(-rate, min(rate, m["face_gain_per_s"] * err))
+
+    def _stalled_before_unseen(self, v: float) -> bool:
+        """Whether Follow has stood STALL_S before unseen ground on its plan (see
+        STALL_SPEED_MPS); then the unseen cells ahead within UNSEEN_CLOSED_M are closed."""
+        if abs(v) >= STALL_SPEED_MPS or self.driven is None:
+            self.stalled_since = None
+            return False
+        est, path, res = self.est, self.path, self.res
+        d = np.hypot(path[:, 0] - est[1], path[:, 1] - est[2])
+        ahead = path[int(np.argmin(d)) :]
+        ahead = ahead[np.hypot(ahead[:, 0] - est[1], ahead[:, 1] - est[2]) <= STALL_AHEAD_M]
+        # The corridor the padded footprint covers along the plan ahead.
+        half_w = self.model.width_m / 2 + self.padding_m
+        n_rows, n_cols = self.costmap.shape
+        r, c = self._cell_of(est[1], est[2])
+        k = int(math.ceil((STALL_AHEAD_M + half_w) / res))
+        r0, r1 = max(r - k, 0), min(r + k + 1, n_rows)
+        c0, c1 = max(c - k, 0), min(c + k + 1, n_cols)
+        rr, cc = np.mgrid[r0:r1, c0:c1]
+        unseen = self.costmap[r0:r1, c0:c1] == UNKNOWN
+        ux = self.origin[0] + (cc[unseen] + 0.5) * res
+        uy = self.origin[1] + (rr[unseen] + 0.5) * res
+        gap = np.hypot(ux[:, None] - ahead[None, :, 0], uy[:, None] - ahead[None, :, 1])
+        if len(ahead) == 0 or not (gap.min(axis=1, initial=math.inf) <= half_w).any():
+            self.stalled_since = None
+            return False
+        if self.stalled_since is None:
+            self.stalled_since = self.t
+        if self.t - self.stalled_since < STALL_S:
+            return False
+        self.stalled_since = None
+        k = int(math.ceil(UNSEEN_CLOSED_M / self.res))
+        r0, r1 = max(r - k, 0), min(r + k + 1, n_rows)
+        c0, c1 = max(c - k, 0), min(c + k + 1, n_cols)
+        rr, cc = np.mgrid[r0:r1, c0:c1]
+        dx = self.origin[0] + (cc + 0.5) * self.res - est[1]
+        dy = self.origin[1] + (rr + 0.5) * self.res - est[2]
+        front = dx * math.cos(est[3]) + dy * math.sin(est[3]) > 0
+        near = np.hypot(dx, dy) <= UNSEEN_CLOSED_M
+        unseen = self.costmap[r0:r1, c0:c1] == UNKNOWN
+        pick = front & near & unseen
+        self.closed.append((rr[pick] * n_cols + cc[pick]).astype(np.int64))
+        _close_unseen(self.costmap, self.closed[-1], self._inflation())
+        self.base_map = Costmap(self.base, resolution=self.res, origin=self.origin)
+        self.controller_map = Costmap(self.costmap, resolution=self.res, origin=self.origin)
+        return True
 
     def _reverse_along(self, path):
         """(v, omega) backing along `path`, its point TRAIL_LEAD_M past the nearest one
@@ -1378,6 +1526,27 @@ def _explore_waypoints(start_xy, half_size: float, m: dict):
             if abs(x) < half_size - 2 and abs(y) < half_size - 2:
                 out.append((x, y))
     return out
+
+
+def _close_unseen(costmap: np.ndarray, cells: np.ndarray, inflation: dict) -> None:
+    """Of `cells` (flat indices), those `costmap` still holds unseen are lethal, and
+    inflated as the mapper inflates (in place; the cells seen since keep their cost)."""
+    flat = costmap.reshape(-1)
+    cells = cells[flat[cells] == UNKNOWN]
+    if len(cells) == 0:
+        return
+    rows, cols = costmap.shape
+    rr, cc = np.divmod(cells, cols)
+    reach = int(math.ceil(inflation["inflation_radius"] / inflation["resolution"])) + 1
+    r0, r1 = max(int(rr.min()) - reach, 0), min(int(rr.max()) + reach + 1, rows)
+    c0, c1 = max(int(cc.min()) - reach, 0), min(int(cc.max()) + reach + 1, cols)
+    lethal = np.zeros((r1 - r0, c1 - c0), dtype=np.uint8)
+    lethal[rr - r0, cc - c0] = LETHAL
+    inflated = inflate(lethal, **inflation)
+    window = costmap[r0:r1, c0:c1]
+    seen = window != UNKNOWN
+    window[seen] = np.maximum(window[seen], inflated[seen])
+    window[rr - r0, cc - c0] = LETHAL
 
 
 def _nearest_free(cells: np.ndarray, cell, slack: int, lethal: int):

@@ -1,0 +1,158 @@
+"""Following where the map cannot help: ground ahead no sweep sees (closed to the planner
+once the rover has stood before it), the site's edge (closed for good), a plan leaving
+at a wide angle (turned to in place first), and the map frame held still beside a rock."""
+
+import math
+
+import numpy as np
+import pytest
+from test_escape import _Map
+from test_navigator import _drive
+
+from rascal_nav import mission
+from rascal_nav.errors import PlanningError
+from rascal_nav.mapping import GROUND, OBSTACLE, inflate
+from rascal_nav.navigator import (
+    ANCHOR_CLEAR_M,
+    LETHAL,
+    SITE_EDGE_SLACK_M,
+    STALL_S,
+    UNKNOWN,
+    UNSEEN_CLOSED_M,
+    Navigator,
+)
+from rascal_nav.robot import SimRobot
+
+
+def _navigator(seconds=40.0):
+    cfg = mission.mission_config("rockyard")
+    robot = SimRobot(cfg, seed=1)
+    nav = Navigator(cfg, robot.describe())
+    _drive(nav, robot, seconds)
+    return nav
+
+
+def _lay(nav, base, classes=None):
+    """The mapper's map replaced by `base` (its costmap inflated as the mapper's)."""
+    classes = np.full(base.shape, GROUND, np.uint8) if classes is None else classes
+    costmap = inflate(np.where(base == 255, 0, base).astype(np.uint8), **nav._inflation())
+    costmap[base == 255] = 255
+    nav.mapper = _Map(base, costmap, classes, nav.ground)
+    nav._refresh_view()
+
+
+def _ahead(nav, metres, step=0.1):
+    x, y, h = nav.est[1:4]
+    k = np.arange(0.0, metres + 1e-9, step)
+    return np.column_stack([x + k * math.cos(h), y + k * math.sin(h)])
+
+
+def _offsets(nav):
+    rows, cols = nav.base.shape
+    rr, cc = np.mgrid[0:rows, 0:cols]
+    x, y, h = nav.est[1:4]
+    dx = nav.origin[0] + (cc + 0.5) * nav.res - x
+    dy = nav.origin[1] + (rr + 0.5) * nav.res - y
+    return dx * math.cos(h) + dy * math.sin(h), -dx * math.sin(h) + dy * math.cos(h)
+
+
+def test_the_sites_edge_is_closed_to_the_planner():
+    nav = _navigator()
+    rows, cols = nav.base.shape
+    _lay(nav, np.full((rows, cols), 10, np.uint8))  # ground seen everywhere
+    xs = nav.origin[0] + (np.arange(cols) + 0.5) * nav.res
+    beyond = nav.site_half_m + SITE_EDGE_SLACK_M
+    row = rows // 2
+    assert (nav.costmap[row, xs > beyond + nav.res] == LETHAL).all()
+    # Inflated inwards as a rock's cells are, and untouched well inside.
+    assert nav.costmap[row, np.searchsorted(xs, beyond) - 2] > 10
+    assert (nav.costmap[row, np.abs(xs) < nav.site_half_m - 2] == 10).all()
+    with pytest.raises(PlanningError):
+        nav._plan_to((beyond + 1.0, 0.0), 0, nav.safe_cost)
+    nav._plan_to((nav.site_half_m - 2.0, 0.0), 0, nav.safe_cost)  # inside: a plan
+
+
+def test_a_rover_standing_before_unseen_ground_closes_it_and_plans_round():
+    nav = _navigator()
+    rows, cols = nav.base.shape
+    along, across = _offsets(nav)
+    base = np.full((rows, cols), 10, np.uint8)
+    unseen = (along > 1.0) & (along < 6.0) & (np.abs(across) < 1.0)  # a crest ahead
+    base[unseen] = 255
+    _lay(nav, base)
+    nav.path = _ahead(nav, 5.0)
+    t0 = nav.t
+    # Standing before it: not yet (a moving sweep may still see it), then closed.
+    assert not nav._stalled_before_unseen(0.0)
+    nav.t = t0 + STALL_S / 2
+    assert not nav._stalled_before_unseen(0.0)
+    nav.t = t0 + STALL_S + 0.1
+    assert nav._stalled_before_unseen(0.0)
+    near = unseen & (np.hypot(along, across) <= UNSEEN_CLOSED_M - nav.res)
+    assert (nav.costmap[near] == LETHAL).all()
+    far = unseen & (np.hypot(along, across) > UNSEEN_CLOSED_M + 1.0)
+    assert (nav.costmap[far] == UNKNOWN).all()  # farther: unseen as before
+    # It stays closed over the next sweeps while unseen ...
+    nav._refresh_view()
+    assert (nav.costmap[near] == LETHAL).all()
+    # ... and the plan goes round it.
+    goal = _ahead(nav, 4.0)[-1]
+    p = nav._plan_to(tuple(goal), 0, nav.safe_cost)
+    cells = nav.costmap[p.cells[:, 0], p.cells[:, 1]]
+    assert (cells != LETHAL).all() and p.length_m > 4.5
+    # Seen since (the cells are ground now), it is open again.
+    _lay(nav, np.full((rows, cols), 10, np.uint8))
+    assert (nav.costmap[near] == 10).all()
+    # Driving, or standing before seen ground, never closes anything.
+    nav.stalled_since = None
+    assert not nav._stalled_before_unseen(0.3)
+    nav.t += 10.0
+    assert not nav._stalled_before_unseen(0.0)
+
+
+def test_a_plan_leaving_at_a_wide_angle_is_turned_to_in_place_first():
+    nav = _navigator()
+    rows, cols = nav.base.shape
+    _lay(nav, np.full((rows, cols), 10, np.uint8))
+    x, y, h = nav.est[1:4]
+    left = h + math.pi / 2
+    k = np.arange(0.0, 3.0, 0.1)
+    path = np.column_stack([x + k * math.cos(left), y + k * math.sin(left)])
+    nav.v, nav.shimming = 0.0, False
+    omega = nav._rotation_shim(path)
+    assert omega is not None and omega > 0  # to the left, in place
+    # Turned nearly to it: the controller drives.
+    nav.est = (*nav.est[:3], left - 0.05, *nav.est[4:])
+    assert nav._rotation_shim(path) is None
+    # Not while driving, nor with a rock inside the corners' circle.
+    nav.est = (*nav.est[:3], h, *nav.est[4:])
+    nav.v, nav.shimming = 0.3, False
+    assert nav._rotation_shim(path) is None
+    along, across = _offsets(nav)
+    base = np.full((rows, cols), 10, np.uint8)
+    base[(np.abs(along + 0.55) < 0.1) & (np.abs(across) < 0.1)] = LETHAL  # just behind
+    classes = np.where(base == LETHAL, OBSTACLE, GROUND).astype(np.uint8)
+    _lay(nav, base, classes)
+    nav.v, nav.shimming = 0.0, False
+    assert nav._rotation_shim(path) is None
+
+
+def test_the_map_frame_holds_still_beside_a_rock():
+    nav = _navigator()
+    rows, cols = nav.base.shape
+    along, across = _offsets(nav)
+    reach = math.hypot(nav.model.length_m / 2, nav.model.width_m / 2) + ANCHOR_CLEAR_M
+    base = np.full((rows, cols), 10, np.uint8)
+    rock = (np.abs(np.hypot(along, across) - (reach - 0.3)) < 0.1) & (np.abs(across) < 0.1)
+    base[rock & (along < 0)] = LETHAL  # a rock behind, within the clear reach
+    classes = np.where(base == LETHAL, OBSTACLE, GROUND).astype(np.uint8)
+    _lay(nav, base, classes)
+    # The filter has it 1 m east of where the map frame does, with 20 m driven since.
+    nav.filtered = (nav.filtered[0], nav.filtered[1] + 1.0, *nav.filtered[2:])
+    nav.anchored_at = (nav.odometer - 20.0, nav.turn_odometer)
+    before = nav.est[1:4]
+    nav._reanchor()
+    assert nav.est[1:4] == before  # held: the rock beside it stays where it was mapped
+    _lay(nav, np.full((rows, cols), 10, np.uint8))
+    nav._reanchor()
+    assert nav.est[1] > before[0] + 0.1  # clear round it: the frame moves
