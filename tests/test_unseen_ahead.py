@@ -19,6 +19,7 @@ from rascal_nav.navigator import (
     STALL_S,
     UNKNOWN,
     UNSEEN_CLOSED_M,
+    VIEW_RECOVERIES,
     Navigator,
 )
 from rascal_nav.robot import SimRobot
@@ -156,3 +157,13 @@ def test_the_map_frame_holds_still_beside_a_rock():
     _lay(nav, np.full((rows, cols), 10, np.uint8))
     nav._reanchor()
     assert nav.est[1] > before[0] + 0.1  # clear round it: the frame moves
+
+
+def test_a_place_to_explore_from_is_worth_one_recovery_a_rock_the_configs():
+    nav = _navigator()
+    given = nav.goal_recoveries
+    # (Views are the waypoints; a rock, an operator's goal, a lead: the config's.)
+    views = [g for g, kind in nav.goal_ids.items() if kind == ("waypoint", None)]
+    assert views and all(given[g] == VIEW_RECOVERIES for g in views)
+    rocks = [g for g, (kind, _) in nav.goal_ids.items() if kind == "rock"]
+    assert rocks and all(given[g] is None for g in rocks)

@@ -120,6 +120,11 @@ CLOSED_KEPT = 20
 #: leaving 80 degrees off it round a slope). Not where the corners' circle is blocked or
 #: the map round it stale (as facing a goal).
 SHIM_ANGLE_RAD, SHIM_AHEAD_M = 0.785, 0.5
+#: A place to explore from is one of many (exploration.CameraCoverage): blocked on the way
+#: there, it is worth VIEW_RECOVERIES recovery (back up, sweep, plan again), not
+#: mission.max_recoveries; the next view is chosen from where the rover then stands
+#: (moon at c554345: 20-100 s went on each view given up after three).
+VIEW_RECOVERIES = 1
 #: Never seen; and what a cell the footprint has covered costs instead (flat ground).
 UNKNOWN, LETHAL, DRIVEN_COST = 255, 254, 1
 #: The highest cost of a cell the footprint may cover (253 is the inscribed footprint
@@ -335,6 +340,7 @@ class Navigator:
         )  # fmt: skip
         self.waypoints = [] if camera is not None else _explore_waypoints(robot.start_xy, half, m)
         self.views = {}  # goal id -> the place, in the map frame, it was to look from
+        self.goal_recoveries = {}  # goal id -> the recoveries it is worth (None: the config's)
         # Cells the footprint has covered (with mission.unknown_is_obstacle): ground it
         # stood on, whatever the sweeps saw of it.
         self.driven = np.zeros(rows * cols, dtype=bool) if m["unknown_is_obstacle"] else None
@@ -857,7 +863,8 @@ class Navigator:
         goal = self.machine.goal
         self.v, self.omega, self.motion = 0.0, 0.0, None
         if goal is not None:
-            self._post(Event.Goal(goal.id, goal.x, goal.y, goal.source))
+            recoveries = self.goal_recoveries.get(goal.id)
+            self._post(Event.Goal(goal.id, goal.x, goal.y, goal.source, recoveries))
 
     # The state machine's events and actions.
 
@@ -948,10 +955,15 @@ class Navigator:
         unseen = float((self.costmap[rows, cols] == UNKNOWN).mean())
         return unseen <= SKIP_SWEEP_UNSEEN
 
-    def _give_goal(self, kind: str, x: float, y: float, source: str, track=None, frame="world"):
+    def _give_goal(
+        self, kind: str, x: float, y: float, source: str, track=None, frame="world",
+        recoveries: int | None = None,
+    ):  # fmt: skip
         """A goal in the map frame (a rock's track, an operator's in "map") or in the
-        world (then placed where the filter says it is from the rover)."""
+        world (then placed where the filter says it is from the rover); `recoveries`: what
+        it is worth (mission.max_recoveries when None)."""
         goal_id = self.next_id
+        self.goal_recoveries[goal_id] = recoveries
         self.next_id += 1
         self.goal_ids[goal_id] = (kind, track)
         self.goal_from[goal_id] = (self.est[1], self.est[2])
@@ -963,7 +975,7 @@ class Navigator:
             "id": goal_id, "kind": kind, "source": source, "x": wx, "y": wy, "t_given": self.t,
             "slack_m": self.slack_m[kind], "outcome": "active",
         }  # fmt: skip
-        self._post(Event.Goal(goal_id, x, y, source))
+        self._post(Event.Goal(goal_id, x, y, source, recoveries))
         self._out.goals.append({"id": goal_id, "x": x, "y": y, "source": source, "t": self.t})
 
     def _next_goal(self) -> None:
@@ -1038,7 +1050,10 @@ class Navigator:
         view = self.coverage.next_view((self.est[1], self.est[2]), EXPLORE_MARGIN_M, usable)
         if view is not None:
             self.views[self.next_id] = view
-            self._give_goal("waypoint", view[0], view[1], "classifier", frame="map")
+            self._give_goal(
+                "waypoint", view[0], view[1], "classifier", frame="map",
+                recoveries=VIEW_RECOVERIES,
+            )  # fmt: skip
 
     def _look_at(self, lead) -> None:
         """A lead (a rock seen only from afar) is looked at from LOOK_STANDOFF_M short of

@@ -35,6 +35,9 @@ pub struct GoalRequest {
     pub x: f64,
     pub y: f64,
     pub source: GoalSource,
+    /// The recoveries this goal is worth (the config's `max_recoveries` when `None`): a
+    /// place to look from is one of many, a rock or an operator's goal is not.
+    pub max_recoveries: Option<u32>,
 }
 
 /// Where Scan is.
@@ -288,7 +291,8 @@ impl Mission {
     }
 
     fn recover(&mut self, why: String, actions: &mut Vec<Action>) {
-        if self.recoveries >= self.config.max_recoveries {
+        let limit = self.goal.and_then(|g| g.max_recoveries).unwrap_or(self.config.max_recoveries);
+        if self.recoveries >= limit {
             let reason = format!("{why}; gave up after {} recoveries", self.recoveries);
             self.abandon(reason, actions);
             return;

@@ -3,7 +3,7 @@
 use rascal_mission::{Action, Event, GoalRequest, GoalSource, Mission, NavigatorConfig, ScanPhase, State};
 
 fn goal(id: u64, source: GoalSource) -> GoalRequest {
-    GoalRequest { id, x: 5.0, y: id as f64, source }
+    GoalRequest { id, x: 5.0, y: id as f64, source, max_recoveries: None }
 }
 
 fn tick(t_s: f64, x: f64) -> Event {
@@ -166,6 +166,32 @@ fn blocked_or_stuck_backs_up_rescans_and_after_n_tries_waits_with_the_reason() {
     }
     assert_eq!(m.state(), State::BackUp);
     assert!(m.log().last().unwrap().reason.starts_with("stuck"));
+}
+
+#[test]
+fn a_goal_worth_fewer_recoveries_is_given_up_sooner() {
+    let mut m = waiting();
+    let view = GoalRequest { max_recoveries: Some(1), ..goal(1, GoalSource::Classifier) };
+    m.handle(Event::Goal(view)).unwrap();
+    scan_to_follow(&mut m);
+    let actions = m.handle(Event::Blocked { reason: "rock ahead".into() }).unwrap();
+    assert_eq!(actions, vec![Action::BackUp { distance_m: 0.6, retrace: true }]);
+    m.handle(Event::MotionDone).unwrap();
+    scan_to_follow(&mut m);
+    let actions = m.handle(Event::Blocked { reason: "rock ahead".into() }).unwrap();
+    assert_eq!(m.state(), State::Wait);
+    assert!(
+        matches!(&actions[0], Action::GoalAbandoned { reason, .. } if reason.contains("gave up after 1 recoveries"))
+    );
+    // None: the config's three.
+    m.handle(Event::Goal(goal(2, GoalSource::Classifier))).unwrap();
+    scan_to_follow(&mut m);
+    for _ in 0..3 {
+        m.handle(Event::Blocked { reason: "rock ahead".into() }).unwrap();
+        assert_eq!(m.state(), State::BackUp);
+        m.handle(Event::MotionDone).unwrap();
+        scan_to_follow(&mut m);
+    }
 }
 
 #[test]

@@ -114,23 +114,48 @@ impl From<PyPose2> for Pose2 {
 }
 
 /// An event for the state machine (rascal_mission::Event), one class per kind:
-/// `Event.Tick(t_s, x, y, heading)`, `Event.Goal(id, x, y, source)` ("operator" or
-/// "classifier"), `Event.Faced()`, ...
+/// `Event.Tick(t_s, x, y, heading)`, `Event.Goal(id, x, y, source, max_recoveries=None)`
+/// ("operator" or "classifier"; the recoveries the goal is worth, the config's when
+/// None), `Event.Faced()`, ...
 #[pyclass(name = "Event", module = "rascal_nav", frozen)]
 #[derive(Clone)]
 pub enum PyEvent {
-    Tick { t_s: f64, x: f64, y: f64, heading: f64 },
+    Tick {
+        t_s: f64,
+        x: f64,
+        y: f64,
+        heading: f64,
+    },
     PoseReady {},
-    Goal { id: u64, x: f64, y: f64, source: String },
+    #[pyo3(constructor = (id, x, y, source, max_recoveries = None))]
+    Goal {
+        id: u64,
+        x: f64,
+        y: f64,
+        source: String,
+        max_recoveries: Option<u32>,
+    },
     Faced {},
     SweepDone {},
-    Planned { length_m: f64 },
-    PlanFailed { reason: String },
-    Blocked { reason: String },
+    Planned {
+        length_m: f64,
+    },
+    PlanFailed {
+        reason: String,
+    },
+    Blocked {
+        reason: String,
+    },
     GoalReached {},
-    Forward { distance_m: f64 },
-    Turn { angle_rad: f64 },
-    BackUp { distance_m: f64 },
+    Forward {
+        distance_m: f64,
+    },
+    Turn {
+        angle_rad: f64,
+    },
+    BackUp {
+        distance_m: f64,
+    },
     MotionDone {},
     Cancel {},
 }
@@ -151,7 +176,9 @@ fn event_of(e: &PyEvent) -> PyResult<Event> {
     Ok(match e.clone() {
         PyEvent::Tick { t_s, x, y, heading } => Event::Tick { t_s, x, y, heading },
         PyEvent::PoseReady {} => Event::PoseReady,
-        PyEvent::Goal { id, x, y, source } => Event::Goal(GoalRequest { id, x, y, source: source_of(&source)? }),
+        PyEvent::Goal { id, x, y, source, max_recoveries } => {
+            Event::Goal(GoalRequest { id, x, y, source: source_of(&source)?, max_recoveries })
+        }
         PyEvent::Faced {} => Event::Faced,
         PyEvent::SweepDone {} => Event::SweepDone,
         PyEvent::Planned { length_m } => Event::Planned { length_m },
