@@ -1,6 +1,7 @@
 """Following where the map cannot help: ground ahead no sweep sees (closed to the planner
 once the rover has stood before it), the site's edge (closed for good), a plan leaving
-at a wide angle (turned to in place first), and the map frame held still beside a rock."""
+at a wide angle (turned to in place first), the map frame held still beside a rock, and
+the arm's second try after a miss."""
 
 import math
 
@@ -22,7 +23,7 @@ from rascal_nav.navigator import (
     VIEW_RECOVERIES,
     Navigator,
 )
-from rascal_nav.robot import SimRobot
+from rascal_nav.robot import CollectRequest, CollectResult, SimRobot
 
 
 def _navigator(seconds=40.0):
@@ -30,6 +31,7 @@ def _navigator(seconds=40.0):
     robot = SimRobot(cfg, seed=1)
     nav = Navigator(cfg, robot.describe())
     _drive(nav, robot, seconds)
+    nav._test_robot = robot
     return nav
 
 
@@ -167,3 +169,32 @@ def test_a_place_to_explore_from_is_worth_one_recovery_a_rock_the_configs():
     assert views and all(given[g] == VIEW_RECOVERIES for g in views)
     rocks = [g for g, (kind, _) in nav.goal_ids.items() if kind == "rock"]
     assert rocks and all(given[g] is None for g in rocks)
+
+
+def test_the_arm_missed_so_the_rover_moves_its_margin_on_and_tries_once_more():
+    nav = _navigator()
+    rows, cols = nav.base.shape
+    _lay(nav, np.full((rows, cols), 10, np.uint8))  # nothing ahead
+    track = nav.tracker.tracks[0]
+    request = CollectRequest(99, track.id, track.colour)
+    nav.collected_result(CollectResult(request, False, reason="no rock within reach"))
+    assert track.state == "missed"
+    start, outs = nav.odometer, []
+    for _ in range(400):  # (the straight move at mission.straight_speed_mps)
+        frame = nav._test_robot.sense(round(nav.t + nav.tick_s, 9))
+        out = nav.step(frame)
+        nav._test_robot.command(*out.cmd)
+        outs.append(out)
+        if out.requests:
+            break
+    moved = nav.odometer - start
+    margin = nav.m["rock_arrival_inside_reach_m"]
+    assert any("the arm missed" in e["reason"] for e in nav.machine.log)
+    # (The odometer counts the stop from where the test took it over too.)
+    assert out.requests == [request] and margin - 0.02 <= moved <= margin + 0.2
+    # Missed again: given up, no third try.
+    nav.collected_result(CollectResult(request, False, reason="no rock within reach"))
+    assert nav.nudge is None and track.id in nav.nudged
+    log = len(nav.machine.log)
+    nav.step(nav._test_robot.sense(round(nav.t + nav.tick_s, 9)))
+    assert not any("the arm missed" in e["reason"] for e in nav.machine.log[log:])

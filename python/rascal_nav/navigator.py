@@ -341,6 +341,8 @@ class Navigator:
         self.waypoints = [] if camera is not None else _explore_waypoints(robot.start_xy, half, m)
         self.views = {}  # goal id -> the place, in the map frame, it was to look from
         self.goal_recoveries = {}  # goal id -> the recoveries it is worth (None: the config's)
+        self.nudged = set()  # tracks the arm missed and the rover moved on to try again
+        self.nudge = None  # ... the collect request the move now given will repeat
         # Cells the footprint has covered (with mission.unknown_is_obstacle): ground it
         # stood on, whatever the sweeps saw of it.
         self.driven = np.zeros(rows * cols, dtype=bool) if m["unknown_is_obstacle"] else None
@@ -660,6 +662,17 @@ class Navigator:
         else:
             track.state = "missed"
             self.abandoned.append({"t": self.t, "track": request.track_id, "reason": result.reason})
+            if request.track_id not in self.nudged and not self._straight_blocked(1.0):
+                # The rover stops its arm's margin inside the reach of the rock's track,
+                # and a track seen from afar stands short of a small rock along the
+                # bearing it was seen on (about as range^2: benches/sightings.py): of the
+                # arm's misses on mars at 6ed1e2b, 20 of 57 had the rock 0.85-1.2 m off,
+                # just past the 0.9 m reach. So it moves that margin on, and tries once
+                # more (the straight move's own checks, and the guard, stop it short).
+                self.nudged.add(request.track_id)
+                self.nudge = request
+                margin = self.m["rock_arrival_inside_reach_m"]
+                self._post(Event.Nudge(margin, f"the arm missed {track.colour} rock {track.id}"))
 
     # One step.
 
@@ -925,7 +938,9 @@ class Navigator:
             self.motion = ("retrace", (a.distance_m, self.odometer))
         elif isinstance(a, Action.BackUp | Action.Forward):
             sign = -1.0 if isinstance(a, Action.BackUp) else 1.0
-            self.motion = ("straight", (sign, a.distance_m, self.odometer))
+            # (A nudge's collect request goes out when the move is done.)
+            then = self.nudge if isinstance(a, Action.Forward) else None
+            self.motion, self.nudge = ("straight", (sign, a.distance_m, self.odometer), then), None
         elif isinstance(a, Action.Turn):
             self.motion = ("turn", a.angle_rad)
 
@@ -1254,6 +1269,8 @@ class Navigator:
             sign, distance, from_odometer = motion[1]
             blocked = self._straight_blocked(sign)
             if self.odometer - from_odometer >= distance or blocked:
+                if motion[2] is not None:
+                    self._out.requests.append(motion[2])  # the arm's second try
                 self.v, self.omega, self.motion = 0.0, 0.0, None
                 self._post(Event.MotionDone())
             else:

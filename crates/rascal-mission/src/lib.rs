@@ -120,6 +120,12 @@ pub enum Event {
     OperatorBackUp {
         distance_m: f64,
     },
+    /// The navigator's own short move straight ahead, and why (closer to a rock the arm
+    /// missed): Forward, the current goal kept, as an operator's move.
+    Nudge {
+        distance_m: f64,
+        reason: String,
+    },
     /// Forward, Turn or BackUp is done.
     MotionDone,
     /// The operator cancels the current goal.
@@ -408,6 +414,11 @@ impl Mission {
             }
             (Event::OperatorForward { distance_m }, s) if s != State::Initial => {
                 self.go(State::Forward, format!("operator: forward {distance_m:.1} m"));
+                self.recovering = false;
+                actions.push(Action::Forward { distance_m: *distance_m });
+            }
+            (Event::Nudge { distance_m, reason }, s) if s != State::Initial => {
+                self.go(State::Forward, format!("{reason}: forward {distance_m:.1} m"));
                 self.recovering = false;
                 actions.push(Action::Forward { distance_m: *distance_m });
             }

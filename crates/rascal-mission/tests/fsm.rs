@@ -222,3 +222,18 @@ fn simple_commanded_states_and_impossible_transitions() {
     m.handle(tick(3.0, 0.0)).unwrap();
     assert_eq!(m.time_in_states().get("Wait"), Some(&3.0));
 }
+
+#[test]
+fn a_nudge_moves_ahead_and_resumes_the_goal_or_waits() {
+    let mut m = waiting();
+    let nudge = || Event::Nudge { distance_m: 0.3, reason: "the arm missed".into() };
+    assert_eq!(m.handle(nudge()).unwrap(), vec![Action::Forward { distance_m: 0.3 }]);
+    assert_eq!(m.state(), State::Forward);
+    assert!(m.log().last().unwrap().reason.starts_with("the arm missed: forward 0.3 m"));
+    m.handle(Event::MotionDone).unwrap();
+    assert_eq!(m.state(), State::Wait);
+    // During a goal: the goal is kept, and resumed with a fresh scan.
+    m.handle(Event::Goal(goal(1, GoalSource::Classifier))).unwrap();
+    m.handle(nudge()).unwrap();
+    assert_eq!(m.handle(Event::MotionDone).unwrap(), vec![Action::FaceGoal { x: 5.0, y: 1.0 }]);
+}

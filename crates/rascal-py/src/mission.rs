@@ -156,6 +156,10 @@ pub enum PyEvent {
     BackUp {
         distance_m: f64,
     },
+    Nudge {
+        distance_m: f64,
+        reason: String,
+    },
     MotionDone {},
     Cancel {},
 }
@@ -188,6 +192,7 @@ fn event_of(e: &PyEvent) -> PyResult<Event> {
         PyEvent::Forward { distance_m } => Event::OperatorForward { distance_m },
         PyEvent::Turn { angle_rad } => Event::OperatorTurn { angle_rad },
         PyEvent::BackUp { distance_m } => Event::OperatorBackUp { distance_m },
+        PyEvent::Nudge { distance_m, reason } => Event::Nudge { distance_m, reason },
         PyEvent::MotionDone {} => Event::MotionDone,
         PyEvent::Cancel {} => Event::Cancel,
     })
