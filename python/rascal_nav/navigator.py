@@ -1245,7 +1245,14 @@ class Navigator:
                     self.v, self.omega, self.motion = 0.0, 0.0, ("look", target)
                     self.sweep_from = len(self.scans["t"])
                     return
-            if abs(err) < m["face_tolerance_rad"] or near:
+            # Mapping on the move, a goal within the rotation shim's angle is faced on
+            # the way: the controller turns onto the plan as it drives (facing took 1.6 s
+            # a goal, 90 s a mission on the rock yard at 46ad569). Not after a recovery
+            # or an operator's move, when the sweep stands (see _map_fresh_ahead).
+            on_the_way = (
+                m["map_while_following"] and not self.backed_up and abs(err) < SHIM_ANGLE_RAD
+            )
+            if abs(err) < m["face_tolerance_rad"] or near or on_the_way:
                 self.v, self.omega, self.motion = 0.0, 0.0, None
                 self._post(Event.Faced())
             else:
