@@ -198,3 +198,32 @@ def test_the_arm_missed_so_the_rover_moves_its_margin_on_and_tries_once_more():
     log = len(nav.machine.log)
     nav.step(nav._test_robot.sense(round(nav.t + nav.tick_s, 9)))
     assert not any("the arm missed" in e["reason"] for e in nav.machine.log[log:])
+
+
+def _boxed_in_view(plans, monkeypatch):
+    """The view `_explore` gives, trying `plans` plans, where the ground the camera has
+    not looked at is all inside a walled box 10 m east of the rover."""
+    monkeypatch.setattr("rascal_nav.navigator.EXPLORE_PLANS", plans)
+    nav = _navigator()
+    rows, cols = nav.base.shape
+    x, y = nav.est[1:3]
+    xs = nav.origin[0] + (np.arange(cols) + 0.5) * nav.res
+    ys = nav.origin[1] + (np.arange(rows) + 0.5) * nav.res
+    box = np.maximum(np.abs(xs[None, :] - (x + 10.0)), np.abs(ys[:, None] - y))
+    base = np.full((rows, cols), 10, np.uint8)
+    base[(box >= 6.0) & (box < 6.6)] = LETHAL
+    classes = np.where(base == LETHAL, OBSTACLE, GROUND).astype(np.uint8)
+    _lay(nav, base, classes)
+    cov = nav.coverage
+    cx = -cov.half + (np.arange(cov.n) + 0.5)
+    cov.seen[:] = np.maximum(np.abs(cx[None, :] - (x + 10.0)), np.abs(cx[:, None] - y)) >= 6.0
+    before = set(nav.views.values())
+    nav._explore()
+    (view,) = set(nav.views.values()) - before
+    return max(abs(view[0] - (x + 10.0)), abs(view[1] - y)) < 6.0  # inside the box
+
+
+def test_a_place_to_explore_from_is_one_a_plan_reaches(monkeypatch):
+    # By the camera's coverage alone the best place is in the box; no plan gets there.
+    assert _boxed_in_view(0, monkeypatch)
+    assert not _boxed_in_view(10_000, monkeypatch)

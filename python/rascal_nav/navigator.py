@@ -120,6 +120,11 @@ CLOSED_KEPT = 20
 #: leaving 80 degrees off it round a slope). Not where the corners' circle is blocked or
 #: the map round it stale (as facing a goal).
 SHIM_ANGLE_RAD, SHIM_AHEAD_M = 0.785, 0.5
+#: A place to explore from is proposed only where a plan on the map as it is reaches it
+#: (the footprint's margin, the waypoint's slack), trying the best EXPLORE_PLANS
+#: candidates; past them the best left is taken as it is (moon at 69f9aad: 11 views a
+#: plan could not reach when given, each given up at once).
+EXPLORE_PLANS = 8
 #: A place to explore from is one of many (exploration.CameraCoverage): blocked on the way
 #: there, it is worth VIEW_RECOVERIES recovery (back up, sweep, plan again), not
 #: mission.max_recoveries; the next view is chosen from where the rover then stands
@@ -1054,13 +1059,23 @@ class Navigator:
     def _explore(self) -> None:
         """The next place to look from (exploration.CameraCoverage.next_view): a waypoint
         not on a lethal cell (unseen is fine), inside the site by the map frame's drift
-        and more."""
-        lethal = self.safe_cost
+        and more, that a plan on the map as it is reaches (see EXPLORE_PLANS)."""
+        lethal, planned = self.safe_cost, []
+        slack = int(round(self.slack_m["waypoint"] / self.res))
 
         def usable(x, y):
             r, c = self._cell_of(x, y)
             inside = 0 <= r < self.costmap.shape[0] and 0 <= c < self.costmap.shape[1]
-            return inside and (int(self.costmap[r, c]) < lethal or self.costmap[r, c] == UNKNOWN)
+            if not inside or not (self.costmap[r, c] < lethal or self.costmap[r, c] == UNKNOWN):
+                return False
+            planned.append((x, y))
+            if len(planned) > EXPLORE_PLANS:
+                return True
+            try:
+                self._plan_to((x, y), slack, 253)
+                return True
+            except PlanningError:
+                return False
 
         view = self.coverage.next_view((self.est[1], self.est[2]), EXPLORE_MARGIN_M, usable)
         if view is not None:
