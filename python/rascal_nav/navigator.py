@@ -115,10 +115,11 @@ CLOSED_KEPT = 20
 #: SHIM_ANGLE_RAD off the rover's, the rover first turns in place to it (to within
 #: mission.face_tolerance_rad), as Nav2's RotationShimController does (its
 #: angular_dist_threshold 0.785 rad, forward_sampling_distance 0.5 m): from a standstill
-#: the rollout controller's window is a short arc, and among inflated cells it scores a
-#: turn worse than standing (moon seed 10 stood 25 s so, facing its goal, its plan
-#: leaving 80 degrees off it round a slope). Not where the corners' circle is blocked or
-#: the map round it stale (as facing a goal).
+#: the rollout controller's window is a short arc, and among inflated cells it can score
+#: any turn worse than standing. Not where the corners' circle is blocked or the map round
+#: it stale, as facing a goal (moon seed 10 at 50-75 s stood so, facing its goal, its plan
+#: leaving 80-100 degrees off round a slope, slope cells inside that circle: the shim
+#: does not turn it there). With it, a goal within the angle is faced on the way.
 SHIM_ANGLE_RAD, SHIM_AHEAD_M = 0.785, 0.5
 #: A place to explore from is proposed only where a plan on the map as it is reaches it
 #: (the footprint's margin, the waypoint's slack), trying the best EXPLORE_PLANS
@@ -914,13 +915,12 @@ class Navigator:
         elif isinstance(a, Action.Sweep):
             self.v, self.omega, self.motion = 0.0, 0.0, None
             self.swept_on_the_move = self._map_fresh_ahead()
+            self._reanchor()
             if self.swept_on_the_move:
                 # Sweeps on the move have mapped what lies ahead: no stop to sweep.
-                self._reanchor()
                 self.sweeps_skipped += 1
                 self._post(Event.SweepDone())
             else:
-                self._reanchor()
                 self.sweep_from = len(self.scans["t"])
             self.backed_up = False
         elif isinstance(a, Action.Plan):
