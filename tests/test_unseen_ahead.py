@@ -163,12 +163,14 @@ def test_the_map_frame_holds_still_beside_a_rock():
 
 def test_a_place_to_explore_from_is_worth_one_recovery_a_rock_the_configs():
     nav = _navigator()
-    given = nav.goal_recoveries
-    # (Views are the waypoints; a rock, an operator's goal, a lead: the config's.)
-    views = [g for g, kind in nav.goal_ids.items() if kind == ("waypoint", None)]
-    assert views and all(given[g] == VIEW_RECOVERIES for g in views)
-    rocks = [g for g, (kind, _) in nav.goal_ids.items() if kind == "rock"]
-    assert rocks and all(given[g] is None for g in rocks)
+    nav._explore()
+    view = max(nav.views)  # the goal just given
+    assert nav.goal_recoveries[view] == VIEW_RECOVERIES
+    x, y = nav.est[1:3]
+    nav._give_goal("rock", x + 3.0, y, "classifier", track=0, frame="map")
+    assert nav.goal_recoveries[nav.next_id - 1] is None  # the config's
+    # ... and the state machine holds the goal to it (rascal-mission's tests: it gives
+    # a goal worth one recovery up at the second block).
 
 
 def test_the_arm_missed_so_the_rover_moves_its_margin_on_and_tries_once_more():
