@@ -97,6 +97,28 @@ def test_the_camera_covers_a_wedge_ahead_and_exploration_goes_where_it_has_not_l
     assert coverage.next_view((0.0, 0.0), 2.0) is None
 
 
+def test_the_camera_does_not_cover_ground_a_rim_hides():
+    """A rim 1 m high 3 m ahead hides the ground behind it for some metres; on level
+    ground the same look covers the wedge out to its range."""
+    camera = Camera()
+    eye = camera.mount_z + camera.ground_below_origin  # above level ground at z = 0
+    level = lambda xs, ys: np.zeros(np.shape(xs))  # noqa: E731
+
+    def rim(xs, ys):
+        return np.where((xs > 3.0) & (xs < 3.5), 1.0, 0.0)
+
+    def row_ahead(heights):
+        coverage = CameraCoverage(20.0, camera.nearest_ground_m(), 8.0, math.radians(60.0))
+        coverage.look(0.0, 0.0, 0.0, heights, eye)
+        return coverage.seen[20, 20:30]  # cells 0-10 m ahead along +x
+
+    assert row_ahead(level)[2:8].all()
+    hidden = row_ahead(rim)
+    assert hidden[2] and not hidden[4:8].any()
+    # Unmapped ground (NaN) hides nothing.
+    assert row_ahead(lambda xs, ys: np.full(np.shape(xs), np.nan))[2:8].all()
+
+
 def _world_xy(trajectory, t, xy):
     """A map-frame point at time t in the world frame (the map frame's offset then)."""
     row = trajectory[min(len(trajectory) - 1, max(0, int(round(t / 0.1)) - 1))]

@@ -229,3 +229,25 @@ def test_a_place_to_explore_from_is_one_a_plan_reaches(monkeypatch):
     # By the camera's coverage alone the best place is in the box; no plan gets there.
     assert _boxed_in_view(0, monkeypatch)
     assert not _boxed_in_view(10_000, monkeypatch)
+
+
+def test_a_rock_confirmed_on_the_way_to_a_view_is_taken_there_and_then():
+    nav = _navigator(seconds=2.0)
+    robot = nav._test_robot
+    while not (nav.state == "Follow" and nav.machine.goal.id in nav.views):
+        assert nav.t < 120.0, "no view followed"
+        _drive(nav, robot, nav.t + 0.5, t0=nav.t)
+    view = nav.machine.goal.id
+    place = nav.views[view]
+    sightings = nav.m["rock_min_sightings"]
+    live = [tr for tr in nav.tracker.tracks if tr.state in ("seen", "looked")]
+    assert not any(tr.confirmed(sightings) for tr in live)
+    x, y, h = nav.est[1:4]
+    rock = (x + 3.0 * math.cos(h + 0.4), y + 3.0 * math.sin(h + 0.4))
+    for _ in range(sightings):
+        track = nav.tracker.add("blue", rock, 0.99, (x, y), on_map=True)
+    _drive(nav, robot, nav.t + 0.5, t0=nav.t)
+    assert nav.goals[view]["outcome"] == "replaced"
+    assert "confirmed on the way" in nav.goals[view]["reason"]
+    assert place not in nav.coverage.failed  # not a place it could not reach
+    assert nav.goal_ids[nav.machine.goal.id] == ("rock", track.id)

@@ -3,7 +3,8 @@
 The rocks are found by the camera, so exploration is over what the camera has covered,
 not over the LIDAR's map (which sees 270 degrees and farther): `CameraCoverage` marks the
 ground the camera's view has swept, out to the range within which a sighting confirms a
-rock (classifier.CONFIRM_RANGE_M); `CameraCoverage.next_view` picks the place to go next,
+rock (classifier.SEARCHED_RANGE_M), and not behind mapped ground that hides it (a crater's
+rim, a crest); `CameraCoverage.next_view` picks the place to go next,
 the most ground never looked at around a candidate per metre of the way to it (a greedy
 next-best-view, after Yamauchi's frontiers weighed by their information gain). Places
 the rover could not reach are not proposed again.
@@ -28,6 +29,11 @@ MIN_STEP_M = 4.0
 #: The way to a place costs as if it were this much longer [m] (the turn and sweep at its
 #: start): gain / (distance + this) ranks the candidates.
 GOAL_OVERHEAD_M = 5.0
+#: A line of sight to a cell is sampled every SIGHT_STEP_M [m]; mapped ground more than
+#: SIGHT_CLEARANCE_M above it hides the cell. The line ends ROCK_TOP_M above the cell's
+#: ground (a rock shows its top first), on the plane under the rover where no ground is
+#: mapped there yet (inside a crater past its rim the LIDAR has not seen the floor either).
+SIGHT_STEP_M, SIGHT_CLEARANCE_M, ROCK_TOP_M = 0.5, 0.05, 0.1
 #: Proposals abandoned within this distance [m] of a failed one are skipped.
 FAILED_RADIUS_M = 3.0
 #: Candidates with less ground than this never looked at around them [m^2] are not worth
@@ -48,15 +54,39 @@ class CameraCoverage:
         self._cx, self._cy = np.meshgrid(centres, centres)  # [row, col]: y along rows
         self.failed: list[tuple[float, float]] = []
 
-    def look(self, x: float, y: float, heading: float) -> None:
-        """The camera at (x, y) facing `heading` looked at the ground of its view."""
+    def look(self, x: float, y: float, heading: float, heights=None, eye_z: float = 0.0) -> None:
+        """The camera at (x, y) facing `heading` looked at the ground of its view.
+
+        With `heights(xs, ys)` (the mapped ground's heights, NaN where none is mapped) and
+        the camera's height `eye_z` in the same frame, cells whose line of sight passes
+        below mapped ground are not marked: the camera did not see them."""
         r0, r1, c0, c1 = self._box(x, y, self.far)
         if r0 >= r1 or c0 >= c1:
             return
         dx, dy = self._cx[r0:r1, c0:c1] - x, self._cy[r0:r1, c0:c1] - y
         rng = np.hypot(dx, dy)
         off = np.abs((np.arctan2(dy, dx) - heading + math.pi) % (2 * math.pi) - math.pi)
-        self.seen[r0:r1, c0:c1] |= (rng >= self.near) & (rng <= self.far) & (off <= self.half_fov)
+        view = (rng >= self.near) & (rng <= self.far) & (off <= self.half_fov)
+        if heights is not None and view.any():
+            view[view] = self._in_sight(x, y, dx[view], dy[view], rng[view], heights, eye_z)
+        self.seen[r0:r1, c0:c1] |= view
+
+    def _in_sight(self, x, y, dx, dy, rng, heights, eye_z) -> np.ndarray:
+        """Whether each cell (offsets dx, dy at range rng from the camera) is in sight:
+        no mapped ground on the line to it stands SIGHT_CLEARANCE_M above the line."""
+        ground_under = heights(np.array([x]), np.array([y]))[0]
+        plane = ground_under if np.isfinite(ground_under) else eye_z - 1.0
+        target = heights(x + dx, y + dy)
+        target = np.where(np.isfinite(target), target, plane) + ROCK_TOP_M
+        steps = np.arange(SIGHT_STEP_M, self.far, SIGHT_STEP_M)
+        share = steps[None, :] / rng[:, None]  # along each line, (cells, samples)
+        along = share < 1.0 - 0.5 * SIGHT_STEP_M / rng[:, None]
+        sx, sy = x + share * dx[:, None], y + share * dy[:, None]
+        line_z = eye_z + share * (target - eye_z)[:, None]
+        ground = heights(sx.ravel(), sy.ravel()).reshape(sx.shape)
+        with np.errstate(invalid="ignore"):
+            hidden = along & (ground > line_z + SIGHT_CLEARANCE_M)
+        return ~hidden.any(axis=1)
 
     def covered_share(self) -> float:
         return float(self.seen.mean())

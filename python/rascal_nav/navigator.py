@@ -38,7 +38,7 @@ import numpy as np
 
 from rascal_nav import _core
 from rascal_nav._core import Action, Decision, Event, Pose2
-from rascal_nav.classifier import CONFIRM_RANGE_M, Tracker, detect
+from rascal_nav.classifier import CONFIRM_RANGE_M, SEARCHED_RANGE_M, Tracker, detect
 from rascal_nav.errors import InvalidConfig, MissionTransitionError, PlanningError
 from rascal_nav.escape import relax
 from rascal_nav.escape import target as escape_target
@@ -341,7 +341,7 @@ class Navigator:
         camera = robot.camera
         self.coverage = (
             None if camera is None
-            else CameraCoverage(half, camera.nearest_ground_m(), CONFIRM_RANGE_M,
+            else CameraCoverage(half, camera.nearest_ground_m(), SEARCHED_RANGE_M,
                                 math.radians(camera.fov_deg))
         )  # fmt: skip
         self.waypoints = [] if camera is not None else _explore_waypoints(robot.start_xy, half, m)
@@ -717,6 +717,7 @@ class Navigator:
         if frame.images and t - self.last_detect >= m["camera_period_s"] and self.est is not None:
             self.last_detect = t
             self._classify(frame.images[-1][1], out)
+            self._withdraw_for_a_rock()
         if self.state == "Wait" and self.mode == "auto" and self.accepts_goals:
             if not (self._trapped() and self._escape()):
                 self._next_goal()
@@ -826,7 +827,16 @@ class Navigator:
                 self.tracker.add(d.colour, xy, d.confidence, (est[1], est[2]), on_map)
                 out.detections.append((d.colour, float(xy[0]), float(xy[1])))
         if self.coverage is not None and "camera.blind" not in self.health.active:
-            self.coverage.look(est[1], est[2], est[3])
+
+            def heights_at(xs, ys):
+                r = ((ys - origin[1]) // res).astype(int)
+                c = ((xs - origin[0]) // res).astype(int)
+                inside = (r >= 0) & (r < heights.shape[0]) & (c >= 0) & (c < heights.shape[1])
+                z = np.full(xs.shape, np.nan)
+                z[inside] = heights[r[inside], c[inside]]
+                return z
+
+            self.coverage.look(est[1], est[2], est[3], heights_at, rover_z + camera.mount_z)
 
     # Operator inputs.
 
@@ -1015,6 +1025,26 @@ class Navigator:
             wx, wy = self.waypoints.pop(0)
             self._give_goal("waypoint", wx, wy, "classifier")
 
+    def _withdraw_for_a_rock(self) -> None:
+        """Following the way to a place to look from (or at a lead), a rock confirmed: the
+        goal is withdrawn (given up as replaced) and the rock becomes the next goal where it
+        was seen, rather than after the rest of the way there and back."""
+        goal = self.machine.goal
+        if goal is None or self.mode != "auto" or self.state != "Follow":
+            return
+        kind = self.goal_ids.get(goal.id, ("", None))[0]
+        if kind != "waypoint" or self.goals[goal.id]["source"] != "classifier":
+            return
+        n = self.m["rock_min_sightings"]
+        rock = next(
+            (t for t in self.tracker.tracks if t.state in ("seen", "looked") and t.confirmed(n)),
+            None,
+        )
+        if rock is not None:
+            self.v, self.omega, self.motion = 0.0, 0.0, None
+            self._post(Event.Withdraw(f"{rock.colour} rock {rock.id} confirmed on the way"))
+            self._drain()
+
     def _trapped(self) -> bool:
         """The last TRAPPED_GOALS goals (not counting those replaced) were all given up,
         and the rover is within TRAPPED_MOVED_M of where it was when each was given."""
@@ -1058,15 +1088,22 @@ class Navigator:
 
     def _explore(self) -> None:
         """The next place to look from (exploration.CameraCoverage.next_view): a waypoint
-        not on a lethal cell (unseen is fine), inside the site by the map frame's drift
-        and more, that a plan on the map as it is reaches (see EXPLORE_PLANS)."""
+        on ground the sweeps have mapped and found passable (only if none is worth a
+        visit, on ground not yet seen), inside the site by the map frame's drift and more,
+        that a plan on the map as it is reaches (EXPLORE_PLANS). Views on unseen ground
+        lie past crater rims and crests: on the Moon at 7a044c6 those 12-16 m off were
+        given up 26% of the time and those farther 47%, those 4-12 m off 8%; on the rock
+        yard 1% at any distance (the goals' outcomes in runs/evaluation/results.json)."""
         lethal, planned = self.safe_cost, []
         slack = int(round(self.slack_m["waypoint"] / self.res))
 
-        def usable(x, y):
+        def usable(x, y, unseen_too):
             r, c = self._cell_of(x, y)
             inside = 0 <= r < self.costmap.shape[0] and 0 <= c < self.costmap.shape[1]
-            if not inside or not (self.costmap[r, c] < lethal or self.costmap[r, c] == UNKNOWN):
+            if not inside:
+                return False
+            cost = self.costmap[r, c]
+            if not (cost < lethal or (unseen_too and cost == UNKNOWN)):
                 return False
             planned.append((x, y))
             if len(planned) > EXPLORE_PLANS:
@@ -1077,7 +1114,11 @@ class Navigator:
             except PlanningError:
                 return False
 
-        view = self.coverage.next_view((self.est[1], self.est[2]), EXPLORE_MARGIN_M, usable)
+        here = (self.est[1], self.est[2])
+        view = self.coverage.next_view(here, EXPLORE_MARGIN_M, lambda x, y: usable(x, y, False))
+        if view is None:
+            planned.clear()
+            view = self.coverage.next_view(here, EXPLORE_MARGIN_M, lambda x, y: usable(x, y, True))
         if view is not None:
             self.views[self.next_id] = view
             self._give_goal(

@@ -126,6 +126,12 @@ pub enum Event {
         distance_m: f64,
         reason: String,
     },
+    /// The navigator withdraws its own current goal (Scan or Follow) for a better one,
+    /// and why (a rock seen on the way to a place to explore from): given up as
+    /// replaced, not as failed. An operator's goal is not the navigator's to withdraw.
+    Withdraw {
+        reason: String,
+    },
     /// Forward, Turn or BackUp is done.
     MotionDone,
     /// The operator cancels the current goal.
@@ -446,6 +452,12 @@ impl Mission {
                     }
                     None => self.enter_wait("motion done".into(), &mut actions),
                 }
+            }
+            (Event::Withdraw { reason }, State::Scan(_) | State::Follow)
+                if self.goal.is_some_and(|g| g.source == GoalSource::Classifier) =>
+            {
+                self.recovering = false;
+                self.abandon(format!("replaced: {reason}"), &mut actions);
             }
             (Event::Cancel, s) if s != State::Initial => self.abandon("cancelled by the operator".into(), &mut actions),
             _ => return Err(self.reject(&event)),

@@ -237,3 +237,21 @@ fn a_nudge_moves_ahead_and_resumes_the_goal_or_waits() {
     m.handle(nudge()).unwrap();
     assert_eq!(m.handle(Event::MotionDone).unwrap(), vec![Action::FaceGoal { x: 5.0, y: 1.0 }]);
 }
+
+#[test]
+fn the_navigator_withdraws_its_own_goal_as_replaced_but_not_the_operators() {
+    let mut m = waiting();
+    let withdraw = || Event::Withdraw { reason: "a rock seen on the way".into() };
+    // Nothing to withdraw in Wait.
+    assert!(m.handle(withdraw()).is_err());
+    m.handle(Event::Goal(goal(1, GoalSource::Classifier))).unwrap();
+    scan_to_follow(&mut m);
+    let actions = m.handle(withdraw()).unwrap();
+    let reason = "replaced: a rock seen on the way".to_string();
+    assert!(actions.contains(&Action::GoalAbandoned { id: 1, reason }), "{actions:?}");
+    assert_eq!((m.state(), m.goal()), (State::Wait, None));
+    // An operator's goal stays.
+    m.handle(Event::Goal(goal(2, GoalSource::Operator))).unwrap();
+    assert!(m.handle(withdraw()).is_err());
+    assert_eq!(m.goal().map(|g| g.id), Some(2));
+}

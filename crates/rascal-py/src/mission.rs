@@ -160,6 +160,9 @@ pub enum PyEvent {
         distance_m: f64,
         reason: String,
     },
+    Withdraw {
+        reason: String,
+    },
     MotionDone {},
     Cancel {},
 }
@@ -193,6 +196,7 @@ fn event_of(e: &PyEvent) -> PyResult<Event> {
         PyEvent::Turn { angle_rad } => Event::OperatorTurn { angle_rad },
         PyEvent::BackUp { distance_m } => Event::OperatorBackUp { distance_m },
         PyEvent::Nudge { distance_m, reason } => Event::Nudge { distance_m, reason },
+        PyEvent::Withdraw { reason } => Event::Withdraw { reason },
         PyEvent::MotionDone {} => Event::MotionDone,
         PyEvent::Cancel {} => Event::Cancel,
     })
