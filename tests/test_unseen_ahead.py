@@ -11,10 +11,12 @@ from test_escape import _Map
 from test_navigator import _drive
 
 from rascal_nav import mission
+from rascal_nav._core import Decision
 from rascal_nav.errors import PlanningError
 from rascal_nav.mapping import GROUND, OBSTACLE, inflate
 from rascal_nav.navigator import (
     ANCHOR_CLEAR_M,
+    BACK_OUT_MAX_M,
     LETHAL,
     SITE_EDGE_SLACK_M,
     STALL_S,
@@ -251,3 +253,32 @@ def test_a_rock_confirmed_on_the_way_to_a_view_is_taken_there_and_then():
     assert "confirmed on the way" in nav.goals[view]["reason"]
     assert place not in nav.coverage.failed  # not a place it could not reach
     assert nav.goal_ids[nav.machine.goal.id] == ("rock", track.id)
+
+
+def test_asked_to_turn_in_place_beside_a_rock_the_rover_backs_out_first():
+    nav = _navigator()
+    rows, cols = nav.base.shape
+    turn = Decision.Drive(0.0, 0.5, 0.0, 1)
+    _lay(nav, np.full((rows, cols), 10, np.uint8))
+    assert nav._back_out_first(turn) is None  # nothing in the corners' circle: it turns
+    along, across = _offsets(nav)
+    base = np.full((rows, cols), 10, np.uint8)
+    # A rock beside the front corner, inside the circle it sweeps (rockyard seed 10).
+    base[(np.abs(along - 0.45) < 0.1) & (np.abs(across + 0.58) < 0.1)] = LETHAL
+    _lay(nav, base, np.where(base == LETHAL, OBSTACLE, GROUND).astype(np.uint8))
+    # The way it came: straight behind it.
+    ox, oy, oh = nav.localizer.odometry
+    nav.trail.clear()
+    nav.trail.extend((ox - k * math.cos(oh), oy - k * math.sin(oh), oh) for k in (2.0, 1.5, 1.0))
+    nav.backed_out_m = 0.0
+    back = nav._back_out_first(turn)
+    assert back is not None and back[0] < 0.0  # backing, along the trail
+    # Not when driving on, nor when turning slowly, nor once BACK_OUT_MAX_M is spent.
+    assert nav._back_out_first(Decision.Drive(0.3, 0.5, 0.0, 1)) is None
+    assert nav._back_out_first(Decision.Drive(0.0, 0.05, 0.0, 1)) is None
+    nav.backed_out_m = BACK_OUT_MAX_M
+    assert nav._back_out_first(turn) is None
+    # Without a trail to back along, it is the controller's turn, as before.
+    nav.backed_out_m = 0.0
+    nav.trail.clear()
+    assert nav._back_out_first(turn) is None

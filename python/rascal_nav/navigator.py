@@ -121,6 +121,15 @@ CLOSED_KEPT = 20
 #: leaving 80-100 degrees off round a slope, slope cells inside that circle: the shim
 #: does not turn it there). With it, a goal within the angle is faced on the way.
 SHIM_ANGLE_RAD, SHIM_AHEAD_M = 0.785, 0.5
+#: Following, the controller asking to turn in place (under STALL_SPEED_MPS, at least
+#: TURN_IN_PLACE_RADPS) with a lethal cell inside the circle the corners sweep and the
+#: turning margin, the rover backs out along its trail first, up to BACK_OUT_MAX_M a plan
+#: (issue 17, item 3): a rock beside the rover lies inside the LIDAR's blind ring, where no
+#: sweep sees it again, and its cells thin as the map moves (rockyard seed 10 at b355f8f's
+#: parent turned its corner into a rock 0.65 m from its centre, leaving the rock it had
+#: just collected beside it; the controller's rollouts found the cells the corner swept
+#: free).
+TURN_IN_PLACE_RADPS, BACK_OUT_MAX_M = 0.1, 1.0
 #: A place to explore from is proposed only where a plan on the map as it is reaches it
 #: (the footprint's margin, the waypoint's slack), trying the best EXPLORE_PLANS
 #: candidates; past them the best left is taken as it is (moon at 69f9aad: 11 views a
@@ -359,6 +368,7 @@ class Navigator:
         self.closed = deque(maxlen=CLOSED_KEPT)  # unseen cells closed (flat indices)
         self.stalled_since = None  # when Follow came to stand before unseen ground
         self.shimming = False  # Follow turns in place to its plan first
+        self.backed_out_m = 0.0  # ... and backs out first where turning is not safe
         self._seen_as = None
         self.escape = None  # escaping: {"goal", "at" (row, col), "radius_m", ...}
         self.escapes = []  # each escape's record (see _escape)
@@ -937,7 +947,7 @@ class Navigator:
             self._plan(self._current_goal((a.x, a.y)))
         elif isinstance(a, Action.FollowPlan):
             self.motion = ("follow", None)
-            self.shimming = False
+            self.shimming, self.backed_out_m = False, 0.0
             self.moving_from = len(self.scans["t"])
         elif isinstance(a, Action.BackUp | Action.Forward | Action.Turn):
             self.backed_up = True  # (a recovery or an operator's move: sweep after it)
@@ -1428,6 +1438,9 @@ class Navigator:
             decision = self.controller.compute(
                 self._pose3(), (self.v, self.omega), path, end, self.controller_map
             )
+            back = self._back_out_first(decision)
+            if back is not None:
+                decision = Decision.Drive(*back, 0.0, 1)
         self.timings["control_ms"].append(1e3 * (time.perf_counter() - t0))
         # The goal is reached within its arrival distance of the goal itself, wherever
         # the plan ends: the plan's end is only the nearest cell it could enter, and
@@ -1459,6 +1472,27 @@ class Navigator:
         else:
             self.v, self.omega, self.motion = 0.0, 0.0, None
             self._post(Event.Blocked(decision.reason))
+
+    def _back_out_first(self, decision) -> tuple[float, float] | None:
+        """(v, omega) backing out along the trail, or None: the controller asks to turn in
+        place (slower than STALL_SPEED_MPS, at least TURN_IN_PLACE_RADPS) with a lethal
+        cell inside the circle the corners sweep and the turning margin (see
+        BACK_OUT_MAX_M), and there is a trail to back along."""
+        if not isinstance(decision, Decision.Drive) or self.backed_out_m >= BACK_OUT_MAX_M:
+            return None
+        if abs(decision.v) >= STALL_SPEED_MPS or abs(decision.omega) < TURN_IN_PLACE_RADPS:
+            return None
+        pose = self._pose3()
+        if not self.guard.obstacle_in_turning_circle(pose, self.base_map, self.turn_margin_m):
+            return None
+        target = self._trail_target()
+        if target is None:
+            return None
+        v, omega = self._back_towards(*target)
+        if v == 0.0 or self.guard.command_enters_lethal(pose, (v, omega), self.base_map):
+            return None
+        self.backed_out_m += abs(v) * self.tick_s
+        return v, omega
 
     def _rotation_shim(self, path) -> float | None:
         """The turn rate [rad/s] of the turn in place to the plan's heading before the
