@@ -52,13 +52,13 @@ MERGE_M, MERGE_PER_M = 0.8, 0.25
 #: place to look from.
 CONFIRM_RANGE_M = 6.0
 #: Ground the camera has looked at out to this range [m] has been searched: a painted rock
-#: there would have been seen, and a lead is looked at from near (navigator). Per frame,
-#: a painted rock in view was seen in 96% of frames at 6-8 m and 90% at 8-10 m on the rock
-#: yard, 67% and 57% on the Moon (crater rims hide them), and it is in view for many frames
-#: as the rover passes (benches/camera_recall.py).
+#: there would have been seen, and a lead is looked at from near (navigator). A painted
+#: rock in view at 6-8 m was found in 93 / 89 / 91% of frames (rock yard / Mars / Moon),
+#: at 8-10 m in 91 / 84 / 56% (crater rims hide it), and it is in view for many frames as
+#: the rover passes (`benches/camera_recall.py`, seeds 11 and 12). With 10 m, the Moon's
+#: places to look from lay farther, past rims, and a quarter were given up (make evaluate:
+#: 74% of the Moon's reachable goals).
 SEARCHED_RANGE_M = 8.0
-#: Near sightings a track needs to be confirmed (Track.confirmed).
-NEAR_TO_CONFIRM = 2
 #: A ray that comes out this far above the mapped ground within this distance past where
 #: it met it only grazed a crest [m].
 GRAZE_GAP_M, GRAZE_AFTER_M = 0.05, 0.5
@@ -290,11 +290,12 @@ class Track:
     min_range_m: float = math.inf
 
     def confirmed(self, min_sightings: int) -> bool:
-        """Seen `min_sightings` times, NEAR_TO_CONFIRM of them near enough to place it: a
-        single near sighting may be a ray that grazed a crest (mars seed 1 confirmed a
-        green track 5.1 m from any green rock so, on one sighting from 5.1 m among seven
-        far ones), and a rock in view near is seen five times a second."""
-        return self.sightings >= min_sightings and self.near_sightings >= NEAR_TO_CONFIRM
+        """Seen `min_sightings` times, once at least near enough to place it (a lead
+        looked at from its standoff has a few near sightings: one places it). Two near
+        sightings were measured and left out (docs/benchmarks.md): the arm's misses at
+        no rock fell by 40%, and the rocks confirmed by 10% (a rock seen once near, at the
+        edge of the view, then stayed a lead)."""
+        return self.sightings >= min_sightings and self.near_sightings >= 1
 
 
 @dataclass
