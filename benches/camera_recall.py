@@ -18,7 +18,9 @@ import argparse
 import math
 from collections import Counter
 
-from rascal_nav import classifier, mission, navigator, robot
+from held import navigator_and_robot
+
+from rascal_nav import classifier, mission, navigator
 
 BIN_M = 2.0
 HALF_VIEW_RAD = math.radians(25.0)
@@ -28,18 +30,9 @@ FARTHEST_M = 14.0
 
 def recall(scenario: str, seeds, duration_s: float) -> tuple[Counter, Counter]:
     """Frames with a painted rock in view, and frames it was found in, by range bin."""
-    held, frame = {}, []
+    frame = []
     in_view, found = Counter(), Counter()
-    nav_init, robot_init = navigator.Navigator.__init__, robot.SimRobot.__init__
     classify, add = navigator.Navigator._classify, classifier.Tracker.add
-
-    def keep_nav(self, *a, **k):
-        nav_init(self, *a, **k)
-        held["nav"] = self
-
-    def keep_robot(self, *a, **k):
-        robot_init(self, *a, **k)
-        held["robot"] = self
 
     def watched(self, colour, xy, confidence, robot_xy, on_map=True):
         truth, est = held["robot"].sim.rover(), held["nav"].est
@@ -74,13 +67,12 @@ def recall(scenario: str, seeds, duration_s: float) -> tuple[Counter, Counter]:
                    for c, *xy in frame):  # fmt: skip
                 found[b] += 1
 
-    navigator.Navigator.__init__, robot.SimRobot.__init__ = keep_nav, keep_robot
     navigator.Navigator._classify, classifier.Tracker.add = counted, watched
     try:
-        for seed in seeds:
-            mission.run(scenario, seed, duration_s)
+        with navigator_and_robot() as held:
+            for seed in seeds:
+                mission.run(scenario, seed, duration_s)
     finally:
-        navigator.Navigator.__init__, robot.SimRobot.__init__ = nav_init, robot_init
         navigator.Navigator._classify, classifier.Tracker.add = classify, add
     return in_view, found
 

@@ -18,8 +18,9 @@ import argparse
 import math
 
 import numpy as np
+from held import navigator_and_robot
 
-from rascal_nav import classifier, mission, navigator, robot
+from rascal_nav import classifier, mission
 
 BINS_M = ((0, 2), (2, 3), (3, 4), (4, 6), (6, 9))
 MATCH_M = 1.5
@@ -27,17 +28,8 @@ MATCH_M = 1.5
 
 def sightings(scenario: str, seeds, duration_s: float) -> np.ndarray:
     """(range, along-bearing error) of every matched sighting on the mapped ground."""
-    held, rows = {}, []
-    nav_init, robot_init = navigator.Navigator.__init__, robot.SimRobot.__init__
+    rows = []
     add = classifier.Tracker.add
-
-    def keep_nav(self, *a, **k):
-        nav_init(self, *a, **k)
-        held["nav"] = self
-
-    def keep_robot(self, *a, **k):
-        robot_init(self, *a, **k)
-        held["robot"] = self
 
     def watched(self, colour, xy, confidence, robot_xy, on_map=True):
         nav, sim = held["nav"], held["robot"].sim
@@ -59,13 +51,12 @@ def sightings(scenario: str, seeds, duration_s: float) -> np.ndarray:
                 rows.append((rng, (wx - rx) * bx + (wy - ry) * by))
         return add(self, colour, xy, confidence, robot_xy, on_map)
 
-    navigator.Navigator.__init__, robot.SimRobot.__init__ = keep_nav, keep_robot
     classifier.Tracker.add = watched
     try:
-        for seed in seeds:
-            mission.run(scenario, seed, duration_s)
+        with navigator_and_robot() as held:
+            for seed in seeds:
+                mission.run(scenario, seed, duration_s)
     finally:
-        navigator.Navigator.__init__, robot.SimRobot.__init__ = nav_init, robot_init
         classifier.Tracker.add = add
     return np.array(rows).reshape(-1, 2)
 
