@@ -72,6 +72,11 @@ SKIP_SWEEP_AFTER_M, SKIP_SWEEP_AHEAD_M, SKIP_SWEEP_UNSEEN = 2.0, 4.0, 0.2
 #: ... and at least once in this long [s]: the health judges the gyro's bias while the
 #: rover stands (an IMU bias jump went unnoticed for 80 s of driving on the move).
 STAND_EVERY_S = 60.0
+#: ... and such a stand lasts until the wheels have stood this long [s]: the health
+#: judges the gyro standing once the wheels have stood 1 s, and raises a bias after 2 s
+#: of that (a sweep right after stopping, the rover braking for the first second of it,
+#: gave it no judgement: rockyard seed 3's bias jump went unreported at b5b82a1).
+STAND_HOLD_S = 3.5
 #: Turning in place on a map the moving sweeps made since the rover last stood to sweep,
 #: a lethal cell this much farther than the turning margin sends it to look first (a
 #: 1.3 x 1.2 m rover turned its corner to 0.26 m of a rock, its padding 0.3 m) [m].
@@ -395,6 +400,7 @@ class Navigator:
         self.timings = {"plan_ms": [], "control_ms": [], "map_ms": [], "rank_ms": []}
         self.last_detect = -1.0
         self.odometer = 0.0  # distance driven by the odometry [m]
+        self.still_since = 0.0  # ... and when it last moved the rover
         self.swept_at_odometer = -math.inf  # ... when the last sweep went into the map
         self.backed_up = False  # a recovery or an operator's move since the last sweep
         self.sweeps_skipped = 0
@@ -803,7 +809,10 @@ class Navigator:
             estimate = self.localizer.feed(frame.imu, wheels, frame.gps)
         odom = self.localizer.odometry
         if self.last_odom is not None:
-            self.odometer += math.dist(self.last_odom[:2], odom[:2])
+            moved = math.dist(self.last_odom[:2], odom[:2])
+            self.odometer += moved
+            if moved > 0.0:
+                self.still_since = self.t
             self.turn_odometer += abs(_wrap(odom[2] - self.last_odom[2]))
         self.last_odom = odom
         self._extend_trail(odom)
@@ -1329,7 +1338,8 @@ class Navigator:
                 self.sweep_from, self.motion = None, None
                 self._plan(motion[1])
         elif motion and motion[0] == "look":
-            if self._integrate_sweep(self.sweep_from, out) is not None:
+            held = self._standing_for_health()
+            if not held and self._integrate_sweep(self.sweep_from, out) is not None:
                 self.stood_at, self.stood_at_odometer = self.t, self.odometer
                 self.sweep_from, self.motion = None, ("face", (*motion[1], True))
         elif self.state == "Scan/sweeping" and self.sweep_from is not None:
@@ -1364,8 +1374,13 @@ class Navigator:
             self.v, self.omega, self.motion = 0.0, 0.0, None
             self._post(Event.MotionDone())
 
+    def _standing_for_health(self) -> bool:
+        """A standing sweep that is the first in STAND_EVERY_S waits until the wheels have
+        stood STAND_HOLD_S (the health's judgement of the gyro's bias)."""
+        return self.t - self.stood_at > STAND_EVERY_S and self.t - self.still_since < STAND_HOLD_S
+
     def _sweep(self, out: Published) -> None:
-        if self._integrate_sweep(self.sweep_from, out) is None:
+        if self._standing_for_health() or self._integrate_sweep(self.sweep_from, out) is None:
             return
         self.stood_at, self.stood_at_odometer = self.t, self.odometer
         self.sweep_from = None
