@@ -75,7 +75,7 @@ STAND_EVERY_S = 60.0
 #: ... and such a stand lasts until the wheels have stood this long [s]: the health
 #: judges the gyro standing once the wheels have stood 1 s, and raises a bias after 2 s
 #: of that (a sweep right after stopping, the rover braking for the first second of it,
-#: gave it no judgement: rockyard seed 3's bias jump went unreported at b5b82a1).
+#: gave it no judgement: rockyard seed 3's bias jump went unreported at 04a076f).
 STAND_HOLD_S = 3.5
 #: Turning in place on a map the moving sweeps made since the rover last stood to sweep,
 #: a lethal cell this much farther than the turning margin sends it to look first (a
@@ -130,10 +130,10 @@ SHIM_ANGLE_RAD, SHIM_AHEAD_M = 0.785, 0.5
 #: TURN_IN_PLACE_RADPS) with a lethal cell inside the circle the corners sweep and the
 #: turning margin, the rover backs out along its trail first, up to BACK_OUT_MAX_M a plan
 #: (issue 17, item 3): a rock beside the rover lies inside the LIDAR's blind ring, where no
-#: sweep sees it again, and its cells thin as the map moves (rockyard seed 10 at b355f8f's
-#: parent turned its corner into a rock 0.65 m from its centre, leaving the rock it had
-#: just collected beside it; the controller's rollouts found the cells the corner swept
-#: free).
+#: sweep sees it again, and its cells thin as the map moves (rockyard seed 10, with
+#: b355f8f's views on mapped ground but not yet its withdraw, turned its corner into a rock
+#: 0.65 m from its centre, leaving the rock it had just collected beside it; the
+#: controller's rollouts found the cells the corner swept free).
 TURN_IN_PLACE_RADPS, BACK_OUT_MAX_M = 0.1, 1.0
 #: A place to explore from is proposed only where a plan on the map as it is reaches it
 #: (the footprint's margin, the waypoint's slack), trying the best EXPLORE_PLANS
