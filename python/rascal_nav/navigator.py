@@ -1111,8 +1111,8 @@ class Navigator:
         visit, on ground not yet seen), inside the site by the map frame's drift and more,
         that a plan on the map as it is reaches (EXPLORE_PLANS). Views on unseen ground
         lie past crater rims and crests: on the Moon at 7a044c6 those 12-16 m off were
-        given up 26% of the time and those farther 47%, those 4-12 m off 8%; on the rock
-        yard 1% at any distance (the goals' outcomes in runs/evaluation/results.json)."""
+        given up 26% of the time and 47% of those 16-20 m off, 8-9% at 4-12 m; on the
+        rock yard 0-7% under 16 m (benches/views_by_distance.py)."""
         lethal, planned = self.safe_cost, []
         slack = int(round(self.slack_m["waypoint"] / self.res))
 
