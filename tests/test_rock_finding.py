@@ -9,7 +9,7 @@ import numpy as np
 
 from rascal_nav import mission
 from rascal_nav.classifier import CLASS_RGB, CONFIRM_RANGE_M, Camera, Tracker, detect
-from rascal_nav.exploration import MIN_STEP_M, CameraCoverage
+from rascal_nav.exploration import MIN_STEP_M, CameraCoverage, view_worth
 
 
 def _image(background, patch=None, rgb=None):
@@ -95,6 +95,36 @@ def test_the_camera_covers_a_wedge_ahead_and_exploration_goes_where_it_has_not_l
     # Everything looked at: nowhere to go.
     coverage.seen[:] = True
     assert coverage.next_view((0.0, 0.0), 2.0) is None
+
+
+def test_exploration_ranks_the_places_by_the_plan_to_them_not_the_straight_line():
+    """Two patches never looked at, alike: the nearer by the straight line lies behind a
+    wall (its plan 40 m), so the farther is the better place; without plans the nearer."""
+    coverage = CameraCoverage(20.0, 1.5, CONFIRM_RANGE_M, math.radians(60.0))
+    cx = -coverage.half + (np.arange(coverage.n) + 0.5)
+    coverage.seen[:] = True
+    for px in (6.0, -10.0):
+        patch = (np.abs(cx[None, :] - px) < 3.0) & (np.abs(cx[:, None]) < 3.0)
+        coverage.seen[patch] = False
+    planned = []
+
+    def way(x, y):
+        planned.append((x, y))
+        return 40.0 if x > 0.0 else math.hypot(x, y)
+
+    assert coverage.next_view((0.0, 0.0), 2.0)[0] > 0.0
+    view = coverage.next_view((0.0, 0.0), 2.0, way=way, plans=50)
+    assert view is not None and view[0] < 0.0
+    # The straight line bounds the plan from below: candidates whose straight-line worth
+    # is under the best planned one are not planned.
+    best = view_worth(coverage.gain(*view), math.hypot(*view))
+    assert all(
+        view_worth(coverage.gain(x, y), math.hypot(x, y)) >= best - 1e-9 for x, y in planned
+    )
+    assert len(planned) < 50
+    # No plan reaches either: nothing to propose (past `plans` tries, the best left).
+    assert coverage.next_view((0.0, 0.0), 2.0, way=lambda x, y: None, plans=10_000) is None
+    assert coverage.next_view((0.0, 0.0), 2.0, way=lambda x, y: None, plans=3) is not None
 
 
 def test_the_camera_does_not_cover_ground_a_rim_hides():

@@ -255,6 +255,47 @@ def test_a_rock_confirmed_on_the_way_to_a_view_is_taken_there_and_then():
     assert nav.goal_ids[nav.machine.goal.id] == ("rock", track.id)
 
 
+def test_a_view_whose_plan_grows_round_a_wall_is_given_up_for_another():
+    """On the way to a place to look from, the map shows it walled in but for its far
+    side: the plan round the wall makes it worth under VIEW_KEPT_SHARE of what it was
+    when chosen, and it is given up as replaced, not proposed again, and another chosen.
+    On open ground the same plan keeps it."""
+    nav = _navigator(seconds=2.0)
+    robot = nav._test_robot
+    while not (nav.state == "Follow" and nav.machine.goal.id in nav.views):
+        assert nav.t < 120.0, "no view followed"
+        _drive(nav, robot, nav.t + 0.5, t0=nav.t)
+    view = nav.machine.goal.id
+    place = nav.views[view]
+    rows, cols = nav.base.shape
+    _lay(nav, np.full((rows, cols), 10, np.uint8))
+    # Planned again as a moving sweep plans (Navigator._map_on_the_move).
+    _, length_m = nav._find_path(place)
+    assert not nav._withdraw_a_detour(length_m)
+    # A box round the view, 3 m from it, open on its far side.
+    x, y = nav.est[1:3]
+    d = math.dist((x, y), place)
+    ux, uy = (place[0] - x) / d, (place[1] - y) / d
+    xs = nav.origin[0] + (np.arange(cols) + 0.5) * nav.res - place[0]
+    ys = nav.origin[1] + (np.arange(rows) + 0.5) * nav.res - place[1]
+    along = xs[None, :] * ux + ys[:, None] * uy
+    across = -xs[None, :] * uy + ys[:, None] * ux
+    ring = np.maximum(np.abs(along), np.abs(across))
+    base = np.full((rows, cols), 10, np.uint8)
+    base[(ring >= 3.0) & (ring < 3.6) & ~((along > 2.0) & (np.abs(across) < 1.5))] = LETHAL
+    _lay(nav, base, np.where(base == LETHAL, OBSTACLE, GROUND).astype(np.uint8))
+    _, longer_m = nav._find_path(place)
+    assert longer_m > length_m + 6.0
+    assert nav._withdraw_a_detour(longer_m)
+    nav._drain()
+    assert nav.goals[view]["outcome"] == "replaced"
+    assert "the view is worth" in nav.goals[view]["reason"]
+    assert place in nav.coverage.failed
+    _drive(nav, robot, nav.t + 0.5, t0=nav.t)
+    assert nav.machine.goal is not None and nav.machine.goal.id != view
+    assert math.dist(nav.views[nav.machine.goal.id], place) > 3.0
+
+
 def test_asked_to_turn_in_place_beside_a_rock_the_rover_backs_out_first():
     nav = _navigator()
     rows, cols = nav.base.shape

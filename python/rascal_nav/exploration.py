@@ -41,6 +41,12 @@ FAILED_RADIUS_M = 3.0
 MIN_GAIN_M2 = 10.0
 
 
+def view_worth(gain_m2, way_m):
+    """What a place to look from is worth: its ground never looked at per metre of the
+    way there, the turn and sweep at its start counted as GOAL_OVERHEAD_M more."""
+    return gain_m2 / (way_m + GOAL_OVERHEAD_M)
+
+
 class CameraCoverage:
     """The ground the camera has looked at, on a grid over the square site of half-size
     `half_size_m` centred on the map frame's origin (cells outside are never proposed)."""
@@ -95,12 +101,20 @@ class CameraCoverage:
         """A proposal at (x, y) could not be reached: none is made near it again."""
         self.failed.append((float(x), float(y)))
 
-    def next_view(self, here, margin_m: float, usable=None) -> tuple[float, float] | None:
+    def next_view(
+        self, here, margin_m: float, usable=None, way=None, plans: int = 0
+    ) -> tuple[float, float] | None:
         """The place to look from next: of the candidates at least MIN_STEP_M from `here`
         and `margin_m` inside the site, the one with the most ground never looked at in
-        the square of half-side GAIN_RADIUS_M round it per metre of the way (straight,
-        plus GOAL_OVERHEAD_M); `usable(x, y)` may veto one (a lethal cell). None when no
-        candidate gains MIN_GAIN_M2."""
+        the square of half-side GAIN_RADIUS_M round it per metre of the way (plus
+        GOAL_OVERHEAD_M); `usable(x, y)` may veto one (a lethal cell). None when no
+        candidate gains MIN_GAIN_M2.
+
+        The way is straight unless `way(x, y)` gives its metres (a plan's, None where no
+        plan reaches it): then the best `plans` candidates by the straight way are ranked
+        by theirs (the straight line bounds a plan from below, so the search stops at the
+        first candidate whose straight score is under the best planned one); past them
+        the best planned is taken, or, none planned, the best left as it is."""
         span = self.half - margin_m
         if span <= 0:
             return None
@@ -110,15 +124,30 @@ class CameraCoverage:
         distance = np.hypot(gx - here[0], gy - here[1])
         gain = self._unseen_within(gx, gy, GAIN_RADIUS_M) * COVERAGE_CELL_M**2
         worth = (distance >= MIN_STEP_M) & (gain >= MIN_GAIN_M2)
-        score = np.where(worth, gain / (distance + GOAL_OVERHEAD_M), -1.0)
+        score = np.where(worth, view_worth(gain, distance), -1.0)
         for fx, fy in self.failed:
             score[np.hypot(gx - fx, gy - fy) <= FAILED_RADIUS_M] = -1
+        best, best_score = None, 0.0
         for k in np.argsort(-score):
-            if score[k] <= 0:
-                return None
-            if usable is None or usable(gx[k], gy[k]):
-                return float(gx[k]), float(gy[k])
-        return None
+            if score[k] <= best_score:
+                break
+            place = (float(gx[k]), float(gy[k]))
+            if usable is not None and not usable(*place):
+                continue
+            if way is None:
+                return place
+            if plans <= 0:
+                return best or place
+            plans -= 1
+            metres = way(*place)
+            if metres is not None and view_worth(gain[k], metres) > best_score:
+                best, best_score = place, float(view_worth(gain[k], metres))
+        return best
+
+    def gain(self, x: float, y: float) -> float:
+        """The ground never looked at round (x, y) [m^2] (as next_view counts it)."""
+        unseen = self._unseen_within(np.array([x]), np.array([y]), GAIN_RADIUS_M)
+        return float(unseen[0]) * COVERAGE_CELL_M**2
 
     def _box(self, x: float, y: float, radius: float) -> tuple[int, int, int, int]:
         lo_c = int(math.floor((x - radius + self.half) / COVERAGE_CELL_M))

@@ -42,7 +42,7 @@ from rascal_nav.classifier import CONFIRM_RANGE_M, SEARCHED_RANGE_M, Tracker, de
 from rascal_nav.errors import InvalidConfig, MissionTransitionError, PlanningError
 from rascal_nav.escape import relax
 from rascal_nav.escape import target as escape_target
-from rascal_nav.exploration import CameraCoverage
+from rascal_nav.exploration import CameraCoverage, view_worth
 from rascal_nav.health import Health, WheelRepair, despeckle
 from rascal_nav.localization import OdometryFusion, magnetic_field_enu
 from rascal_nav.mapping import NEGATIVE, OBSTACLE, SLOPE, Mapper, grid_around, inflate, sweep_bounds
@@ -145,6 +145,11 @@ EXPLORE_PLANS = 8
 #: mission.max_recoveries; the next view is chosen from where the rover then stands
 #: (moon at c554345: 20-100 s went on each view given up after three).
 VIEW_RECOVERIES = 1
+#: ... and planned again on the way, a view worth less than this share of what it was
+#: worth when chosen is given up as replaced (Navigator._withdraw_a_detour): on the Moon
+#: a view 8 m off took 208 s at 9daddd4 (seed 1, goal 11: its plan grew round a crater
+#: to 60 m, most of it over ground the camera had covered).
+VIEW_KEPT_SHARE = 0.5
 #: Never seen; and what a cell the footprint has covered costs instead (flat ground).
 UNKNOWN, LETHAL, DRIVEN_COST = 255, 254, 1
 #: The highest cost of a cell the footprint may cover (253 is the inscribed footprint
@@ -360,6 +365,7 @@ class Navigator:
         )  # fmt: skip
         self.waypoints = [] if camera is not None else _explore_waypoints(robot.start_xy, half, m)
         self.views = {}  # goal id -> the place, in the map frame, it was to look from
+        self.view_worth = {}  # goal id -> what its view was worth when chosen
         self.goal_recoveries = {}  # goal id -> the recoveries it is worth (None: the config's)
         self.nudged = set()  # tracks the arm missed and the rover moved on to try again
         self.nudge = None  # ... the collect request the move now given will repeat
@@ -1064,6 +1070,29 @@ class Navigator:
             self._post(Event.Withdraw(f"{rock.colour} rock {rock.id} confirmed on the way"))
             self._drain()
 
+    def _withdraw_a_detour(self, length_m: float) -> bool:
+        """Planned again on the way to a place to look from, the view is worth under
+        VIEW_KEPT_SHARE of what it was when chosen (its ground never looked at per metre
+        of the plan, exploration.view_worth): the way has grown round what the sweeps
+        found since, or the camera has covered the ground on the way. It is withdrawn
+        (given up as replaced) and the next view chosen from here. True when it is."""
+        goal = self.machine.goal
+        if goal is None or self.mode != "auto" or goal.id not in self.views:
+            return False
+        worth = view_worth(self.coverage.gain(*self.views[goal.id]), length_m)
+        if worth >= VIEW_KEPT_SHARE * self.view_worth[goal.id]:
+            return False
+        # Not proposed again near there; the state machine stops the rover as it gives
+        # the goal up.
+        self.coverage.fail(*self.views[goal.id])
+        self._post(
+            Event.Withdraw(
+                f"the view is worth {worth:.1f} m^2/m on a {length_m:.0f} m plan, "
+                f"{self.view_worth[goal.id]:.1f} when chosen"
+            )
+        )
+        return True
+
     def _trapped(self) -> bool:
         """The last TRAPPED_GOALS goals (not counting those replaced) were all given up,
         and the rover is within TRAPPED_MOVED_M of where it was when each was given."""
@@ -1113,7 +1142,7 @@ class Navigator:
         lie past crater rims and crests: on the Moon at 7a044c6 those 12-16 m off were
         given up 26% of the time and 47% of those 16-20 m off, 8-9% at 4-12 m; on the
         rock yard 0-7% under 16 m (benches/views_by_distance.py)."""
-        lethal, planned = self.safe_cost, []
+        lethal = self.safe_cost
         slack = int(round(self.slack_m["waypoint"] / self.res))
 
         def usable(x, y, unseen_too):
@@ -1122,24 +1151,30 @@ class Navigator:
             if not inside:
                 return False
             cost = self.costmap[r, c]
-            if not (cost < lethal or (unseen_too and cost == UNKNOWN)):
-                return False
-            planned.append((x, y))
-            if len(planned) > EXPLORE_PLANS:
-                return True
+            return cost < lethal or (unseen_too and cost == UNKNOWN)
+
+        planned = {}
+
+        def way(x, y):
+            # As the goal's plan will be found (_find_path): what it is worth is that.
             try:
-                self._plan_to((x, y), slack, 253)
-                return True
+                planned[(x, y)] = float(self._plan_either_margin((x, y), slack)[0].length_m)
             except PlanningError:
-                return False
+                planned[(x, y)] = None
+            return planned[(x, y)]
 
         here = (self.est[1], self.est[2])
-        view = self.coverage.next_view(here, EXPLORE_MARGIN_M, lambda x, y: usable(x, y, False))
-        if view is None:
-            planned.clear()
-            view = self.coverage.next_view(here, EXPLORE_MARGIN_M, lambda x, y: usable(x, y, True))
+        for unseen_too in (False, True):
+            view = self.coverage.next_view(
+                here, EXPLORE_MARGIN_M, lambda x, y, u=unseen_too: usable(x, y, u), way,
+                EXPLORE_PLANS,
+            )  # fmt: skip
+            if view is not None:
+                break
         if view is not None:
+            metres = planned.get(view) or math.dist(here, view)
             self.views[self.next_id] = view
+            self.view_worth[self.next_id] = view_worth(self.coverage.gain(*view), metres)
             self._give_goal(
                 "waypoint", view[0], view[1], "classifier", frame="map",
                 recoveries=VIEW_RECOVERIES,
@@ -1215,6 +1250,7 @@ class Navigator:
             self.escape = None
             self._refresh_view()
         view = self.views.pop(goal_id, None)
+        self.view_worth.pop(goal_id, None)
         if view is not None and not reached and not reason.startswith("replaced"):
             self.coverage.fail(*view)
         if kind != "rock":
@@ -1251,6 +1287,14 @@ class Navigator:
         here = _nearest_free(cells, to_cell(self.est[1], self.est[2]), self._start_slack(), lethal)
         return plan(cells, here, target, resolution=self.res, lethal=lethal)
 
+    def _plan_either_margin(self, goal_xy, slack: int):
+        """The plan `_plan_to` finds with the safe margin, else with the footprint's own;
+        and which ("safe" or "footprint"). Raises PlanningError when neither finds one."""
+        try:
+            return self._plan_to(goal_xy, slack, self.safe_cost), "safe"
+        except PlanningError:
+            return self._plan_to(goal_xy, slack, 253), "footprint"
+
     def _start_slack(self) -> int:
         """mission.start_slack_m in cells: how far a plan may start from the rover."""
         return int(round(self.m["start_slack_m"] / self.res))
@@ -1269,16 +1313,10 @@ class Navigator:
         active = self.goals.get(self.machine.goal.id) if self.machine.goal is not None else None
         slack = int(round((active["slack_m"] if active else 1.0) / res))
         try:
-            for k, lethal in enumerate((self.safe_cost, 253)):
-                try:
-                    p = self._plan_to(goal, slack, lethal)
-                    break
-                except PlanningError:
-                    if k == 1:
-                        raise
+            p, margin = self._plan_either_margin(goal, slack)
         finally:
             self.timings["plan_ms"].append(1e3 * (time.perf_counter() - t0))
-        self.margins[("safe", "footprint")[k]] += 1
+        self.margins[margin] += 1
         self.controller.reset()  # a new plan: the oscillation critic starts afresh
         xy = np.column_stack(
             [origin[0] + (p.cells[:, 1] + 0.5) * res, origin[1] + (p.cells[:, 0] + 0.5) * res]
@@ -1300,6 +1338,7 @@ class Navigator:
             return
         self._out.plan = self.path
         self._post(Event.Planned(length_m))
+        self._withdraw_a_detour(length_m)
 
     def _act(self, out: Published) -> None:
         """Do what the state asks."""
@@ -1345,9 +1384,8 @@ class Navigator:
         elif self.state == "Scan/sweeping" and self.sweep_from is not None:
             self._sweep(out)
         elif motion and motion[0] == "follow" and self.path is not None:
-            if m["map_while_following"]:
-                self._map_on_the_move(out)
-            self._follow()
+            if not (m["map_while_following"] and self._map_on_the_move(out)):
+                self._follow()
         elif motion and motion[0] == "straight":
             sign, distance, from_odometer = motion[1]
             blocked = self._straight_blocked(sign)
@@ -1386,22 +1424,24 @@ class Navigator:
         self.sweep_from = None
         self._post(Event.SweepDone())
 
-    def _map_on_the_move(self, out: Published) -> None:
+    def _map_on_the_move(self, out: Published) -> bool:
         """Follow: each sweep the tilting LIDAR completes on the move goes into the map,
         every scan placed with its own pose (the mapper interpolates the pose history),
         and the plan is found again from where the rover is: an obstacle the sweep shows
         ahead repairs the plan without a stop. Where no plan is found the old one stands
-        and the controller's own checks decide."""
+        and the controller's own checks decide. True when the new plan withdrew the goal
+        (a view become a detour: _withdraw_a_detour)."""
         end = self._integrate_sweep(self.moving_from, out)
         if end is None:
-            return
+            return False
         self.moving_from = end
         try:
             goal = self.machine.goal
-            self.path, _ = self._find_path(self._current_goal((goal.x, goal.y)))
+            self.path, length_m = self._find_path(self._current_goal((goal.x, goal.y)))
         except PlanningError:
-            return
+            return False
         self._out.plan = self.path
+        return self._withdraw_a_detour(length_m)
 
     def _integrate_sweep(self, since: int, out: Published) -> int | None:
         """The first whole sweep in the scans from `since` into the map; the index its
