@@ -443,3 +443,36 @@ def test_the_way_the_rover_came_stays_a_way_back():
     inflated[corridor] = 253
     nav._refresh_view()
     assert nav.costmap[r0, c0 + 28] > 252 and nav.costmap[r0 + 1, c0 + 28] > 252
+
+
+def test_a_turn_the_state_machine_asks_for_turns_the_rover_in_place_by_its_angle():
+    """Action.Turn (the operator's Turn state) was taken as done at once; it turns now."""
+    cfg = mission.mission_config("rockyard")
+    robot = SimRobot(cfg, seed=1)
+    nav = Navigator(cfg, robot.describe())
+    cmd = (0.0, 0.0)
+
+    def tick():
+        nonlocal cmd
+        robot.command(*cmd)
+        cmd = nav.step(robot.sense(round(nav.t + nav.tick_s, 9))).cmd
+
+    tick()
+    while nav.state != "Scan/sweeping":  # (standing still)
+        tick()
+        assert nav.t < 120.0, "never stood to sweep"
+    stood = nav.t
+    while nav.t < stood + 1.0:  # (come to rest)
+        tick()
+    before = robot.truth()
+    nav._post(_core.Event.Turn(1.0), operator=True)
+    nav._drain()
+    assert nav.state == "Turn"
+    while nav.state == "Turn":
+        tick()
+        assert nav.t < 120.0, "the turn never ended"
+    after = robot.truth()
+    turned = (after["yaw"] - before["yaw"] + math.pi) % (2 * math.pi) - math.pi
+    assert abs(turned - 1.0) < 0.15
+    assert math.dist((before["x"], before["y"]), (after["x"], after["y"])) < 0.1  # in place
+    assert nav.state == "Scan/facing"  # and on to its goal again

@@ -150,6 +150,9 @@ VIEW_RECOVERIES = 1
 #: a view 8 m off took 208 s at 9daddd4 (seed 1, goal 11: its plan grew round a crater
 #: to 60 m, most of it over ground the camera had covered).
 VIEW_KEPT_SHARE = 0.5
+#: An operator's Turn (in place) is over once it has taken this much
+#: more than twice its time at the facing rate [s].
+TURN_LATE_S = 2.0
 #: Never seen; and what a cell the footprint has covered costs instead (flat ground).
 UNKNOWN, LETHAL, DRIVEN_COST = 255, 254, 1
 #: The highest cost of a cell the footprint may cover (253 is the inscribed footprint
@@ -834,17 +837,14 @@ class Navigator:
         camera = self.robot.camera
         if camera is None:
             return
-        est, res, origin = self.est, self.res, self.origin
+        est = self.est
         pose5 = (est[1], est[2], est[3], est[4], est[5])
-        heights = self.ground
+        heights_at = self._mapped_heights()
 
         def ground(x, y):
-            r, c = int((y - origin[1]) // res), int((x - origin[0]) // res)
-            inside = 0 <= r < heights.shape[0] and 0 <= c < heights.shape[1]
-            return float(heights[r, c]) if inside else math.nan
+            return float(heights_at(np.array([x]), np.array([y]))[0])
 
-        under = ground(est[1], est[2])
-        rover_z = under + self.robot.wheel_radius_m if math.isfinite(under) else 0.0
+        rover_z = self._rover_z()
         for d in detect(image):
             placed = camera.ground_point(d.u, d.v, pose5, ground, rover_z)
             if placed is not None:
@@ -852,16 +852,28 @@ class Navigator:
                 self.tracker.add(d.colour, xy, d.confidence, (est[1], est[2]), on_map)
                 out.detections.append((d.colour, float(xy[0]), float(xy[1])))
         if self.coverage is not None and "camera.blind" not in self.health.active:
-
-            def heights_at(xs, ys):
-                r = ((ys - origin[1]) // res).astype(int)
-                c = ((xs - origin[0]) // res).astype(int)
-                inside = (r >= 0) & (r < heights.shape[0]) & (c >= 0) & (c < heights.shape[1])
-                z = np.full(xs.shape, np.nan)
-                z[inside] = heights[r[inside], c[inside]]
-                return z
-
             self.coverage.look(est[1], est[2], est[3], heights_at, rover_z + camera.mount_z)
+
+    def _mapped_heights(self):
+        """heights_at(xs, ys): the mapped ground's heights at map-frame points, NaN where
+        none is mapped (off the map, or not yet seen)."""
+        heights, res, origin = self.ground, self.res, self.origin
+
+        def heights_at(xs, ys):
+            r = ((ys - origin[1]) // res).astype(int)
+            c = ((xs - origin[0]) // res).astype(int)
+            inside = (r >= 0) & (r < heights.shape[0]) & (c >= 0) & (c < heights.shape[1])
+            z = np.full(np.shape(xs), np.nan)
+            z[inside] = heights[r[inside], c[inside]]
+            return z
+
+        return heights_at
+
+    def _rover_z(self) -> float:
+        """The rover's origin's height in the map: the mapped ground under it and a wheel's
+        radius (0 where nothing is mapped there)."""
+        under = self._mapped_heights()(np.array([self.est[1]]), np.array([self.est[2]]))[0]
+        return float(under) + self.robot.wheel_radius_m if math.isfinite(under) else 0.0
 
     # Operator inputs.
 
@@ -982,7 +994,7 @@ class Navigator:
             then = self.nudge if isinstance(a, Action.Forward) else None
             self.motion, self.nudge = ("straight", (sign, a.distance_m, self.odometer), then), None
         elif isinstance(a, Action.Turn):
-            self.motion = ("turn", a.angle_rad)
+            self.motion = ("turn", (a.angle_rad, self.turn_odometer, self.t))
 
     def _map_fresh_ahead(self) -> bool:
         """Whether Scan may skip its standing sweep (mission.map_while_following): not
@@ -1409,8 +1421,22 @@ class Navigator:
             else:
                 self.v, self.omega = self._back_towards(*target)
         elif motion and motion[0] == "turn":
-            self.v, self.omega, self.motion = 0.0, 0.0, None
-            self._post(Event.MotionDone())
+            # In place by the angle asked, at the facing rate, easing into its end; over
+            # early where the corners' circle meets a lethal cell, or when the turn has
+            # taken TURN_LATE_S more than twice its time (the wheels held).
+            angle, from_turned, since = motion[1]
+            left = abs(angle) - (self.turn_odometer - from_turned)
+            rate = m["face_max_rate_radps"]
+            late = self.t - since > 2.0 * abs(angle) / rate + TURN_LATE_S
+            near = self.guard.obstacle_in_turning_circle(
+                self._pose3(), self.base_map, self.turn_margin_m
+            )
+            if left <= m["face_tolerance_rad"] or late or near:
+                self.v, self.omega, self.motion = 0.0, 0.0, None
+                self._post(Event.MotionDone())
+            else:
+                omega = min(rate, m["face_gain_per_s"] * left)
+                self.v, self.omega = 0.0, math.copysign(omega, angle)
 
     def _standing_for_health(self) -> bool:
         """A standing sweep that is the first in STAND_EVERY_S waits until the wheels have
