@@ -18,6 +18,7 @@ from rascal_nav.navigator import (
     ANCHOR_CLEAR_M,
     BACK_OUT_MAX_M,
     LETHAL,
+    NUDGE_TRACK_AHEAD_M,
     SITE_EDGE_SLACK_M,
     STALL_S,
     UNKNOWN,
@@ -175,11 +176,16 @@ def test_a_place_to_explore_from_is_worth_one_recovery_a_rock_the_configs():
     # a goal worth one recovery up at the second block).
 
 
-def test_the_arm_missed_so_the_rover_moves_its_margin_on_and_tries_once_more():
+@pytest.mark.parametrize("ahead_m", [0.2, 0.85])
+def test_the_arm_missed_so_the_rover_moves_on_past_its_track_and_tries_once_more(ahead_m):
+    """The rover moves on until the track is NUDGE_TRACK_AHEAD_M ahead of its centre, at
+    least its arrival margin (a track 0.85 m ahead: the plan ended short of it)."""
     nav = _navigator()
     rows, cols = nav.base.shape
     _lay(nav, np.full((rows, cols), 10, np.uint8))  # nothing ahead
     track = nav.tracker.tracks[0]
+    x, y, h = nav.est[1:4]
+    track.x, track.y = x + ahead_m * math.cos(h), y + ahead_m * math.sin(h)
     request = CollectRequest(99, track.id, track.colour)
     nav.collected_result(CollectResult(request, False, reason="no rock within reach"))
     assert track.state == "missed"
@@ -192,10 +198,10 @@ def test_the_arm_missed_so_the_rover_moves_its_margin_on_and_tries_once_more():
         if out.requests:
             break
     moved = nav.odometer - start
-    margin = nav.m["rock_arrival_inside_reach_m"]
+    wanted = max(nav.m["rock_arrival_inside_reach_m"], ahead_m - NUDGE_TRACK_AHEAD_M)
     assert any("the arm missed" in e["reason"] for e in nav.machine.log)
     # (The odometer counts the stop from where the test took it over too.)
-    assert out.requests == [request] and margin - 0.02 <= moved <= margin + 0.2
+    assert out.requests == [request] and wanted - 0.02 <= moved <= wanted + 0.2
     # Missed again: given up, no third try.
     nav.collected_result(CollectResult(request, False, reason="no rock within reach"))
     assert nav.nudge is None and track.id in nav.nudged
@@ -233,14 +239,19 @@ def test_a_place_to_explore_from_is_one_a_plan_reaches(monkeypatch):
     assert not _boxed_in_view(10_000, monkeypatch)
 
 
-def test_a_rock_confirmed_on_the_way_to_a_view_is_taken_there_and_then():
+def _following_a_view():
+    """A navigator following the way to a place to look from: it, its robot, the goal's
+    id and the place."""
     nav = _navigator(seconds=2.0)
     robot = nav._test_robot
     while not (nav.state == "Follow" and nav.machine.goal.id in nav.views):
         assert nav.t < 120.0, "no view followed"
         _drive(nav, robot, nav.t + 0.5, t0=nav.t)
-    view = nav.machine.goal.id
-    place = nav.views[view]
+    return nav, robot, nav.machine.goal.id, nav.views[nav.machine.goal.id]
+
+
+def test_a_rock_confirmed_on_the_way_to_a_view_is_taken_there_and_then():
+    nav, robot, view, place = _following_a_view()
     sightings = nav.m["rock_min_sightings"]
     live = [tr for tr in nav.tracker.tracks if tr.state in ("seen", "looked")]
     assert not any(tr.confirmed(sightings) for tr in live)
@@ -260,13 +271,7 @@ def test_a_view_whose_plan_grows_round_a_wall_is_given_up_for_another():
     side: the plan round the wall makes it worth under VIEW_KEPT_SHARE of what it was
     when chosen, and it is given up as replaced, not proposed again, and another chosen.
     On open ground the same plan keeps it."""
-    nav = _navigator(seconds=2.0)
-    robot = nav._test_robot
-    while not (nav.state == "Follow" and nav.machine.goal.id in nav.views):
-        assert nav.t < 120.0, "no view followed"
-        _drive(nav, robot, nav.t + 0.5, t0=nav.t)
-    view = nav.machine.goal.id
-    place = nav.views[view]
+    nav, robot, view, place = _following_a_view()
     rows, cols = nav.base.shape
     _lay(nav, np.full((rows, cols), 10, np.uint8))
     # Planned again as a moving sweep plans (Navigator._map_on_the_move).

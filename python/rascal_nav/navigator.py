@@ -153,6 +153,14 @@ VIEW_KEPT_SHARE = 0.5
 #: An operator's Turn (in place) is over once it has taken this much
 #: more than twice its time at the facing rate [s].
 TURN_LATE_S = 2.0
+#: The arm missed, the rover moves straight on until the rock's track is this far ahead of
+#: its centre [m] (at least mission.rock_arrival_inside_reach_m, at most the reach), and
+#: tries once more: a track stands short of its rock along the way it was seen (by a
+#: median of 0.11 m on mars and the Moon at 60ce978, 0.27-0.71 m where the arm missed the
+#: rock beside it), and where the plan ended short of the track (its end the nearest cell
+#: a plan could enter) the rover stood 0.8-1.05 m from it; a target rock is lower than
+#: the rover's clearance.
+NUDGE_TRACK_AHEAD_M = 0.1
 #: Never seen; and what a cell the footprint has covered costs instead (flat ground).
 UNKNOWN, LETHAL, DRIVEN_COST = 255, 254, 1
 #: The highest cost of a cell the footprint may cover (253 is the inscribed footprint
@@ -700,10 +708,19 @@ class Navigator:
                 # arm's misses on mars at 6ed1e2b, 20 of 57 had the rock 0.85-1.2 m off,
                 # just past the 0.9 m reach. So it moves that margin on, and tries once
                 # more (the straight move's own checks, and the guard, stop it short).
+                # It moves on until the track is NUDGE_TRACK_AHEAD_M ahead of its centre:
+                # the rock, missed, stands farther than the reach (see there).
                 self.nudged.add(request.track_id)
                 self.nudge = request
                 margin = self.m["rock_arrival_inside_reach_m"]
-                self._post(Event.Nudge(margin, f"the arm missed {track.colour} rock {track.id}"))
+                est = self.est
+                along = (track.x - est[1]) * math.cos(est[3]) + (track.y - est[2]) * math.sin(
+                    est[3]
+                )
+                distance = min(
+                    max(margin, along - NUDGE_TRACK_AHEAD_M), self.model.reach_from_centre_m
+                )
+                self._post(Event.Nudge(distance, f"the arm missed {track.colour} rock {track.id}"))
 
     # One step.
 
