@@ -854,14 +854,17 @@ class Navigator:
         camera = self.robot.camera
         if camera is None:
             return
-        est = self.est
+        est, res, origin = self.est, self.res, self.origin
         pose5 = (est[1], est[2], est[3], est[4], est[5])
-        heights_at = self._mapped_heights()
+        heights = self.ground
 
         def ground(x, y):
-            return float(heights_at(np.array([x]), np.array([y]))[0])
+            r, c = int((y - origin[1]) // res), int((x - origin[0]) // res)
+            inside = 0 <= r < heights.shape[0] and 0 <= c < heights.shape[1]
+            return float(heights[r, c]) if inside else math.nan
 
-        rover_z = self._rover_z()
+        under = ground(est[1], est[2])
+        rover_z = under + self.robot.wheel_radius_m if math.isfinite(under) else 0.0
         for d in detect(image):
             placed = camera.ground_point(d.u, d.v, pose5, ground, rover_z)
             if placed is not None:
@@ -869,28 +872,16 @@ class Navigator:
                 self.tracker.add(d.colour, xy, d.confidence, (est[1], est[2]), on_map)
                 out.detections.append((d.colour, float(xy[0]), float(xy[1])))
         if self.coverage is not None and "camera.blind" not in self.health.active:
+
+            def heights_at(xs, ys):
+                r = ((ys - origin[1]) // res).astype(int)
+                c = ((xs - origin[0]) // res).astype(int)
+                inside = (r >= 0) & (r < heights.shape[0]) & (c >= 0) & (c < heights.shape[1])
+                z = np.full(xs.shape, np.nan)
+                z[inside] = heights[r[inside], c[inside]]
+                return z
+
             self.coverage.look(est[1], est[2], est[3], heights_at, rover_z + camera.mount_z)
-
-    def _mapped_heights(self):
-        """heights_at(xs, ys): the mapped ground's heights at map-frame points, NaN where
-        none is mapped (off the map, or not yet seen)."""
-        heights, res, origin = self.ground, self.res, self.origin
-
-        def heights_at(xs, ys):
-            r = ((ys - origin[1]) // res).astype(int)
-            c = ((xs - origin[0]) // res).astype(int)
-            inside = (r >= 0) & (r < heights.shape[0]) & (c >= 0) & (c < heights.shape[1])
-            z = np.full(np.shape(xs), np.nan)
-            z[inside] = heights[r[inside], c[inside]]
-            return z
-
-        return heights_at
-
-    def _rover_z(self) -> float:
-        """The rover's origin's height in the map: the mapped ground under it and a wheel's
-        radius (0 where nothing is mapped there)."""
-        under = self._mapped_heights()(np.array([self.est[1]]), np.array([self.est[2]]))[0]
-        return float(under) + self.robot.wheel_radius_m if math.isfinite(under) else 0.0
 
     # Operator inputs.
 
