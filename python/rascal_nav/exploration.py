@@ -112,8 +112,9 @@ class CameraCoverage:
 
         The way is straight unless `way(x, y)` gives its metres (a plan's, None where no
         plan reaches it): then the best `plans` candidates by the straight way are ranked
-        by theirs (the straight line bounds a plan from below, so the search stops at the
-        first candidate whose straight score is under the best planned one); past them
+        by theirs (the straight line bounds a plan from below, nearly: a plan ends within
+        the goal's slack; so the search stops at the first candidate whose straight score
+        is under the best planned one); past them
         the best planned is taken, or, none planned, the best left as it is."""
         span = self.half - margin_m
         if span <= 0:

@@ -713,13 +713,10 @@ class Navigator:
                 self.nudged.add(request.track_id)
                 self.nudge = request
                 margin = self.m["rock_arrival_inside_reach_m"]
-                est = self.est
-                along = (track.x - est[1]) * math.cos(est[3]) + (track.y - est[2]) * math.sin(
-                    est[3]
-                )
-                distance = min(
-                    max(margin, along - NUDGE_TRACK_AHEAD_M), self.model.reach_from_centre_m
-                )
+                dx, dy, heading = track.x - self.est[1], track.y - self.est[2], self.est[3]
+                along = dx * math.cos(heading) + dy * math.sin(heading)
+                reach = self.model.reach_from_centre_m
+                distance = min(max(margin, along - NUDGE_TRACK_AHEAD_M), reach)
                 self._post(Event.Nudge(distance, f"the arm missed {track.colour} rock {track.id}"))
 
     # One step.
