@@ -118,9 +118,7 @@ def test_exploration_ranks_the_places_by_the_plan_to_them_not_the_straight_line(
     # The straight line bounds the plan from below: candidates whose straight-line worth
     # is under the best planned one are not planned.
     best = view_worth(coverage.gain(*view), math.hypot(*view))
-    assert all(
-        view_worth(coverage.gain(x, y), math.hypot(x, y)) >= best - 1e-9 for x, y in planned
-    )
+    assert all(view_worth(coverage.gain(x, y), math.hypot(x, y)) >= best - 1e-9 for x, y in planned)
     assert len(planned) < 50
     # No plan reaches either: nothing to propose (past `plans` tries, the best left).
     assert coverage.next_view((0.0, 0.0), 2.0, way=lambda x, y: None, plans=10_000) is None
