@@ -6,7 +6,7 @@ guard, ground ahead unseen, other), how many and the seconds a mission they took
 given to given up, and how many of them the audit found reachable; then the arm's misses
 by how far the robot's arm found the nearest rock of the track's colour (the robot's
 report, "no red rock within reach (nearest 1.04 m)": just past the reach, or no such
-rock near at all).
+rock near at all), beside the rock goals reached and the rocks collected.
 
     .venv/bin/python benches/abandoned.py runs/evaluation/results.json
 """
@@ -66,11 +66,23 @@ def main() -> None:
         misses[sc] = bins
     print()
     heads = ["under 1.2 m", "1.2-1.5 m", "1.5-3 m", "3 m and more"]
-    print("| scenario | arm's misses | " + " | ".join(heads) + " |")
-    print("|---|---|" + "---|" * len(heads))
+    print(
+        "| scenario | rock goals reached | rocks collected | arm's misses | "
+        + " | ".join(heads)
+        + " |"
+    )
+    print("|---|---|---|---|" + "---|" * len(heads))
     for sc, bins in misses.items():
+        ms = [m for m in missions if m["scenario"] == sc]
+        reached = sum(
+            g["kind"] == "rock" and g["outcome"] == "reached"
+            for m in ms
+            for g in m["summary"]["goals"]
+        )
+        collected = sum(m["rocks_collected"] for m in ms)
         cells = " | ".join(str(bins[b]) for b in MISS_BINS)
-        print(f"| {sc} | {sum(bins.values())} | {cells} |")
+        share = f"{collected} ({collected / reached:.0%})" if reached else str(collected)
+        print(f"| {sc} | {reached} | {share} | {sum(bins.values())} | {cells} |")
 
 
 if __name__ == "__main__":

@@ -18,13 +18,9 @@ import statistics
 from held import navigator_and_robot
 
 from rascal_nav import mission, robot
+from rascal_nav.rotations import Rigid2
 
 NEAR_M = 2.5
-
-
-def _ahead_left(dx: float, dy: float, heading: float) -> tuple[float, float]:
-    c, s = math.cos(heading), math.sin(heading)
-    return c * dx + s * dy, -s * dx + c * dy
 
 
 def reaches(scenario: str, seeds, duration_s: float) -> list[dict]:
@@ -43,11 +39,11 @@ def reaches(scenario: str, seeds, duration_s: float) -> list[dict]:
             if colour == request.colour and r[ip] > 0.5
         ]
         est = nav.est
-        seen = _ahead_left(track.x - est[1], track.y - est[2], est[3])
+        seen = Rigid2(*est[1:4]).local(track.x, track.y)
         result = collect(self, request)
         if rocks and min(rocks)[0] <= NEAR_M:
             _, rx, ry = min(rocks)
-            true = _ahead_left(rx - truth["x"], ry - truth["y"], truth["yaw"])
+            true = Rigid2(truth["x"], truth["y"], truth["yaw"]).local(rx, ry)
             rows.append(
                 {
                     "seed": held["seed"], "t": nav.t, "collected": result.collected,

@@ -147,8 +147,8 @@ EXPLORE_PLANS = 8
 VIEW_RECOVERIES = 1
 #: ... and planned again on the way, a view worth less than this share of what it was
 #: worth when chosen is given up as replaced (Navigator._withdraw_a_detour): on the Moon
-#: a view 8 m off took 208 s at 9daddd4 (seed 1, goal 11: its plan grew round a crater
-#: to 60 m, most of it over ground the camera had covered).
+#: a view 8 m off took 208 s at 9daddd4 (seed 1, goal 11, in its results.json's goals:
+#: the rover drove round a crater to it, back over ground the camera had covered).
 VIEW_KEPT_SHARE = 0.5
 #: An operator's Turn (in place) is over once it has taken this much
 #: more than twice its time at the facing rate [s].
@@ -713,8 +713,7 @@ class Navigator:
                 self.nudged.add(request.track_id)
                 self.nudge = request
                 margin = self.m["rock_arrival_inside_reach_m"]
-                dx, dy, heading = track.x - self.est[1], track.y - self.est[2], self.est[3]
-                along = dx * math.cos(heading) + dy * math.sin(heading)
+                along, _ = Rigid2(*self.est[1:4]).local(track.x, track.y)
                 reach = self.model.reach_from_centre_m
                 distance = min(max(margin, along - NUDGE_TRACK_AHEAD_M), reach)
                 self._post(Event.Nudge(distance, f"the arm missed {track.colour} rock {track.id}"))
@@ -1387,8 +1386,7 @@ class Navigator:
                 self.v, self.omega, self.motion = 0.0, 0.0, None
                 self._post(Event.Faced())
             else:
-                rate = m["face_max_rate_radps"]
-                self.v, self.omega = 0.0, max(-rate, min(rate, m["face_gain_per_s"] * err))
+                self.v, self.omega = 0.0, self._facing_rate(err)
         elif motion and motion[0] == "resweep":
             if self._integrate_sweep(self.sweep_from, out) is not None:
                 self.sweep_from, self.motion = None, None
@@ -1431,8 +1429,7 @@ class Navigator:
             # taken TURN_LATE_S more than twice its time (the wheels held).
             angle, from_turned, since = motion[1]
             left = abs(angle) - (self.turn_odometer - from_turned)
-            rate = m["face_max_rate_radps"]
-            late = self.t - since > 2.0 * abs(angle) / rate + TURN_LATE_S
+            late = self.t - since > 2.0 * abs(angle) / m["face_max_rate_radps"] + TURN_LATE_S
             near = self.guard.obstacle_in_turning_circle(
                 self._pose3(), self.base_map, self.turn_margin_m
             )
@@ -1440,8 +1437,13 @@ class Navigator:
                 self.v, self.omega, self.motion = 0.0, 0.0, None
                 self._post(Event.MotionDone())
             else:
-                omega = min(rate, m["face_gain_per_s"] * left)
-                self.v, self.omega = 0.0, math.copysign(omega, angle)
+                self.v, self.omega = 0.0, self._facing_rate(math.copysign(left, angle))
+
+    def _facing_rate(self, err: float) -> float:
+        """The yaw rate that turns in place through a heading error `err` [rad]: its
+        share mission.face_gain_per_s, at most mission.face_max_rate_radps."""
+        rate = self.m["face_max_rate_radps"]
+        return max(-rate, min(rate, self.m["face_gain_per_s"] * err))
 
     def _standing_for_health(self) -> bool:
         """A standing sweep that is the first in STAND_EVERY_S waits until the wheels have
@@ -1603,8 +1605,7 @@ class Navigator:
             )
         if not self.shimming:
             return None
-        rate = m["face_max_rate_radps"]
-        return max(-rate, min(rate, m["face_gain_per_s"] * err))
+        return self._facing_rate(err)
 
     def _stalled_before_unseen(self, v: float) -> bool:
         """Whether Follow has stood STALL_S before unseen ground on its plan (see
@@ -1670,8 +1671,7 @@ class Navigator:
         off the rear points, not at all once it points 90 degrees or more away."""
         est, m = self.est, self.m
         err = _wrap(math.atan2(y - est[2], x - est[1]) - est[3] - math.pi)
-        rate = m["face_max_rate_radps"]
-        omega = max(-rate, min(rate, m["face_gain_per_s"] * err))
+        omega = self._facing_rate(err)
         return -m["straight_speed_mps"] * max(0.0, math.cos(err)), omega
 
     def _guard(self, out: Published) -> None:
