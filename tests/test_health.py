@@ -140,3 +140,52 @@ def test_health_needs_no_wheels_or_lidar_it_was_never_given():
         h.feed(SensorFrame(k * 0.1, imu, empty, np.zeros((0, 10)), np.zeros(0), np.zeros(0),
                            np.zeros((0, 1081))), None)  # fmt: skip
     assert h.active == [] and h.holding == []
+
+
+def _tilts_fed(tilt_at, hold_at=None, hold=None, seconds=12.0):
+    """A Health fed only a LIDAR's tilts (40 Hz, `tilt_at(t)` [rad]), told at `hold_at`
+    that the servo holds `hold`; its tilt-stuck condition's log."""
+    from rascal_nav.robot import SensorFrame
+
+    class Robot:
+        wheel_odometry = True
+
+    h = Health(Robot(), track_m=0.55, metres_per_tick=1e-4)
+    told = False
+    for k in range(int(seconds * 10)):
+        t = k * 0.1
+        if hold_at is not None and t >= hold_at and not told:
+            h.hold_tilt(t, hold)
+            told = True
+        ts = t + 0.025 * np.arange(4)
+        tilts = np.array([tilt_at(s) for s in ts])
+        h.feed(SensorFrame(t + 0.1, np.zeros((0, 10)), np.zeros((0, 3)), np.zeros((0, 10)),
+                           ts, tilts, np.ones((4, 10))), None)  # fmt: skip
+    return [e for e in h.log if e["condition"] == "lidar.tilt_stuck"]
+
+
+def test_a_tilt_held_where_it_was_told_is_not_stuck_and_one_that_never_gets_there_is():
+    """The look-ahead holds the servo (Navigator._look_ahead): a held tilt stands still,
+    which the sweep's watch would call stuck; held, the servo is judged by whether it
+    gets to the tilt it was told (within a pass of its sweep)."""
+    span, rate = math.radians(45.0), math.radians(30.0)
+
+    def sweep(t):  # -10 to 35 degrees at 30 degrees a second
+        phase = (t * rate) % (2 * span)
+        return math.radians(-10.0) + (phase if phase < span else 2 * span - phase)
+
+    hold = math.radians(9.0)
+
+    # Told at 4 s to hold 9 degrees: it turns there at its rate and stays.
+    def obeys(t):
+        if t < 4.0:
+            return sweep(t)
+        return hold + max(sweep(4.0) - hold - rate * (t - 4.0), 0.0)
+
+    assert _tilts_fed(sweep) == []
+    assert _tilts_fed(obeys, hold_at=4.0, hold=hold) == []
+    # Stuck at 4 s where it was (20 degrees), told to hold 9: raised.
+    stuck = _tilts_fed(lambda t: sweep(min(t, 4.0)), hold_at=4.0, hold=hold)
+    assert stuck and stuck[0]["raised"] and 4.0 < stuck[0]["t"] < 10.0, stuck
+    # Not told, the same standing tilt is stuck too.
+    assert _tilts_fed(lambda t: sweep(min(t, 4.0)))[0]["raised"]

@@ -143,6 +143,8 @@ def _drive(nav, robot, until_s, t0=0.0, inputs=()):
         out = nav.step(frame)
         for request in out.requests:
             nav.collected_result(robot.collect(request))
+        for tilt in out.tilt:
+            robot.hold_tilt(tilt)
         v, omega = out.cmd
         outs.append(out)
     return outs

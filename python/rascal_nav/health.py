@@ -115,6 +115,7 @@ class Health:
         self.started = None
         self.tilts = deque()  # (t, tilt) over the last seconds
         self.tilt_seen_moving = False
+        self.tilt_hold = None  # (since [s], tilt [rad]) the navigator told the servo to hold
         self.tilt_direction = None
         self.tilt_reversals = deque(maxlen=6)
         self._window, self._window_for = 2.0, None
@@ -303,7 +304,8 @@ class Health:
         if len(frame.scan_t):
             self.last["scan"] = float(frame.scan_t[-1])
             for ts, tilt in zip(frame.scan_t, frame.scan_tilt, strict=True):
-                self._tilt_turns(float(ts), float(tilt))
+                if self.tilt_hold is None:  # (a hold's turns are not the sweep's)
+                    self._tilt_turns(float(ts), float(tilt))
                 self.tilts.append((float(ts), float(tilt)))
             # The share of lone returns, from one scan in twelve (statistics enough).
             self.scans_seen += len(frame.scan_t)
@@ -318,7 +320,16 @@ class Health:
             self.tilts.popleft()
         while self.spurious and self.spurious[0][0] < t - 2.0:
             self.spurious.popleft()
-        if len(self.tilts) > 10:
+        if self.tilt_hold is not None and self.tilts:
+            # Held, a servo that works is at its tilt within a pass of its sweep (no hold
+            # is farther than the whole span); one that does not get there is stuck.
+            since, held = self.tilt_hold
+            if t - since > self._tilt_window():
+                at = math.degrees(self.tilts[-1][1])
+                off = abs(self.tilts[-1][1] - held) > math.radians(1.0)
+                why = f"the tilt stands at {at:.1f} deg, held at {math.degrees(held):.1f}"
+                self._judge(t, "lidar.tilt_stuck", off, why)
+        elif len(self.tilts) > 10:
             span = max(x for _, x in self.tilts) - min(x for _, x in self.tilts)
             if span > math.radians(5.0):
                 self.tilt_seen_moving = True
@@ -330,6 +341,14 @@ class Health:
             share = sum(s for _, s in self.spurious) / len(self.spurious)
             self._judge(t, "lidar.spurious", share > SPURIOUS_SHARE,
                         f"{100 * share:.1f}% of returns stand alone (filtered)")  # fmt: skip
+
+    def hold_tilt(self, t: float, tilt_rad: float | None) -> None:
+        """From `t` the servo was told to hold `tilt_rad` (None: to sweep again): a tilt
+        that stands where it was told to is not stuck, and the sweep's watch starts
+        afresh when it sweeps again."""
+        self.tilt_hold = None if tilt_rad is None else (float(t), float(tilt_rad))
+        self.tilts.clear()
+        self.tilt_direction = None
 
     def _tilt_turns(self, t: float, tilt: float) -> None:
         """The servo's reversals, for the length of one pass of its sweep."""

@@ -135,6 +135,8 @@ def run(
         out = nav.step(frame)
         for request in out.requests:
             nav.collected_result(robot.collect(request))
+        for tilt in out.tilt:
+            robot.hold_tilt(tilt)
         v, omega = out.cmd
         latencies.append(time.perf_counter() - sensed)
         for g in out.goals:
@@ -191,6 +193,7 @@ def run(
                 "plans_by_margin",
                 "time_in_states_s",
                 "sweeps_skipped",
+                "look_ahead",
                 "escapes",
             )
         },

@@ -45,6 +45,7 @@ from rascal_nav.escape import target as escape_target
 from rascal_nav.exploration import CameraCoverage, view_worth
 from rascal_nav.health import Health, WheelRepair, despeckle
 from rascal_nav.localization import OdometryFusion, magnetic_field_enu
+from rascal_nav.look_ahead import held_tilt, scan_points, spot
 from rascal_nav.mapping import NEGATIVE, OBSTACLE, SLOPE, Mapper, grid_around, inflate, sweep_bounds
 from rascal_nav.planning import Costmap, plan
 from rascal_nav.robot import CollectRequest, CollectResult, RobotDescription, SensorFrame
@@ -161,6 +162,14 @@ TURN_LATE_S = 2.0
 #: a plan could enter) the rover stood 0.8-1.05 m from it; a target rock is lower than
 #: the rover's clearance.
 NUDGE_TRACK_AHEAD_M = 0.1
+#: The look-ahead (mission.look_ahead) holds the tilt only while the plan's next
+#: LOOK_MAPPED_M runs over ground sweeps have seen (its centre line and the rover's
+#: sides, at most LOOK_UNSEEN of them unseen): the held line maps nothing, and unseen
+#: ground needs sweeps. It checks scans within LOOK_TILT_TOL_RAD of the hold, for returns
+#: within the inscribed radius and LOOK_PAD_M of the plan's next LOOK_MAPPED_M.
+LOOK_MAPPED_M, LOOK_UNSEEN, LOOK_TILT_TOL_RAD, LOOK_PAD_M = 6.0, 0.05, math.radians(0.5), 0.3
+#: Health conditions under which the held line is not to be trusted, or not held.
+LOOK_AHEAD_OFF = {"lidar.tilt_stuck", "lidar.spurious", "lidar.no_scans"}
 #: Never seen; and what a cell the footprint has covered costs instead (flat ground).
 UNKNOWN, LETHAL, DRIVEN_COST = 255, 254, 1
 #: The highest cost of a cell the footprint may cover (253 is the inscribed footprint
@@ -252,6 +261,9 @@ class Published:
     footprint_cells: np.ndarray | None = None
     #: What is degraded now (rascal_nav.health): "gps.no_fix", "lidar.tilt_stuck", ...
     health: list = field(default_factory=list)
+    #: Tilts the LIDAR's servo is told to hold this step [rad] (None: sweep again), for
+    #: a robot that takes them (Robot.hold_tilt; see Navigator._look_ahead).
+    tilt: list = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -328,6 +340,7 @@ class Navigator:
             rows, cols, self.res, self.origin, mount=robot.lidar_mount, **self.mapper_config
         )
         self._close_site_edge(rows, cols)
+        self.look_tilt = held_tilt(robot.lidar_mount, robot.wheel_radius_m, m["look_ahead_m"])
         self.tracker = Tracker(points=dict(robot.points))
         magnetometer = None
         if robot.magnetic_field is not None:
@@ -388,6 +401,7 @@ class Navigator:
         # allowance when each cell last changed or had a return, and the map as it was.
         self.seen_drift = np.zeros(rows * cols, dtype=np.float32)
         self.closed = deque(maxlen=CLOSED_KEPT)  # unseen cells closed (flat indices)
+        self.spotted = []  # cells the look-ahead found lethal (flat indices)
         self.stalled_since = None  # when Follow came to stand before unseen ground
         self.shimming = False  # Follow turns in place to its plan first
         self.backed_out_m = 0.0  # ... and backs out first where turning is not safe
@@ -424,6 +438,15 @@ class Navigator:
         self.stood_at = 0.0  # when the last standing sweep ended ...
         self.stood_at_odometer = 0.0  # ... and the odometer then
         self.swept_on_the_move = False  # this Scan took the moving sweeps' map
+        # The look-ahead (mission.look_ahead): the tilt held [rad] or None (sweeping), the
+        # odometer when it was held and when let go, the scans looked at so far, and
+        # the cells it found lethal (flat indices, laid over each new map).
+        self.tilt_hold = None
+        self.held_at_odometer = self.released_at_odometer = -math.inf
+        self.looked_to = 0
+        self.held_since = 0.0
+        self.sweeps_in_map, self.released_at_sweeps = 0, 0
+        self.look_ahead = {"held_s": 0.0, "scans": 0, "spotted_cells": 0, "repairs": 0}
         self.turn_odometer = 0.0  # and the angle turned [rad]
         self.anchored_at = (0.0, 0.0)  # both at the last anchoring
         self.last_odom = None
@@ -464,6 +487,9 @@ class Navigator:
             self._keep_way_back(driven)
         for cells in self.closed:
             _close_unseen(self.costmap, cells, self._inflation())
+        for cells in self.spotted:
+            self.base.reshape(-1)[cells] = LETHAL
+            _close_unseen(self.costmap, cells, self._inflation(), unseen_only=False)
         flat, band = self.costmap.reshape(-1), self.site_band
         here, cost = flat[band], self.site_band_cost
         flat[band] = np.where(
@@ -767,6 +793,7 @@ class Navigator:
             self.v, self.omega = self.teleop_cmd
         else:
             self._act(out)
+        self._hold_tilt(self._look_ahead_tilt())
         self._drain()
         self._guard(out)
         # From the pose and map the step ends with: an anchoring moves the pose, and a
@@ -779,6 +806,7 @@ class Navigator:
                 del self.scans[k][:-SCANS_KEPT]
             if self.moving_from is not None:  # (an index into the scans kept)
                 self.moving_from = max(0, self.moving_from - dropped)
+            self.looked_to = max(0, self.looked_to - dropped)
         out.footprint_cells = self.covered
         self._drive_over(self.covered)
         return self._finish(out)
@@ -1399,6 +1427,8 @@ class Navigator:
         elif self.state == "Scan/sweeping" and self.sweep_from is not None:
             self._sweep(out)
         elif motion and motion[0] == "follow" and self.path is not None:
+            if self.tilt_hold is not None:
+                self._look_ahead(out)
             if not (m["map_while_following"] and self._map_on_the_move(out)):
                 self._follow()
         elif motion and motion[0] == "straight":
@@ -1476,6 +1506,112 @@ class Navigator:
         self._out.plan = self.path
         return self._withdraw_a_detour(length_m)
 
+    def _look_ahead_tilt(self) -> float | None:
+        """The tilt the servo is to hold now [rad], or None to sweep (mission.look_ahead):
+        following on its own, the health content with the LIDAR, the plan's next
+        LOOK_MAPPED_M over ground sweeps have seen; held until mission.look_ahead_hold_m
+        of driving, then swept until a sweep has gone into the map."""
+        m = self.m
+        if not (m["look_ahead"] and m["map_while_following"] and self.robot.holds_tilt):
+            return None
+        following = self.motion is not None and self.motion[0] == "follow"
+        if self.mode != "auto" or not following or self.path is None or self.est is None:
+            return None
+        if self.health.holding or LOOK_AHEAD_OFF & set(self.health.active):
+            return None
+        if self.tilt_hold is not None:
+            if self.odometer - self.held_at_odometer > m["look_ahead_hold_m"]:
+                return None
+        elif self.sweeps_in_map <= self.released_at_sweeps:
+            return None
+        if not self._corridor_seen(LOOK_MAPPED_M):
+            return None
+        return self.look_tilt
+
+    def _hold_tilt(self, tilt: float | None) -> None:
+        """Tell the servo to hold `tilt` [rad] (None: to sweep) if that is new."""
+        if (tilt is None) == (self.tilt_hold is None):
+            return
+        self.tilt_hold = tilt
+        self._out.tilt.append(tilt)
+        self.health.hold_tilt(self.t, tilt)
+        n = len(self.scans["t"])
+        if tilt is None:
+            self.look_ahead["held_s"] += self.t - self.held_since
+            self.released_at_sweeps = self.sweeps_in_map
+            self.moving_from = n  # the next sweep starts where the servo sweeps again
+        else:
+            self.held_at_odometer, self.held_since, self.looked_to = self.odometer, self.t, n
+
+    def _path_ahead(self, ahead_m: float) -> np.ndarray:
+        """The plan's points from the one nearest the rover to `ahead_m` along it."""
+        path = self.path
+        i = int(np.argmin(np.hypot(path[:, 0] - self.est[1], path[:, 1] - self.est[2])))
+        rest = path[i:]
+        along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(rest, axis=0).T))])
+        return rest[along <= ahead_m]
+
+    def _corridor_seen(self, ahead_m: float) -> bool:
+        """Whether the plan's next `ahead_m` (at least a metre of it) runs over ground the
+        sweeps have seen: its centre line and the rover's sides, at most LOOK_UNSEEN of
+        those cells unseen."""
+        ahead = self._path_ahead(ahead_m)
+        if len(ahead) < 2 or np.hypot(*(ahead[-1] - ahead[0])) < 1.0:
+            return False
+        step = np.gradient(ahead, axis=0)
+        normal = np.column_stack([-step[:, 1], step[:, 0]])
+        normal /= np.maximum(np.hypot(normal[:, 0], normal[:, 1]), 1e-9)[:, None]
+        half = self.model.width_m / 2
+        xy = np.concatenate([ahead + k * half * normal for k in (-1.0, 0.0, 1.0)])
+        rows = ((xy[:, 1] - self.origin[1]) // self.res).astype(int)
+        cols = ((xy[:, 0] - self.origin[0]) // self.res).astype(int)
+        n_rows, n_cols = self.costmap.shape
+        inside = (rows >= 0) & (rows < n_rows) & (cols >= 0) & (cols < n_cols)
+        if not inside.all():
+            return False
+        return float((self.costmap[rows, cols] == UNKNOWN).mean()) <= LOOK_UNSEEN
+
+    def _look_ahead(self, out: Published) -> None:
+        """Following with the tilt held: the scans since the last step, at the held tilt,
+        checked against the map (rascal_nav.look_ahead.spot); what stands clear of the
+        mapped ground in the corridor ahead is lethal at once (laid over every map from
+        now on), and the plan is found again from where the rover is, on the move."""
+        scans = self.scans
+        a, b = self.looked_to, len(scans["t"])
+        self.looked_to = self.moving_from = b  # (held scans are no sweep's)
+        if b <= a:
+            return
+        tilts = np.asarray(scans["tilt"][a:b])
+        keep = np.abs(tilts - self.tilt_hold) <= LOOK_TILT_TOL_RAD
+        if not keep.any():
+            return  # (the servo still on its way to the hold)
+        self.look_ahead["scans"] += int(keep.sum())
+        est = self.est
+        points, valid = scan_points(
+            np.asarray(scans["ranges"][a:b])[keep], tilts[keep], self.robot.lidar_angles,
+            self.robot.lidar_mount, (est[1], est[2], est[3], est[4], est[5]),
+        )  # fmt: skip
+        cells = spot(
+            points, valid, self.ground, self.origin, self.res, self._path_ahead(LOOK_MAPPED_M),
+            self.inscribed_m + LOOK_PAD_M, self.model.clearance_m, self.costmap >= LETHAL - 1,
+        )  # fmt: skip
+        if len(cells) == 0:
+            return
+        self.spotted.append(cells)
+        self.look_ahead["spotted_cells"] += len(cells)
+        self.base.reshape(-1)[cells] = LETHAL
+        _close_unseen(self.costmap, cells, self._inflation(), unseen_only=False)
+        self.base_map = Costmap(self.base, resolution=self.res, origin=self.origin)
+        self.controller_map = Costmap(self.costmap, resolution=self.res, origin=self.origin)
+        out.costmap = self.costmap
+        try:
+            goal = self.machine.goal
+            self.path, _ = self._find_path(self._current_goal((goal.x, goal.y)))
+        except PlanningError:
+            return  # (the old plan stands; the controller's and the guard's checks decide)
+        self.look_ahead["repairs"] += 1
+        out.plan = self.path
+
     def _integrate_sweep(self, since: int, out: Published) -> int | None:
         """The first whole sweep in the scans from `since` into the map; the index its
         scans end at, or None while it is not complete."""
@@ -1503,6 +1639,7 @@ class Navigator:
             np.array(self.poses),
         )
         self.timings["map_ms"].append(1e3 * (time.perf_counter() - t0))
+        self.sweeps_in_map += 1
         self.swept_at_odometer = self.odometer
         self._refresh_view()
         self._note_seen()
@@ -1711,6 +1848,11 @@ class Navigator:
             "plans_by_margin": self.margins,
             "time_in_states_s": dict(self.machine.time_in_states),
             "sweeps_skipped": self.sweeps_skipped,
+            "look_ahead": {
+                **self.look_ahead,
+                "held_s": self.look_ahead["held_s"]
+                + (self.t - self.held_since if self.tilt_hold is not None else 0.0),
+            },
             "escapes": self.escapes,
             "timings_ms": {
                 k: {"median": float(np.median(v)), "max": float(np.max(v)), "count": len(v)}
@@ -1743,11 +1885,15 @@ def _explore_waypoints(start_xy, half_size: float, m: dict):
     return out
 
 
-def _close_unseen(costmap: np.ndarray, cells: np.ndarray, inflation: dict) -> None:
-    """Of `cells` (flat indices), those `costmap` still holds unseen are lethal, and
-    inflated as the mapper inflates (in place; the cells seen since keep their cost)."""
+def _close_unseen(
+    costmap: np.ndarray, cells: np.ndarray, inflation: dict, unseen_only: bool = True
+) -> None:
+    """Of `cells` (flat indices), those `costmap` still holds unseen (`unseen_only`, else
+    all) are lethal, and inflated as the mapper inflates (in place; the cells seen
+    since keep their cost, but for the inflation)."""
     flat = costmap.reshape(-1)
-    cells = cells[flat[cells] == UNKNOWN]
+    if unseen_only:
+        cells = cells[flat[cells] == UNKNOWN]
     if len(cells) == 0:
         return
     rows, cols = costmap.shape

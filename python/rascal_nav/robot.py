@@ -78,6 +78,8 @@ class RobotDescription:
     imu_mount_ypr: tuple = (0.0, 0.0, 0.0)
     #: Distance between the left and right wheels [m] (the pose filter's default).
     track_m: float = 0.55
+    #: The LIDAR's tilt servo holds a tilt when told to (Robot.hold_tilt).
+    holds_tilt: bool = False
 
 
 @dataclass(frozen=True)
@@ -118,6 +120,11 @@ class Robot(Protocol):
     def collect(self, request: CollectRequest) -> CollectResult:
         """Run the collecting arm (a robot without one answers "no arm")."""
 
+    # Optional: a robot whose LIDAR's tilt servo takes a command also has
+    #     def hold_tilt(self, tilt_rad: float | None) -> None:
+    #         """Hold the scan plane at `tilt_rad` (positive: tipped down); None: sweep."""
+    # (the navigator's look-ahead, mission.look_ahead, holds it: see Navigator._look_ahead).
+
 
 class SimRobot:
     """The built-in simulator as a robot, in-process and deterministic."""
@@ -151,6 +158,8 @@ class SimRobot:
             site_half_size_m=float(c["world.size_m"]) / 2,
             start_xy=(float(c["world.start_x_m"]), float(c["world.start_y_m"])),
             points={k: int(c[f"world.points_{k}"]) for k in CLASS_RGB},
+            holds_tilt=c["lidar.tilt_rate_dps"] > 0
+            and c["lidar.tilt_max_deg"] > c["lidar.tilt_min_deg"],
         )
 
     def clock(self) -> float:
@@ -167,6 +176,9 @@ class SimRobot:
 
     def command(self, v: float, omega: float) -> None:
         self.sim.command(v, omega)
+
+    def hold_tilt(self, tilt_rad: float | None) -> None:
+        self.sim.hold_tilt(None if tilt_rad is None else math.degrees(tilt_rad))
 
     def collect(self, request: CollectRequest) -> CollectResult:
         if not self._arm:

@@ -148,6 +148,10 @@ class Simulator:
         """Drive at v [m/s] and omega [rad/s] until the next command (or the timeout)."""
         self._core.command(float(v), float(omega))
 
+    def hold_tilt(self, deg: float | None) -> None:
+        """From now on the LIDAR's servo holds the tilt `deg` [deg] (None: sweeps again)."""
+        self._core.hold_tilt(None if deg is None else float(deg))
+
     def run(self, t_end: float) -> dict:
         """Advances to t_end [s]; returns every message since the last call, per topic."""
         return self._core.run(float(t_end))

@@ -62,6 +62,18 @@ params! {
         /// sweep only where the way ahead is not mapped, and Follow does not rescan by
         /// distance (issue 17, item 1). Off: the paper's stop-and-scan loop.
         map_while_following: bool = true, "-", 0, 1;
+        /// The paper's "online obstacle detection ... by fixing the LIDAR at a particular
+        /// angle": following over mapped ground, the tilt servo holds the scan plane where
+        /// it meets the ground look_ahead_m ahead, and every scan is checked against the
+        /// map at the controller's rate; what stands clear of the mapped ground in the
+        /// corridor ahead is lethal at once and the plan is repaired on the move. After
+        /// look_ahead_hold_m of driving the servo sweeps again (the map grows only from
+        /// sweeps). Needs a robot whose servo takes a tilt (Robot.hold_tilt).
+        look_ahead: bool = false, "-", 0, 1;
+        /// Where the held scan plane meets level ground ahead of the LIDAR.
+        look_ahead_m: f64 = 4.0, "m", 1.0, 20.0;
+        /// Driving between sweeps while the tilt is held.
+        look_ahead_hold_m: f64 = 2.0, "m", 0.1, 100.0;
         /// Zero-rate updates while the rover stands (rascal_estimation::standstill) in the
         /// mission's pose filter. Off until missions are measured with it: on, at ac4206e,
         /// make evaluate gave 3 contacts in 60 and mars 91.7% of its reachable goals.

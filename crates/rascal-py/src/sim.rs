@@ -131,6 +131,19 @@ impl PySimulator {
         self.sim.command(CmdVel { v_mps: v, omega_radps: omega });
     }
 
+    /// From now on the LIDAR's servo holds the tilt `deg` [deg], turning there at its
+    /// rate; None: it sweeps again, on from where it is.
+    #[pyo3(signature = (deg=None))]
+    fn hold_tilt(&mut self, deg: Option<f64>) -> PyResult<()> {
+        if deg.is_some_and(|d| !d.is_finite()) {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "hold_tilt({deg:?}): the tilt must be finite [deg], or None to sweep"
+            )));
+        }
+        self.sim.hold_tilt(deg);
+        Ok(())
+    }
+
     /// Runs to `t_end` [s]; returns the messages per topic as numpy arrays.
     fn run<'py>(&mut self, py: Python<'py>, t_end: f64) -> PyResult<Bound<'py, PyDict>> {
         if !t_end.is_finite() {

@@ -120,6 +120,12 @@ impl Simulator {
         self.cmd_t_s = self.time_s();
     }
 
+    /// From now on the LIDAR's servo holds the tilt `deg` [deg] (`None`: sweeps again).
+    pub fn hold_tilt(&mut self, deg: Option<f64>) {
+        let t = self.time_s();
+        self.lidar.hold_tilt(t, deg);
+    }
+
     /// Advances to `t_end_s`, handing every message due up to and including it to `out`, in
     /// time order (a message is never handed out twice).
     pub fn run_until(&mut self, t_end_s: f64, out: &mut impl FnMut(SimMessage)) {

@@ -4,6 +4,10 @@
 //! y axis moved to (mount_x, 0, mount_z); the optical centre sits `offset_z` above it,
 //! tilted with it. Ranges get Gaussian noise; no return within range is +inf.
 //!
+//! The servo can be told to hold a tilt (`hold_tilt`: the paper's "online obstacle
+//! detection ... by fixing the LIDAR at a particular angle"): it turns there at its rate
+//! and stays; released, it sweeps on from where it is, in the direction it was going.
+//!
 //! Faults, drawn from their own stream: dropouts (no scan published), spurious short
 //! returns on a share of the rays, and a servo stuck at the tilt it had.
 
@@ -29,6 +33,16 @@ pub struct LidarModel {
     fault_rng: Pcg64Mcg,
     dropout_until: f64,
     last_scan_t: Option<f64>,
+    /// What the servo was told, in time order: from each time on, sweep (with the
+    /// phase's time offset [s]) or turn to and hold a tilt [deg]. Kept whole so the
+    /// tilt at any earlier time (where a stuck servo stopped) is known.
+    servo: Vec<(f64, Servo)>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Servo {
+    Sweep { offset_s: f64 },
+    Hold { target_deg: f64, from_deg: f64 },
 }
 
 impl LidarModel {
@@ -47,6 +61,7 @@ impl LidarModel {
             fault_rng: stream(seed, FAULT_STREAM_LIDAR),
             dropout_until: f64::NEG_INFINITY,
             last_scan_t: None,
+            servo: vec![(f64::NEG_INFINITY, Servo::Sweep { offset_s: 0.0 })],
         }
     }
 
@@ -59,15 +74,57 @@ impl LidarModel {
         self.servo_at(t_s)
     }
 
+    /// From `t_s` on, hold the tilt `deg` (clamped to the servo's range), turning there
+    /// at the servo's rate; `None`: sweep again, on from the tilt it has. A servo that
+    /// does not tilt (no span or no rate) ignores it.
+    pub fn hold_tilt(&mut self, t_s: f64, deg: Option<f64>) {
+        let (lo, hi) = (self.config.tilt_min_deg, self.config.tilt_max_deg);
+        if hi - lo <= 0.0 || self.config.tilt_rate_dps <= 0.0 {
+            return;
+        }
+        let t_s = t_s.max(self.servo.last().map_or(f64::NEG_INFINITY, |s| s.0));
+        let (now_deg, rising) = self.servo_deg(t_s);
+        let next = match (deg, self.servo.last().map(|s| s.1)) {
+            (Some(d), Some(Servo::Hold { target_deg, .. })) if d.clamp(lo, hi) == target_deg => return,
+            (None, Some(Servo::Sweep { .. })) => return,
+            (Some(d), _) => Servo::Hold { target_deg: d.clamp(lo, hi), from_deg: now_deg },
+            (None, _) => {
+                // The triangle's phase that puts it at `now_deg`, going the way it went.
+                let span = hi - lo;
+                let phase = if rising { now_deg - lo } else { 2.0 * span - (now_deg - lo) };
+                Servo::Sweep { offset_s: phase / self.config.tilt_rate_dps - t_s }
+            }
+        };
+        self.servo.push((t_s, next));
+    }
+
     /// Where the working servo is at `t_s` [rad].
     fn servo_at(&self, t_s: f64) -> f64 {
         let (lo, hi) = (self.config.tilt_min_deg, self.config.tilt_max_deg);
-        let span = hi - lo;
-        if span <= 0.0 || self.config.tilt_rate_dps <= 0.0 {
+        if hi - lo <= 0.0 || self.config.tilt_rate_dps <= 0.0 {
             return lo.to_radians();
         }
-        let phase = (t_s * self.config.tilt_rate_dps).rem_euclid(2.0 * span);
-        (lo + if phase < span { phase } else { 2.0 * span - phase }).to_radians()
+        self.servo_deg(t_s).0.to_radians()
+    }
+
+    /// The servo's tilt at `t_s` [deg], and whether it is rising (a holding servo: towards
+    /// its target, else as it was).
+    fn servo_deg(&self, t_s: f64) -> (f64, bool) {
+        let (lo, hi, rate) = (self.config.tilt_min_deg, self.config.tilt_max_deg, self.config.tilt_rate_dps);
+        let span = hi - lo;
+        let k = self.servo.partition_point(|s| s.0 <= t_s).max(1) - 1;
+        let (since, mode) = self.servo[k];
+        match mode {
+            Servo::Sweep { offset_s } => {
+                let phase = ((t_s + offset_s) * rate).rem_euclid(2.0 * span);
+                if phase < span { (lo + phase, true) } else { (lo + 2.0 * span - phase, false) }
+            }
+            Servo::Hold { target_deg, from_deg } => {
+                let step = rate * (t_s - since);
+                let deg = from_deg + (target_deg - from_deg).clamp(-step, step);
+                (deg, target_deg >= from_deg)
+            }
+        }
     }
 
     /// World position of the optical centre and the rotation from LIDAR to world.
@@ -140,5 +197,62 @@ impl LidarModel {
             ranges,
             tilt_rad: tilt,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn servo() -> LidarModel {
+        // The default servo: -10 to 35 degrees at 30 degrees a second.
+        LidarModel::new(&LidarConfig::default(), 1)
+    }
+
+    #[test]
+    fn a_held_tilt_is_reached_at_the_servo_rate_and_kept() {
+        let mut l = servo();
+        let at = |l: &LidarModel, t: f64| l.tilt_at(t).to_degrees();
+        assert!((at(&l, 0.5) - 5.0).abs() < 1e-9); // sweeping: -10 + 30 * 0.5
+        l.hold_tilt(0.5, Some(20.0));
+        assert!((at(&l, 0.6) - 8.0).abs() < 1e-9); // turning there at 30 deg/s
+        assert!((at(&l, 1.0) - 20.0).abs() < 1e-9);
+        assert!((at(&l, 9.0) - 20.0).abs() < 1e-9); // and held
+        assert!((at(&l, 0.25) - -2.5).abs() < 1e-9); // the past is as it was
+        l.hold_tilt(9.0, Some(99.0)); // clamped to the servo's top
+        assert!((at(&l, 20.0) - 35.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn released_it_sweeps_on_from_where_it_was_the_way_it_went() {
+        let mut l = servo();
+        l.hold_tilt(0.0, Some(20.0));
+        l.hold_tilt(2.0, None);
+        let at = |t: f64| l.tilt_at(t).to_degrees();
+        assert!((at(2.0) - 20.0).abs() < 1e-9);
+        assert!((at(2.1) - 23.0).abs() < 1e-9); // on up, at its rate
+        assert!((at(2.5) - 35.0).abs() < 1e-9 && (at(3.0) - 20.0).abs() < 1e-9); // and back
+        // Held on the way down, it goes on down.
+        let mut l = servo();
+        l.hold_tilt(2.0, Some(15.0)); // at 2 s it was at 35 - 15 = 20, going down
+        l.hold_tilt(3.0, None);
+        assert!((l.tilt_at(3.1).to_degrees() - 12.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_servo_that_does_not_tilt_ignores_a_hold() {
+        let config = LidarConfig { tilt_rate_dps: 0.0, ..LidarConfig::default() };
+        let mut l = LidarModel::new(&config, 1);
+        l.hold_tilt(0.0, Some(20.0));
+        assert!((l.tilt_at(5.0).to_degrees() - -10.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_stuck_servo_stays_where_it_was_whatever_it_is_told() {
+        let config = LidarConfig { tilt_stuck_from_s: 1.0, tilt_stuck_for_s: 10.0, ..LidarConfig::default() };
+        let mut l = LidarModel::new(&config, 1);
+        l.hold_tilt(0.5, Some(-10.0)); // from 5 deg down to -10 at 30 deg/s: at 1 s, -10
+        l.hold_tilt(2.0, Some(30.0));
+        assert!((l.tilt_at(3.0).to_degrees() - -10.0).abs() < 1e-9);
     }
 }
