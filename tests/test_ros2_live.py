@@ -286,3 +286,21 @@ def test_lockstep_missions_are_the_same_at_any_rate(tmp_path):
         paths.append(np.load(out / "robot" / "truth.npy"))
     assert paths[0].shape == paths[1].shape and np.array_equal(paths[0], paths[1])
     assert np.ptp(paths[0][:, 1]) + np.ptp(paths[0][:, 2]) > 1.0  # it drove
+
+
+def test_the_look_ahead_holds_the_servo_over_dds_as_in_process(tmp_path):
+    """mission.look_ahead over DDS: the navigator's holds go out on /lidar_tilt/command,
+    the simulator's servo takes them, and the scans come back at the held tilt (their
+    tilt from the tilt joint): as many looked at as in-process, within a few."""
+    from rascal_nav import mission
+
+    out = tmp_path / "dds"
+    r = rascal("ros2-mission", "--duration", 20, "--rate", 1000, "--lockstep", "--out", out,
+               "--domain-id", _domain(), "--set", "mission.look_ahead=true")  # fmt: skip
+    assert r.returncode == 0, r.stdout + r.stderr
+    toml = (out / "robot" / "robot.toml").read_text()
+    assert "tilt_command = true" in toml
+    here = mission.run("rockyard", 1, 20.0, overrides={"mission.look_ahead": True})
+    over_dds = json.loads((out / "navigator" / "summary.json").read_text())["look_ahead"]
+    assert here.summary["look_ahead"]["scans"] > 100
+    assert abs(over_dds["scans"] - here.summary["look_ahead"]["scans"]) <= 5, over_dds

@@ -373,6 +373,7 @@ class Ros2Robot:
             points={k: int(c[f"world.points_{k}"]) for k in CLASS_RGB},
             wheel_odometry=rc.wheels == "odom",
             imu_mount_ypr=tuple(rc.imu_mount_ypr),
+            holds_tilt=rc.tilt_command,
         )
 
     def sense(self, until_s: float, *, timeout_s: float = 1.0) -> SensorFrame | None:
@@ -476,6 +477,13 @@ class Ros2Robot:
 
     def command(self, v: float, omega: float) -> None:
         self.publishers.command(v, omega)
+
+    def hold_tilt(self, tilt_rad: float | None) -> None:
+        """The tilt servo told to hold `tilt_rad` (None: to sweep; NaN on the wire)."""
+        if self.publishers.tilt is not None:
+            self.publishers.tilt.publish(
+                M.idl("std_msgs/msg/Float64")(data=math.nan if tilt_rad is None else tilt_rad)
+            )
 
     def collect(self, request, timeout_s: float = 5.0) -> CollectResult:
         if not self.rc.arm:
@@ -731,6 +739,8 @@ def drive(
             out_ = nav.step(frame)
             for request in out_.requests:
                 nav.collected_result(robot.collect(request))
+            for tilt in out_.tilt:
+                robot.hold_tilt(tilt)
             lost = [name for name, _ in robot.lost_streams() if name in ESSENTIAL]
             v, omega = out_.cmd
             if lost:
@@ -805,6 +815,9 @@ class Publishers:
         self.transitions = pub(t["transitions"], "std_msgs/msg/String", "events")
         self.goals = pub(t["goals"], "std_msgs/msg/String", "events")
         self.collect = pub(t["collect"], "std_msgs/msg/String", "events")
+        self.tilt = (
+            pub(t["tilt_command"], "std_msgs/msg/Float64", "default") if rc.tilt_command else None
+        )
         self.last_pose = None
         self.now = 0.0
         self.trajectory = []  # (t robot, x, y, heading world, x, y, heading map)

@@ -37,6 +37,7 @@ TOPICS = {
     "goal": "/goal_pose",
     "clock": "/clock",
     "cmd_vel": "/cmd_vel",
+    "tilt_command": "/lidar_tilt/command",
     "odometry": "/odometry/filtered",
     "map": "/map",
     "plan": "/plan",
@@ -87,6 +88,9 @@ class RobotConfig:
     publish_static_tf: bool = True
     #: The robot has a collecting arm behind the collect topics.
     arm: bool = True
+    #: The LIDAR's tilt servo takes a tilt to hold on the tilt_command topic
+    #: (std_msgs/Float64 [rad], NaN: sweep again): the navigator's look-ahead uses it.
+    tilt_command: bool = False
     #: The base_link -> imu_link rotation (yaw, pitch, roll) [rad], as a static transform
     #: gives it (an IMU's orientation and rates are turned into base_link's by it).
     imu_mount_ypr: tuple = (0.0, 0.0, 0.0)
@@ -152,6 +156,7 @@ def load(path: str | Path | None) -> RobotConfig:
             "cmd_stamped": bool,
             "publish_static_tf": bool,
             "arm": bool,
+            "tilt_command": bool,
             "imu_mount_ypr": list,
         },
     )
@@ -205,7 +210,8 @@ def write(cfg: RobotConfig, path: Path) -> None:
     if cfg.datum is not None:
         lines.append(f"datum = {value(cfg.datum)}")
     lines += [f"half_size_m = {cfg.half_size_m!r}", f"start_xy = {value(cfg.start_xy)}", ""]
-    lines += ["[drive]", f"wheels = {value(cfg.wheels)}", f"arm = {value(cfg.arm)}", ""]
+    lines += ["[drive]", f"wheels = {value(cfg.wheels)}", f"arm = {value(cfg.arm)}"]
+    lines += [f"tilt_command = {value(cfg.tilt_command)}", ""]
     path.write_text("\n".join(lines) + "\n")
 
 

@@ -86,6 +86,10 @@ class SimServer:
         self.collect_sub = self.node.subscription(
             topics["collect"], "std_msgs/msg/String", "events"
         )
+        # The simulated servo holds a tilt when told (robot.toml says so: tilt_command).
+        self.tilt_sub = self.node.subscription(
+            topics["tilt_command"], "std_msgs/msg/Float64", "default"
+        )
         self.cmd_timeout = float(config["rover.cmd_timeout_s"])
         self.tpr = int(config["encoders.ticks_per_rev"])
         self.angles = tuple(world["lidar_angles"])
@@ -119,6 +123,7 @@ class SimServer:
         rc = self.rc.with_(
             scenario=str(c.scenario),
             set={k: v for k, v in c.overrides.items() if k not in _sensor_overrides()},
+            tilt_command=self.robot.describe().holds_tilt,
             datum=tuple(float(v) for v in self.world["datum"]),
             half_size_m=float(c["world.size_m"]) / 2,
             start_xy=(float(c["world.start_x_m"]), float(c["world.start_y_m"])),
@@ -188,6 +193,9 @@ class SimServer:
         self.stopping = True
 
     def _take_commands(self, now: float) -> None:
+        for msg in self.tilt_sub.take():
+            tilt = float(msg.data)
+            self.robot.hold_tilt(tilt if math.isfinite(tilt) else None)
         for msg in self.cmd_sub.take():
             if self.tick_sent is not None:
                 # A navigator tick's sensor messages and /clock published, its command
