@@ -46,10 +46,12 @@ def test_the_held_scan_plane_lies_on_the_ground_where_the_simulator_puts_it():
     assert 3.2 < np.median(centre) < 4.8
 
 
-def _line(xs, z=0.0, y=0.0):
-    """One scan's points along a line across the corridor (k=1, n, 3)."""
-    xs = np.asarray(xs, float)
-    return np.stack([np.full_like(xs, 3.0), y + xs, np.full_like(xs, z)], axis=-1)[None]
+def _line(across, z):
+    """One scan's points, the rover at the origin heading along x: the line meets the
+    ground 4 m ahead; where `z` stands above it the ray met something 3 m ahead."""
+    across = np.asarray(across, float)
+    x = np.where(np.asarray(z) > 0.0, 3.0, 4.0)
+    return np.stack([x, across * x / 4.0, np.asarray(z, float)], axis=-1)[None]
 
 
 def test_spot_finds_what_stands_clear_of_the_ground_in_the_corridor_and_nothing_else():
@@ -59,11 +61,11 @@ def test_spot_finds_what_stands_clear_of_the_ground_in_the_corridor_and_nothing_
     across = np.linspace(-3.0, 3.0, 121)  # every 5 cm
     corridor = np.column_stack([np.linspace(0.0, 5.0, 51), np.zeros(51)])
     kw = dict(ground_z=ground, origin=origin, resolution=res, corridor=corridor,
-              radius_m=0.6, clearance_m=0.15, known=known)  # fmt: skip
+              radius_m=0.6, clearance_m=0.15, known=known, sensor_xy=(0.0, 0.0))  # fmt: skip
 
-    def spotted(z):
-        points = _line(across)
-        points[0, :, 2] = z
+    def spotted(z, shift=0.0):
+        points = _line(across, z)
+        points[0, :, 2] += shift
         return spot(points, np.ones(points.shape[:2], bool), **kw)
 
     assert len(spotted(np.zeros_like(across))) == 0  # level ground
@@ -71,16 +73,20 @@ def test_spot_finds_what_stands_clear_of_the_ground_in_the_corridor_and_nothing_
     cells = spotted(box)
     rows, cols = np.divmod(cells, 100)
     ys = origin[1] + (rows + 0.5) * res
-    assert len(cells) >= 1 and np.all(np.abs(ys - 0.2) <= 0.15)
+    assert len(cells) >= 1 and np.all(np.abs(ys - 0.15) <= 0.15)
     assert np.all(np.abs(origin[0] + (cols + 0.5) * res - 3.0) <= 0.1)
-    lone = np.where(np.abs(across - 0.2) < 0.01, 0.25, 0.0)  # one return: a glint
+    lone = np.where((across > 0.18) & (across < 0.27), 0.25, 0.0)  # two returns: a glint
     assert len(spotted(lone)) == 0
+    # Where the line meets the ground, a return high by the map's error is no rock.
+    points = _line(across, np.where(np.abs(across - 0.2) <= 0.1, 0.2, 0.0))
+    points[0, :, 0] = 4.0
+    assert len(spot(points, np.ones(points.shape[:2], bool), **kw)) == 0
     low = np.where(np.abs(across - 0.2) <= 0.1, 0.1, 0.0)  # under the clearance
     assert len(spotted(low)) == 0
     outside = np.where(np.abs(across - 2.0) <= 0.1, 0.25, 0.0)  # 2 m off the plan
     assert len(spotted(outside)) == 0
     # The scan's heights registered on the map's: the pose 0.3 m low changes nothing.
-    assert np.array_equal(spotted(box - 0.3), cells)
+    assert np.array_equal(spotted(box, shift=-0.3), cells)
     known[cells // 100, cells % 100] = True  # a rock the map holds already
     assert len(spotted(box)) == 0
 

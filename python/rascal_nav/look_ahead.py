@@ -25,8 +25,17 @@ from rascal_nav.rotations import rotation_matrix
 #: The scan's own heights are registered on the mapped ground (the median of the
 #: differences, as the mapper registers a sweep) from at least this many returns on it.
 MIN_GROUND_RETURNS = 20
-#: A return counts only beside another that stands as high (a lone return is a glint).
-NEIGHBOURS = 1
+#: A return counts only between two that stand as high (a glint is one return; a rock
+#: over the clearance spans a dozen of a 0.25-degree scan's rays at 3 m).
+RUN = 3
+#: ... and only nearer than this share of the distance to the line's own ground returns
+#: beside it (their median, within BESIDE_RAYS of it either side): a return where the
+#: line meets the ground stands high only by the map's error there (far out, the sweeps'
+#: heights err by a decimetre on rough ground), and the held line crosses a rock over
+#: the clearance short of the ground (module doc).
+NEARER_THAN_GROUND, BESIDE_RAYS = 0.85, 40
+#: Returns within this of the mapped ground are the line's ground [m].
+GROUND_BAND_M = 0.05
 
 
 def held_tilt(lidar_mount, base_height_m: float, look_ahead_m: float) -> float:
@@ -64,10 +73,11 @@ def scan_points(ranges, tilts, lidar_angles, lidar_mount, pose) -> tuple[np.ndar
 
 
 def spot(points, valid, ground_z, origin, resolution: float, corridor, radius_m: float,
-         clearance_m: float, known) -> np.ndarray:  # fmt: skip
+         clearance_m: float, known, sensor_xy) -> np.ndarray:  # fmt: skip
     """The cells (flat indices into `ground_z`'s grid, sorted, unique) where returns stand
     more than `clearance_m` above the mapped ground, within `radius_m` of a `corridor`
-    point (m, 2), beside another such return of the same scan, on cells `known` (a bool
+    point (m, 2), in a run of RUN such returns of one scan, nearer to `sensor_xy` (the
+    rover) than NEARER_THAN_GROUND of the scan's ground returns, on cells `known` (a bool
     grid) does not already hold an obstacle. `points`, `valid` as `scan_points` gives
     them; `ground_z` NaN where no ground is mapped (no judgement there)."""
     points, valid = np.asarray(points), np.asarray(valid)
@@ -85,7 +95,16 @@ def spot(points, valid, ground_z, origin, resolution: float, corridor, radius_m:
     rise = rise - np.median(rise[on_ground])
     with np.errstate(invalid="ignore"):
         high = on_ground & (rise > clearance_m)
+        ground = on_ground & (np.abs(rise) < GROUND_BAND_M)
     high &= ~known.reshape(-1)[flat]
+    # Nearer than the line's ground beside it (the candidates are few: one by one).
+    reach = np.hypot(points[..., 0] - sensor_xy[0], points[..., 1] - sensor_xy[1])
+    n = high.shape[1]
+    for k, i in zip(*np.nonzero(high), strict=True):
+        lo, hi = max(0, i - BESIDE_RAYS), min(n, i + BESIDE_RAYS + 1)
+        beside = reach[k, lo:hi][ground[k, lo:hi]]
+        if len(beside) < BESIDE_RAYS or reach[k, i] >= NEARER_THAN_GROUND * np.median(beside):
+            high[k, i] = False
     corridor = np.asarray(corridor, float).reshape(-1, 2)
     if not high.any() or len(corridor) == 0:
         return np.zeros(0, dtype=np.int64)
@@ -93,8 +112,17 @@ def spot(points, valid, ground_z, origin, resolution: float, corridor, radius_m:
     xy = points[..., :2].reshape(-1, 2)[k]
     near = np.hypot(*(xy[:, None, :] - corridor[None, :, :]).transpose(2, 0, 1)) <= radius_m
     high.reshape(-1)[k[~near.any(axis=1)]] = False
-    beside = np.zeros_like(high)
-    for d in range(1, NEIGHBOURS + 1):
-        beside[:, d:] |= high[:, :-d]
-        beside[:, :-d] |= high[:, d:]
-    return np.unique(flat[high & beside])
+    # In runs of at least RUN returns along the scan.
+    run = np.zeros_like(high)
+    for start in range(RUN):
+        window = np.ones_like(high)
+        for d in range(RUN):
+            shift = d - start
+            shifted = np.zeros_like(high)
+            if shift >= 0:
+                shifted[:, : high.shape[1] - shift] = high[:, shift:]
+            else:
+                shifted[:, -shift:] = high[:, :shift]
+            window &= shifted
+        run |= window
+    return np.unique(flat[high & run])

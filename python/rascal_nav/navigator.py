@@ -168,6 +168,9 @@ NUDGE_TRACK_AHEAD_M = 0.1
 #: ground needs sweeps. It checks scans within LOOK_TILT_TOL_RAD of the hold, for returns
 #: within the inscribed radius and LOOK_PAD_M of the plan's next LOOK_MAPPED_M.
 LOOK_MAPPED_M, LOOK_UNSEEN, LOOK_TILT_TOL_RAD, LOOK_PAD_M = 6.0, 0.05, math.radians(0.5), 0.3
+#: ... and lets it sweep for the plan's last LOOK_END_M: the next goal's Scan skips its
+#: standing sweep only where a sweep is fresh (_map_fresh_ahead).
+LOOK_END_M = 3.0
 #: Health conditions under which the held line is not to be trusted, or not held.
 LOOK_AHEAD_OFF = {"lidar.tilt_stuck", "lidar.spurious", "lidar.no_scans"}
 #: Never seen; and what a cell the footprint has covered costs instead (flat ground).
@@ -1524,7 +1527,7 @@ class Navigator:
                 return None
         elif self.sweeps_in_map <= self.released_at_sweeps:
             return None
-        if not self._corridor_seen(LOOK_MAPPED_M):
+        if not self._corridor_seen(LOOK_MAPPED_M) or self._plan_left_m() < LOOK_END_M:
             return None
         return self.look_tilt
 
@@ -1542,6 +1545,11 @@ class Navigator:
             self.moving_from = n  # the next sweep starts where the servo sweeps again
         else:
             self.held_at_odometer, self.held_since, self.looked_to = self.odometer, self.t, n
+
+    def _plan_left_m(self) -> float:
+        """The plan's length from the point nearest the rover to its end [m]."""
+        rest = self._path_ahead(math.inf)
+        return float(np.hypot(*np.diff(rest, axis=0).T).sum()) if len(rest) > 1 else 0.0
 
     def _path_ahead(self, ahead_m: float) -> np.ndarray:
         """The plan's points from the one nearest the rover to `ahead_m` along it."""
@@ -1594,6 +1602,7 @@ class Navigator:
         cells = spot(
             points, valid, self.ground, self.origin, self.res, self._path_ahead(LOOK_MAPPED_M),
             self.inscribed_m + LOOK_PAD_M, self.model.clearance_m, self.costmap >= LETHAL - 1,
+            (est[1], est[2]),
         )  # fmt: skip
         if len(cells) == 0:
             return
