@@ -171,6 +171,9 @@ LOOK_MAPPED_M, LOOK_UNSEEN, LOOK_TILT_TOL_RAD, LOOK_PAD_M = 6.0, 0.05, math.radi
 #: ... and lets it sweep for the plan's last LOOK_END_M: the next goal's Scan skips its
 #: standing sweep only where a sweep is fresh (_map_fresh_ahead).
 LOOK_END_M = 3.0
+#: The held scans' rays within this of straight ahead are looked at (the corridor's
+#: next LOOK_MAPPED_M lies within it unless the plan turns back on itself).
+LOOK_SECTOR_RAD = math.radians(60.0)
 #: Health conditions under which the held line is not to be trusted, or not held.
 LOOK_AHEAD_OFF = {"lidar.tilt_stuck", "lidar.spurious", "lidar.no_scans"}
 #: Never seen; and what a cell the footprint has covered costs instead (flat ground).
@@ -1595,9 +1598,15 @@ class Navigator:
             return  # (the servo still on its way to the hold)
         self.look_ahead["scans"] += int(keep.sum())
         est = self.est
+        # Only the rays that can meet the corridor ahead (within LOOK_SECTOR_RAD of ahead).
+        angle_min, step, *limits = self.robot.lidar_angles
+        n = len(scans["ranges"][a])
+        i0 = max(0, int(math.floor((-LOOK_SECTOR_RAD - angle_min) / step)))
+        i1 = min(n, int(math.ceil((LOOK_SECTOR_RAD - angle_min) / step)) + 1)
         points, valid = scan_points(
-            np.asarray(scans["ranges"][a:b])[keep], tilts[keep], self.robot.lidar_angles,
-            self.robot.lidar_mount, (est[1], est[2], est[3], est[4], est[5]),
+            np.asarray(scans["ranges"][a:b])[keep][:, i0:i1], tilts[keep],
+            (angle_min + i0 * step, step, *limits), self.robot.lidar_mount,
+            (est[1], est[2], est[3], est[4], est[5]),
         )  # fmt: skip
         cells = spot(
             points, valid, self.ground, self.origin, self.res, self._path_ahead(LOOK_MAPPED_M),
