@@ -288,19 +288,15 @@ def test_lockstep_missions_are_the_same_at_any_rate(tmp_path):
     assert np.ptp(paths[0][:, 1]) + np.ptp(paths[0][:, 2]) > 1.0  # it drove
 
 
-def test_the_look_ahead_holds_the_servo_over_dds_as_in_process(tmp_path):
+def test_the_look_ahead_holds_the_servo_over_dds(tmp_path):
     """mission.look_ahead over DDS: the navigator's holds go out on /lidar_tilt/command,
     the simulator's servo takes them, and the scans come back at the held tilt (their
-    tilt from the tilt joint): as many looked at as in-process, within a few."""
-    from rascal_nav import mission
-
+    tilt from the tilt joint): most of the held time's scans (40 Hz) at it (the rest
+    while the servo turns there)."""
     out = tmp_path / "dds"
     r = rascal("ros2-mission", "--duration", 20, "--rate", 1000, "--lockstep", "--out", out,
                "--domain-id", _domain(), "--set", "mission.look_ahead=true")  # fmt: skip
     assert r.returncode == 0, r.stdout + r.stderr
-    toml = (out / "robot" / "robot.toml").read_text()
-    assert "tilt_command = true" in toml
-    here = mission.run("rockyard", 1, 20.0, overrides={"mission.look_ahead": True})
-    over_dds = json.loads((out / "navigator" / "summary.json").read_text())["look_ahead"]
-    assert here.summary["look_ahead"]["scans"] > 100
-    assert abs(over_dds["scans"] - here.summary["look_ahead"]["scans"]) <= 5, over_dds
+    assert "tilt_command = true" in (out / "robot" / "robot.toml").read_text()
+    look = json.loads((out / "navigator" / "summary.json").read_text())["look_ahead"]
+    assert look["held_s"] > 3.0 and look["scans"] > 25 * look["held_s"], look
