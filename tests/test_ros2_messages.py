@@ -150,3 +150,20 @@ def test_robot_toml_names_a_bad_key(tmp_path):
     rc = robot_config.load(path)
     assert rc.topics["scan"] == "/front/scan" and rc.frames["laser"] == "front_laser"
     assert rc.topics["imu"] == "/imu/data"  # the rest keep ROS's conventions
+
+
+def test_robot_toml_says_whether_the_tilt_servo_takes_a_hold(tmp_path):
+    from rascal_nav.errors import InvalidConfig
+
+    path = tmp_path / "robot.toml"
+    assert robot_config.load(None).tilt_command is False  # (most servos only sweep)
+    path.write_text("[drive]\ntilt_command = true\n")
+    rc = robot_config.load(path)
+    assert rc.tilt_command and rc.topics["tilt_command"] == "/lidar_tilt/command"
+    path.write_text('[drive]\ntilt_command = "yes"\n')
+    with pytest.raises(InvalidConfig, match="drive.tilt_command"):
+        robot_config.load(path)
+    # Written as read (rascal sim writes the robot.toml a navigator reads).
+    out = tmp_path / "written.toml"
+    robot_config.write(rc, out)
+    assert robot_config.load(out).tilt_command

@@ -164,3 +164,15 @@ def test_cli_sim_and_config_errors_are_one_line(tmp_path):
     assert r.returncode == 0 and "gps.bias_sigma_m" in r.stdout and "Hz" in r.stdout
     r = rascal("config", "--scenario", "moon")
     assert "(default rockyard)" in r.stdout
+
+
+def test_a_held_tilt_must_be_a_number_of_degrees():
+    s = sim.Simulator("rockyard", seed=1)
+    with pytest.raises(ValueError, match="hold_tilt"):
+        s.hold_tilt(float("nan"))
+    s.hold_tilt(12.0)
+    batch = s.run(3.0)
+    assert np.allclose(np.degrees(batch["scan_tilt"][-10:]), 12.0)
+    s.hold_tilt(None)
+    batch = s.run(3.5)
+    assert np.ptp(batch["scan_tilt"]) > np.radians(5.0)  # sweeping again
