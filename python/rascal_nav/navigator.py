@@ -395,7 +395,6 @@ class Navigator:
         )  # fmt: skip
         self.waypoints = [] if camera is not None else _explore_waypoints(robot.start_xy, half, m)
         self.views = {}  # goal id -> the place, in the map frame, it was to look from
-        self.view_worth = {}  # goal id -> what its view was worth when chosen
         self.goal_recoveries = {}  # goal id -> the recoveries it is worth (None: the config's)
         self.nudged = set()  # tracks the arm missed and the rover moved on to try again
         self.nudge = None  # ... the collect request the move now given will repeat
@@ -1130,7 +1129,8 @@ class Navigator:
         if goal is None or self.mode != "auto" or goal.id not in self.views:
             return False
         worth = view_worth(self.coverage.gain(*self.views[goal.id]), length_m)
-        if worth >= VIEW_KEPT_SHARE * self.view_worth[goal.id]:
+        chosen = self.goals[goal.id]["view_worth"]
+        if worth >= VIEW_KEPT_SHARE * chosen:
             return False
         # Not proposed again near there; the state machine stops the rover as it gives
         # the goal up.
@@ -1138,7 +1138,7 @@ class Navigator:
         self._post(
             Event.Withdraw(
                 f"the view is worth {worth:.1f} m^2/m on a {length_m:.0f} m plan, "
-                f"{self.view_worth[goal.id]:.1f} when chosen"
+                f"{chosen:.1f} when chosen"
             )
         )
         return True
@@ -1223,12 +1223,14 @@ class Navigator:
                 break
         if view is not None:
             metres = planned.get(view) or math.dist(here, view)
-            self.views[self.next_id] = view
-            self.view_worth[self.next_id] = view_worth(self.coverage.gain(*view), metres)
+            goal_id = self.next_id
+            self.views[goal_id] = view
             self._give_goal(
                 "waypoint", view[0], view[1], "classifier", frame="map",
                 recoveries=VIEW_RECOVERIES,
             )  # fmt: skip
+            # What it was worth when chosen, in its record (see _withdraw_a_detour).
+            self.goals[goal_id]["view_worth"] = view_worth(self.coverage.gain(*view), metres)
 
     def _look_at(self, lead) -> None:
         """A lead (a rock seen only from afar) is looked at from LOOK_STANDOFF_M short of
@@ -1300,7 +1302,6 @@ class Navigator:
             self.escape = None
             self._refresh_view()
         view = self.views.pop(goal_id, None)
-        self.view_worth.pop(goal_id, None)
         if view is not None and not reached and not reason.startswith("replaced"):
             self.coverage.fail(*view)
         if kind != "rock":
