@@ -77,9 +77,10 @@ def spot(points, valid, ground_z, origin, resolution: float, corridor, radius_m:
     """The cells (flat indices into `ground_z`'s grid, sorted, unique) where returns stand
     more than `clearance_m` above the mapped ground, within `radius_m` of a `corridor`
     point (m, 2), in a run of RUN such returns of one scan, nearer to `sensor_xy` (the
-    rover) than NEARER_THAN_GROUND of the scan's ground returns, on cells `known` (a bool
-    grid) does not already hold an obstacle. `points`, `valid` as `scan_points` gives
-    them; `ground_z` NaN where no ground is mapped (no judgement there)."""
+    rover) than NEARER_THAN_GROUND of the ground returns beside it (BESIDE_RAYS either
+    side), on cells `known` (a bool grid) does not already hold an obstacle. `points`,
+    `valid` as `scan_points` gives them; `ground_z` NaN where no ground is mapped (no
+    judgement there)."""
     points, valid = np.asarray(points), np.asarray(valid)
     rows, cols = ground_z.shape
     col = np.floor((points[..., 0] - origin[0]) / resolution).astype(int)
@@ -97,14 +98,6 @@ def spot(points, valid, ground_z, origin, resolution: float, corridor, radius_m:
         high = on_ground & (rise > clearance_m)
         ground = on_ground & (np.abs(rise) < GROUND_BAND_M)
     high &= ~known.reshape(-1)[flat]
-    # Nearer than the line's ground beside it (the candidates are few: one by one).
-    reach = np.hypot(points[..., 0] - sensor_xy[0], points[..., 1] - sensor_xy[1])
-    n = high.shape[1]
-    for k, i in zip(*np.nonzero(high), strict=True):
-        lo, hi = max(0, i - BESIDE_RAYS), min(n, i + BESIDE_RAYS + 1)
-        beside = reach[k, lo:hi][ground[k, lo:hi]]
-        if len(beside) < BESIDE_RAYS or reach[k, i] >= NEARER_THAN_GROUND * np.median(beside):
-            high[k, i] = False
     corridor = np.asarray(corridor, float).reshape(-1, 2)
     if not high.any() or len(corridor) == 0:
         return np.zeros(0, dtype=np.int64)
@@ -112,6 +105,14 @@ def spot(points, valid, ground_z, origin, resolution: float, corridor, radius_m:
     xy = points[..., :2].reshape(-1, 2)[k]
     near = np.hypot(*(xy[:, None, :] - corridor[None, :, :]).transpose(2, 0, 1)) <= radius_m
     high.reshape(-1)[k[~near.any(axis=1)]] = False
+    # Nearer than the line's ground beside it (the candidates are few: one by one).
+    reach = np.hypot(points[..., 0] - sensor_xy[0], points[..., 1] - sensor_xy[1])
+    n = high.shape[1]
+    for scan, i in zip(*np.nonzero(high), strict=True):
+        lo, hi = max(0, i - BESIDE_RAYS), min(n, i + BESIDE_RAYS + 1)
+        beside = reach[scan, lo:hi][ground[scan, lo:hi]]
+        if len(beside) < BESIDE_RAYS or reach[scan, i] >= NEARER_THAN_GROUND * np.median(beside):
+            high[scan, i] = False
     # In runs of at least RUN returns along the scan.
     run = np.zeros_like(high)
     for start in range(RUN):
