@@ -444,10 +444,10 @@ class Navigator:
         self.stood_at_odometer = 0.0  # ... and the odometer then
         self.swept_on_the_move = False  # this Scan took the moving sweeps' map
         # The look-ahead (mission.look_ahead): the tilt held [rad] or None (sweeping), the
-        # odometer when it was held and when let go, the scans looked at so far, and
-        # the cells it found lethal (flat indices, laid over each new map).
+        # odometer and time when it was held, the scans looked at so far, and the sweeps
+        # in the map when it was let go (the cells it found: self.spotted).
         self.tilt_hold = None
-        self.held_at_odometer = self.released_at_odometer = -math.inf
+        self.held_at_odometer = -math.inf
         self.looked_to = 0
         self.held_since = 0.0
         self.sweeps_in_map, self.released_at_sweeps = 0, 0
@@ -493,8 +493,7 @@ class Navigator:
         for cells in self.closed:
             _close_unseen(self.costmap, cells, self._inflation())
         for cells in self.spotted:
-            self.base.reshape(-1)[cells] = LETHAL
-            _close_unseen(self.costmap, cells, self._inflation(), unseen_only=False)
+            self._close_spotted(cells)
         flat, band = self.costmap.reshape(-1), self.site_band
         here, cost = flat[band], self.site_band_cost
         flat[band] = np.where(
@@ -1583,6 +1582,12 @@ class Navigator:
             return False
         return float((self.costmap[rows, cols] == UNKNOWN).mean()) <= LOOK_UNSEEN
 
+    def _close_spotted(self, cells: np.ndarray) -> None:
+        """Cells the look-ahead found (flat indices) lethal to the guard, the planner and
+        the controller, inflated as the mapper inflates (in place)."""
+        self.base.reshape(-1)[cells] = LETHAL
+        _close_unseen(self.costmap, cells, self._inflation(), unseen_only=False)
+
     def _look_ahead(self, out: Published) -> None:
         """Following with the tilt held: the scans since the last step, at the held tilt,
         checked against the map (rascal_nav.look_ahead.spot); what stands clear of the
@@ -1618,8 +1623,7 @@ class Navigator:
             return
         self.spotted.append(cells)
         self.look_ahead["spotted_cells"] += len(cells)
-        self.base.reshape(-1)[cells] = LETHAL
-        _close_unseen(self.costmap, cells, self._inflation(), unseen_only=False)
+        self._close_spotted(cells)
         self.base_map = Costmap(self.base, resolution=self.res, origin=self.origin)
         self.controller_map = Costmap(self.costmap, resolution=self.res, origin=self.origin)
         out.costmap = self.costmap
