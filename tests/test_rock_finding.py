@@ -8,7 +8,14 @@ import math
 import numpy as np
 
 from rascal_nav import mission
-from rascal_nav.classifier import CLASS_RGB, CONFIRM_RANGE_M, Camera, Tracker, detect
+from rascal_nav.classifier import (
+    CLASS_RGB,
+    CONFIRM_RANGE_M,
+    LEAD_ONLY_BEYOND_M,
+    Camera,
+    Tracker,
+    detect,
+)
 from rascal_nav.exploration import MIN_STEP_M, CameraCoverage, view_worth
 
 
@@ -192,3 +199,38 @@ def test_confirmed_tracks_on_mars_are_rocks():
     assert confirmed >= 6
     assert len(astray) <= 0.25 * confirmed, astray
     assert len(set(misses)) <= 2, misses  # (a track's first try and its second: one)
+
+
+def test_a_rock_at_the_sites_edge_is_placed_on_the_mapped_ground():
+    """Past the site's edge no ground is mapped: there is none to see. A ray meeting the
+    mapped ground just inside the edge is not taken to have grazed a crest there."""
+    from rascal_nav.classifier import _march
+
+    def ground(x, y):
+        return 0.0 if x < 10.0 else math.nan  # the site ends at x = 10 m
+
+    centre, ray = np.array([0.0, 0.0, 0.5]), np.array([1.0, 0.0, -0.5 / 9.9])
+    (x, _), on_map = _march(centre, ray, ground)
+    assert abs(x - 9.9) < 0.1 and not on_map  # taken for a graze: a lead only
+    (x, _), on_map = _march(centre, ray, ground, site_ends=lambda x, y: x >= 10.0)
+    assert abs(x - 9.9) < 0.1 and on_map
+    # Inside the site, unmapped ground past the crossing is still a crest's shadow.
+    (x, _), on_map = _march(centre, ray, ground, site_ends=lambda x, y: x >= 30.0)
+    assert not on_map
+
+
+def test_sightings_from_afar_make_a_lead_but_confirm_nothing():
+    """From beyond LEAD_ONLY_BEYOND_M a track is a lead to look at; only sightings from
+    nearer count towards confirming it, and beyond the tracker's range none is kept."""
+    tracker = Tracker(points={"green": 2})
+    far = LEAD_ONLY_BEYOND_M + 3.0
+    assert tracker.add("green", (tracker.max_range_m + 1.0, 0.0), 0.99, (0.0, 0.0)) is None
+    for _ in range(3):
+        lead = tracker.add("green", (far, 0.0), 0.99, (0.0, 0.0), on_map=False)
+    assert tracker.lead((0.0, 0.0), 3) is lead and lead.lead_sightings == 3
+    # One near sighting on the mapped ground: with three from afar, still not confirmed.
+    tracker.add("green", (far, 0.2), 0.99, (far - 5.0, 0.0), on_map=True)
+    assert not lead.confirmed(3) and tracker.best((far - 5.0, 0.0), 3) is None
+    for _ in range(2):
+        tracker.add("green", (far, 0.2), 0.99, (far - 5.0, 0.0), on_map=True)
+    assert lead.confirmed(3) and tracker.best((far - 5.0, 0.0), 3) is lead

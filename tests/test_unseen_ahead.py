@@ -17,7 +17,9 @@ from rascal_nav.mapping import GROUND, OBSTACLE, inflate
 from rascal_nav.navigator import (
     ANCHOR_CLEAR_M,
     BACK_OUT_MAX_M,
+    LEAD_LOOKS,
     LETHAL,
+    LOOK_STANDOFF_M,
     NUDGE_TRACK_AHEAD_M,
     SITE_EDGE_SLACK_M,
     STALL_S,
@@ -328,3 +330,58 @@ def test_asked_to_turn_in_place_beside_a_rock_the_rover_backs_out_first():
     nav.backed_out_m = 0.0
     nav.trail.clear()
     assert nav._back_out_first(turn) is None
+
+
+def test_a_lead_not_confirmed_from_its_standoff_is_looked_at_again_at_itself():
+    """A lead (here a phantom: no rock is there) looked at from its standoff and not
+    confirmed is looked at once more, the second time at the lead itself, and then no
+    more."""
+    nav = _navigator(seconds=2.0)
+    robot = nav._test_robot
+    x, y, h = nav.est[1:4]
+    spot = (x + 8.0 * math.cos(h), y + 8.0 * math.sin(h))
+    for _ in range(nav.m["rock_min_sightings"]):
+        lead = nav.tracker.add("purple", spot, 0.99, (x, y), on_map=False)
+    looks, at = [], {}  # the looks' goal ids, and where each is in the map frame
+    while len(looks) < 2 or nav.goals[looks[-1]]["outcome"] == "active":
+        assert nav.t < 150.0, f"looks {looks}, lead {lead.state}"
+        _drive(nav, robot, nav.t + 0.5, t0=nav.t)
+        looks = [g for g, (kind, ref) in nav.goal_ids.items() if ref == lead.id]
+        assert all(nav.goal_ids[g][0] == "waypoint" for g in looks)
+        goal = nav.machine.goal
+        if goal is not None and goal.id in looks:
+            at.setdefault(goal.id, (goal.x, goal.y))
+    first, second = looks
+    assert nav.goals[first]["outcome"] != "active"
+    assert abs(math.dist(spot, at[first]) - LOOK_STANDOFF_M) < 0.5
+    assert math.dist(spot, at[second]) < 0.5
+    assert lead.state == "looked" and lead.looks == LEAD_LOOKS
+    assert nav.tracker.lead((nav.est[1], nav.est[2]), nav.m["rock_min_sightings"]) is None
+
+
+def test_a_lead_past_a_long_wall_is_not_looked_at_and_the_rover_explores_instead():
+    """A lead 8 m ahead behind a wall 30 m long: the plan to its standoff goes round the
+    wall, far longer than the straight line allows (LOOK_DETOUR), so no look is given, the
+    lead is looked at no more, and the next goal is a place to explore from. The same lead
+    with no wall is looked at."""
+    for walled in (False, True):
+        nav = _navigator(seconds=2.0)
+        rows, cols = nav.base.shape
+        x, y, h = nav.est[1:4]
+        xs = nav.origin[0] + (np.arange(cols) + 0.5) * nav.res
+        ys = nav.origin[1] + (np.arange(rows) + 0.5) * nav.res
+        along = (xs[None, :] - x) * math.cos(h) + (ys[:, None] - y) * math.sin(h)
+        across = -(xs[None, :] - x) * math.sin(h) + (ys[:, None] - y) * math.cos(h)
+        base = np.full((rows, cols), 10, np.uint8)
+        if walled:
+            base[(np.abs(along - 3.0) < 0.3) & (np.abs(across) < 15.0)] = LETHAL
+        _lay(nav, base, np.where(base == LETHAL, OBSTACLE, GROUND).astype(np.uint8))
+        spot = (x + 8.0 * math.cos(h), y + 8.0 * math.sin(h))
+        for _ in range(nav.m["rock_min_sightings"]):
+            lead = nav.tracker.add("purple", spot, 0.99, (x, y), on_map=False)
+        given = nav.next_id
+        nav._next_goal()
+        looked = nav.goal_ids.get(given, ("", None))[1] == lead.id
+        assert looked is not walled
+        assert (lead.looks == LEAD_LOOKS) is walled and lead.state == "looked"
+        assert walled is (given in nav.views)  # explored instead

@@ -51,6 +51,11 @@ MERGE_M, MERGE_PER_M = 0.8, 0.25
 #: rock goals in `make evaluate` at d34ce1c. A track seen only farther is a lead: a
 #: place to look from.
 CONFIRM_RANGE_M = 6.0
+#: Sightings from farther than this [m] make a lead (a place to look from), but do not
+#: count towards confirming a track: from 12-20 m, on Mars, far sightings of shaded ground
+#: or of another rock merged into a track (the merging tolerance grows with range) and
+#: one near sighting then confirmed it, 6-10 m from any rock of its colour.
+LEAD_ONLY_BEYOND_M = 12.0
 #: Ground the camera has looked at out to this range [m] has been searched: a painted rock
 #: there would have been seen, and a lead is looked at from near (navigator). A painted
 #: rock in view at 6-8 m was found in 93 / 89 / 91% of frames (rock yard / Mars / Moon),
@@ -204,14 +209,15 @@ class Camera:
         return self.mount_x + (self.mount_z + self.ground_below_origin) / math.tan(down)
 
     def ground_point(
-        self, u: float, v: float, pose, ground=None, rover_z: float = 0.0
+        self, u: float, v: float, pose, ground=None, rover_z: float = 0.0, site_ends=None
     ) -> tuple[tuple[float, float], bool] | None:
         """Where the ray through pixel (u, v) meets the ground, and whether that was on
         the mapped ground. `pose` = (x, y, heading, roll, pitch); `ground(x, y)` gives the
         mapped ground height (NaN where unknown) in the frame in which the rover's body
         origin is at `rover_z`: the ray is marched against it, and where it finds no
         mapped ground, meets the plane under the rover (which, far out, places a rock
-        short or long by the terrain's relief)."""
+        short or long by the terrain's relief). `site_ends(x, y)`: True where no ground
+        is mapped because the site ends there (see `_march`)."""
         from rascal_nav.rotations import rotation_matrix
 
         x, y, heading, roll, pitch = pose
@@ -225,7 +231,7 @@ class Camera:
         centre = np.array([x, y, 0.0]) + body @ np.array([self.mount_x, 0.0, self.mount_z])
         centre[2] += rover_z
         if ground is not None:
-            hit = _march(centre, ray, ground)
+            hit = _march(centre, ray, ground, site_ends=site_ends)
             if hit is not None:
                 return hit
         if ray[2] >= -1e-6:
@@ -234,14 +240,20 @@ class Camera:
         return (float(centre[0] + t * ray[0]), float(centre[1] + t * ray[1])), False
 
 
-def _march(centre: np.ndarray, ray: np.ndarray, ground, step_m: float = 0.1, reach_m: float = 20.0):
+def _march(
+    centre: np.ndarray, ray: np.ndarray, ground, step_m: float = 0.1, reach_m: float = 20.0,
+    site_ends=None,
+):  # fmt: skip
     """The first crossing of the ray below the mapped ground, linearly interpolated, and
     whether the ray stays below the mapped ground past it: where it comes out above the
     ground again within GRAZE_AFTER_M, or no ground is mapped there (the LIDAR's shadow
     behind a crest), it may only have grazed a crest, and the blob's lowest point is
     where the crest hides the rock, which stands somewhere beyond (mars seed 1 placed a
     rock 5.7 m short so, from 7-9 m away). A rock's own foot is mapped: the ray runs on
-    into its cells."""
+    into its cells. Past the site's edge (`site_ends`) no ground is mapped because there
+    is none to see, not because a crest shadows it: there the ray is not taken to have
+    grazed (of 13 targets on four Moon missions seen from within 6 m and never placed,
+    two lay within a metre of the edge, their sightings all taken for grazes)."""
     horizontal = math.hypot(ray[0], ray[1])
     if horizontal < 1e-9:
         return None
@@ -267,6 +279,8 @@ def _march(centre: np.ndarray, ray: np.ndarray, ground, step_m: float = 0.1, rea
                     if after[2] - g > GRAZE_GAP_M:
                         return (float(q[0]), float(q[1])), False
                     below = True
+                elif site_ends is not None and site_ends(after[0], after[1]):
+                    below = True
             return (float(q[0]), float(q[1])), below
         prev = (p, gap)
     return None
@@ -281,6 +295,8 @@ class Track:
     sightings: int = 1
     confidence: float = 0.0
     state: str = "seen"  # seen, goal, collected, missed, abandoned, looked
+    #: Times the rover went to look at it as a lead (navigator.LEAD_LOOKS at most).
+    looks: int = 0
     #: Sum of the weights of the sightings that place it (1 / range^2: near sightings
     #: dominate): the near ones (CONFIRM_RANGE_M) once there is one, else the far ones.
     weight: float = 0.0
@@ -288,21 +304,27 @@ class Track:
     near_sightings: int = 0
     #: The nearest range it was seen from [m] (its place errs in proportion).
     min_range_m: float = math.inf
+    #: Sightings from beyond LEAD_ONLY_BEYOND_M: they make a lead, they confirm nothing.
+    lead_sightings: int = 0
 
     def confirmed(self, min_sightings: int) -> bool:
-        """Seen `min_sightings` times, once at least near enough to place it (a lead
-        looked at from its standoff has a few near sightings: one places it). Two near
-        sightings were measured and left out (docs/benchmarks.md): the arm's misses at
-        no rock fell by 40%, and the rocks confirmed by 10% (a rock seen once near, at the
-        edge of the view, then stayed a lead)."""
-        return self.sightings >= min_sightings and self.near_sightings >= 1
+        """Seen `min_sightings` times within LEAD_ONLY_BEYOND_M, once at least near
+        enough to place it (a lead looked at from its standoff has a few near sightings:
+        one places it). Two near sightings were measured and left out (docs/benchmarks.md):
+        the arm's misses at no rock fell by 40%, and the rocks confirmed by 10% (a rock
+        seen once near, at the edge of the view, then stayed a lead)."""
+        near_enough = self.sightings - self.lead_sightings
+        return near_enough >= min_sightings and self.near_sightings >= 1
 
 
 @dataclass
 class Tracker:
     points: dict = field(default_factory=dict)
     tracks: list[Track] = field(default_factory=list)
-    max_range_m: float = 12.0
+    #: Sightings farther than this are not kept [m]. Out to 20 m a painted rock is a lead
+    #: to look at: on 12 Moon missions 20 of the 120 targets came no nearer than 12-20 m
+    #: to the camera's view, 7 of them seen there (12 m: none of those became tracks).
+    max_range_m: float = 20.0
 
     def add(self, colour: str, xy, confidence: float, robot_xy, on_map=True) -> Track | None:
         """A sighting at `xy` seen from `robot_xy`; `on_map`: placed on the mapped ground."""
@@ -310,6 +332,7 @@ class Tracker:
         if rng > self.max_range_m:
             return None
         near = on_map and rng <= CONFIRM_RANGE_M
+        lead_only = int(rng > LEAD_ONLY_BEYOND_M)
         w = 1.0 / max(rng, 0.5) ** 2
         for t in self.tracks:
             # Either may be the one that errs: the farther seen sets the tolerance.
@@ -328,10 +351,11 @@ class Tracker:
                 t.y = (t.y * t.weight + xy[1] * w) / total
                 t.weight = total
             t.near_sightings += int(near)
+            t.lead_sightings += lead_only
             return t
         t = Track(
             len(self.tracks), colour, float(xy[0]), float(xy[1]), 1, confidence, weight=w,
-            near_sightings=int(near), min_range_m=rng,
+            near_sightings=int(near), min_range_m=rng, lead_sightings=lead_only,
         )  # fmt: skip
         self.tracks.append(t)
         return t

@@ -62,6 +62,21 @@ TRAIL_BREAK_M = 0.6
 #: A lead (a rock seen from afar only) is looked at from this far short of it: half the
 #: range within which sightings confirm a rock (classifier.CONFIRM_RANGE_M).
 LOOK_STANDOFF_M = 0.5 * CONFIRM_RANGE_M
+#: A lead looked at and not confirmed is looked at again, up to this many looks in all:
+#: the second time at the lead itself (see _look_at). On 12 Moon missions 6 targets
+#: stayed leads after one look: its standoff point had no plan (in a crater, past a
+#: rim), another rock confirmed on the way replaced it, or from the standoff its
+#: sightings met no mapped ground.
+LEAD_LOOKS = 2
+#: A look at a lead is given, and kept when planned again on the way, only while its plan
+#: is at most LOOK_DETOUR times the straight line to it plus LOOK_DETOUR_M [m]: a lead
+#: past a crater's rim otherwise took the rover 230 s round the crater (moon seed 11,
+#: with leads seen out to 20 m). A look given up so is not tried again.
+LOOK_DETOUR, LOOK_DETOUR_M = 1.5, 4.0
+#: Within this distance of the site's edge [m] (the map frame drifts from the world's by
+#: a metre or two), ground the sweeps have not mapped is taken for the site's end, not a
+#: crest's shadow, when a sighting is placed (classifier._march).
+SITE_ENDS_WITHIN_M = 1.5
 #: Places to explore from lie this far inside the site's edge: the map frame drifts from
 #: the world's by a few metres (MapAnchor), and a rock is rarely at the very edge.
 EXPLORE_MARGIN_M = 6.0
@@ -891,10 +906,15 @@ class Navigator:
             inside = 0 <= r < heights.shape[0] and 0 <= c < heights.shape[1]
             return float(heights[r, c]) if inside else math.nan
 
+        ends_at = self.site_half_m - SITE_ENDS_WITHIN_M
+
+        def site_ends(x, y):
+            return max(abs(x), abs(y)) > ends_at
+
         under = ground(est[1], est[2])
         rover_z = under + self.robot.wheel_radius_m if math.isfinite(under) else 0.0
         for d in detect(image):
-            placed = camera.ground_point(d.u, d.v, pose5, ground, rover_z)
+            placed = camera.ground_point(d.u, d.v, pose5, ground, rover_z, site_ends)
             if placed is not None:
                 xy, on_map = placed
                 self.tracker.add(d.colour, xy, d.confidence, (est[1], est[2]), on_map)
@@ -1082,17 +1102,21 @@ class Navigator:
         self._out.goals.append({"id": goal_id, "x": x, "y": y, "source": source, "t": self.t})
 
     def _next_goal(self) -> None:
-        """The rover's own next goal: the best rock confirmed, else a lead to look at,
-        else the next place to explore from (the next ring waypoint without a camera)."""
+        """The rover's own next goal: the best rock confirmed, else a lead to look at
+        (one whose look is worth its way: _look_at), else the next place to explore from
+        (the next ring waypoint without a camera)."""
         here, sightings = (self.est[1], self.est[2]), self.m["rock_min_sightings"]
         best = self.tracker.best(here, sightings, distance=self._way_to)
-        lead = None if best is not None else self.tracker.lead(here, min_sightings=sightings)
         if best is not None:
             best.state = "goal"
             self._give_goal("rock", best.x, best.y, "classifier", track=best.id)
-        elif lead is not None:
-            self._look_at(lead)
-        elif self.coverage is not None:
+            return
+        lead = self.tracker.lead(here, min_sightings=sightings)
+        while lead is not None and not self._look_at(lead):
+            lead = self.tracker.lead(here, min_sightings=sightings)
+        if lead is not None:
+            return
+        if self.coverage is not None:
             self._explore()
         elif self.waypoints:
             wx, wy = self.waypoints.pop(0)
@@ -1117,6 +1141,23 @@ class Navigator:
             self.v, self.omega, self.motion = 0.0, 0.0, None
             self._post(Event.Withdraw(f"{rock.colour} rock {rock.id} confirmed on the way"))
             self._drain()
+
+    def _withdraw_a_long_look(self, length_m: float) -> bool:
+        """Planned again on the way to look at a lead, the plan has grown past what the
+        straight line allows (LOOK_DETOUR): the look is withdrawn (given up as replaced)
+        and the lead looked at no more. True when it is."""
+        goal = self.machine.goal
+        if goal is None or self.mode != "auto":
+            return False
+        kind, ref = self.goal_ids.get(goal.id, ("", None))
+        straight = math.dist((self.est[1], self.est[2]), (goal.x, goal.y))
+        if kind != "waypoint" or ref is None or _look_worth_its_way(length_m, straight):
+            return False
+        self.tracker.tracks[ref].looks = LEAD_LOOKS
+        self._post(
+            Event.Withdraw(f"the look's plan is {length_m:.0f} m for {straight:.0f} m straight")
+        )
+        return True
 
     def _withdraw_a_detour(self, length_m: float) -> bool:
         """Planned again on the way to a place to look from, the view is worth under
@@ -1231,20 +1272,40 @@ class Navigator:
             # What it was worth when chosen, in its record (see _withdraw_a_detour).
             self.goals[goal_id]["view_worth"] = view_worth(self.coverage.gain(*view), metres)
 
-    def _look_at(self, lead) -> None:
+    def _look_at(self, lead) -> bool:
         """A lead (a rock seen only from afar) is looked at from LOOK_STANDOFF_M short of
         it, on the way from here: a waypoint from which its sightings fall on the mapped
         ground and within the confirming range. Its far sightings' error runs along the
-        bearing, so the rock, if there is one, lies ahead of that point too. Within the
-        standoff it counts as looked at."""
-        self.tracker.tracks[lead.id].state = "looked"
+        bearing, so the rock, if there is one, lies ahead of that point too.
+
+        Looked at again (LEAD_LOOKS), or first from within the standoff, the waypoint is
+        the lead itself, reached by the plan's slack: Scan faces it from where the rover
+        is and sweeps the ground round it, and the camera sees it from nearer as the
+        rover drives on. Confirmed, the look gives way to the rock (_withdraw_for_a_rock).
+
+        Its way is planned first: with no plan, or one longer than the straight line
+        allows (LOOK_DETOUR), the lead is looked at no more. True when a look is given.
+        """
+        track = self.tracker.tracks[lead.id]
+        track.state, track.looks = "looked", track.looks + 1
         x, y = self.est[1], self.est[2]
         d = math.dist((x, y), (lead.x, lead.y))
-        if d <= LOOK_STANDOFF_M + self.arrived_m["waypoint"]:
-            return
-        f = (d - LOOK_STANDOFF_M) / d
-        wx, wy = x + f * (lead.x - x), y + f * (lead.y - y)
+        wx, wy = lead.x, lead.y
+        if track.looks == 1 and d > LOOK_STANDOFF_M + self.arrived_m["waypoint"]:
+            f = (d - LOOK_STANDOFF_M) / d
+            wx, wy = x + f * (lead.x - x), y + f * (lead.y - y)
+        else:
+            track.looks = LEAD_LOOKS
+        try:
+            slack = int(round(self.slack_m["waypoint"] / self.res))
+            metres = float(self._plan_either_margin((wx, wy), slack)[0].length_m)
+        except PlanningError:
+            metres = math.inf
+        if not _look_worth_its_way(metres, math.dist((x, y), (wx, wy))):
+            track.looks = LEAD_LOOKS
+            return False
         self._give_goal("waypoint", wx, wy, "classifier", track=lead.id, frame="map")
+        return True
 
     def _reanchor(self) -> None:
         """Before a sweep (the rover stands still) the map frame moves towards the
@@ -1303,6 +1364,13 @@ class Navigator:
         view = self.views.pop(goal_id, None)
         if view is not None and not reached and not reason.startswith("replaced"):
             self.coverage.fail(*view)
+        if kind == "waypoint" and ref is not None:
+            # A look at a lead ended (reached, given up or replaced): not confirmed, the
+            # lead may be looked at again.
+            lead = self.tracker.tracks[ref]
+            n = self.m["rock_min_sightings"]
+            if lead.state == "looked" and not lead.confirmed(n) and lead.looks < LEAD_LOOKS:
+                lead.state = "seen"
         if kind != "rock":
             return
         track = self.tracker.tracks[ref]
@@ -1510,7 +1578,7 @@ class Navigator:
         except PlanningError:
             return False
         self._out.plan = self.path
-        return self._withdraw_a_detour(length_m)
+        return self._withdraw_a_detour(length_m) or self._withdraw_a_long_look(length_m)
 
     def _look_ahead_tilt(self) -> float | None:
         """The tilt the servo is to hold now [rad], or None to sweep (mission.look_ahead):
@@ -1889,6 +1957,12 @@ class Navigator:
             "goals": list(self.goals.values()),
             "degraded": self.health.intervals(),
         }
+
+
+def _look_worth_its_way(plan_m: float, straight_m: float) -> bool:
+    """Whether a look at a lead is worth a plan of `plan_m` [m] to a place `straight_m`
+    away (LOOK_DETOUR)."""
+    return plan_m <= LOOK_DETOUR * straight_m + LOOK_DETOUR_M
 
 
 def _explore_waypoints(start_xy, half_size: float, m: dict):
