@@ -166,15 +166,17 @@ def _world_xy(trajectory, t, xy):
 
 
 def test_confirmed_tracks_on_mars_are_rocks():
-    """Mars seeds 1-3, 200 s each: before, shaded ground made orange tracks by the dozen
+    """Mars seeds 1-6, 200 s each: before, shaded ground made orange tracks by the dozen
     and far sightings placed rocks metres off; a confirmed track is now a rock (the arm
     took one of its colour there, or it lies within 1.5 m of one, in the world by the
     map frame's offset at the end) but for a few (at b355f8f a green track, eight
     sightings from 9 to 5 m that agree within 0.6 m, had no green rock within 5 m: not
-    examined). Pooled over three missions: one mission's path can meet too few rocks to
-    say (seed 1 confirmed none under one change of exploration)."""
+    examined). Pooled over six missions: one mission's path can meet too few rocks to say
+    (seed 1 confirmed none under one change of exploration), and three gave 2 astray of
+    12 at f2a347f and 5 of 18 with leads seen out to 20 m, whose rate over seeds 1-8 is
+    the same (5 of 32, 6 of 37)."""
     confirmed, astray, misses = 0, [], []
-    for seed in (1, 2, 3):
+    for seed in (1, 2, 3, 4, 5, 6):
         r = mission.run("mars", seed, 200.0)
         w = r.world
         names = list(w["rock_columns"])
@@ -196,9 +198,11 @@ def test_confirmed_tracks_on_mars_are_rocks():
             (seed, a["track"]) for a in r.summary["goals_abandoned"]
             if "within reach" in a["reason"] and r.tracks[a["track"]].state != "collected"
         ]  # fmt: skip
-    assert confirmed >= 6
+    assert confirmed >= 12
     assert len(astray) <= 0.25 * confirmed, astray
-    assert len(set(misses)) <= 2, misses  # (a track's first try and its second: one)
+    # At most one a mission (a track's first try and its second: one); seeds 1-6 missed
+    # at 5 tracks at f2a347f, and at 5 with leads out to 20 m.
+    assert len(set(misses)) <= 6, misses
 
 
 def test_a_rock_at_the_sites_edge_is_placed_on_the_mapped_ground():
@@ -220,17 +224,20 @@ def test_a_rock_at_the_sites_edge_is_placed_on_the_mapped_ground():
 
 
 def test_sightings_from_afar_make_a_lead_but_confirm_nothing():
-    """From beyond LEAD_ONLY_BEYOND_M a track is a lead to look at; only sightings from
-    nearer count towards confirming it, and beyond the tracker's range none is kept."""
+    """From beyond LEAD_ONLY_BEYOND_M a track is a lead to look at, of its own: sightings
+    from nearer make another track, which they confirm, and the lead is then not offered
+    again; beyond the tracker's range no sighting is kept."""
     tracker = Tracker(points={"green": 2})
     far = LEAD_ONLY_BEYOND_M + 3.0
     assert tracker.add("green", (tracker.max_range_m + 1.0, 0.0), 0.99, (0.0, 0.0)) is None
     for _ in range(3):
         lead = tracker.add("green", (far, 0.0), 0.99, (0.0, 0.0), on_map=False)
-    assert tracker.lead((0.0, 0.0), 3) is lead and lead.lead_sightings == 3
-    # One near sighting on the mapped ground: with three from afar, still not confirmed.
-    tracker.add("green", (far, 0.2), 0.99, (far - 5.0, 0.0), on_map=True)
-    assert not lead.confirmed(3) and tracker.best((far - 5.0, 0.0), 3) is None
-    for _ in range(2):
-        tracker.add("green", (far, 0.2), 0.99, (far - 5.0, 0.0), on_map=True)
-    assert lead.confirmed(3) and tracker.best((far - 5.0, 0.0), 3) is lead
+    assert tracker.lead((0.0, 0.0), 3) is lead and lead.far_only
+    # Near sightings on the mapped ground, 1 m past the far guess: a track of their own.
+    for _ in range(3):
+        near = tracker.add("green", (far + 1.0, 0.2), 0.99, (far - 4.0, 0.0), on_map=True)
+    assert near is not lead and near.confirmed(3) and not lead.confirmed(3)
+    assert tracker.best((far - 4.0, 0.0), 3) is near
+    assert tracker.lead((far - 4.0, 0.0), 3) is None
+    # A far sighting does not join a track seen from nearer.
+    assert tracker.add("green", (far + 1.0, 0.2), 0.99, (0.0, 0.0), on_map=False) is not near

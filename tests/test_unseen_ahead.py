@@ -356,7 +356,7 @@ def test_a_lead_not_confirmed_from_its_standoff_is_looked_at_again_at_itself():
     assert abs(math.dist(spot, at[first]) - LOOK_STANDOFF_M) < 0.5
     assert math.dist(spot, at[second]) < 0.5
     assert lead.state == "looked" and lead.looks == LEAD_LOOKS
-    assert nav.tracker.lead((nav.est[1], nav.est[2]), nav.m["rock_min_sightings"]) is None
+    assert nav.tracker.lead((nav.est[1], nav.est[2]), nav.m["rock_min_sightings"]) is not lead
 
 
 def test_a_lead_past_a_long_wall_is_not_looked_at_and_the_rover_explores_instead():

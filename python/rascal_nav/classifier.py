@@ -51,10 +51,10 @@ MERGE_M, MERGE_PER_M = 0.8, 0.25
 #: rock goals in `make evaluate` at d34ce1c. A track seen only farther is a lead: a
 #: place to look from.
 CONFIRM_RANGE_M = 6.0
-#: Sightings from farther than this [m] make a lead (a place to look from), but do not
-#: count towards confirming a track: from 12-20 m, on Mars, far sightings of shaded ground
-#: or of another rock merged into a track (the merging tolerance grows with range) and
-#: one near sighting then confirmed it, 6-10 m from any rock of its colour.
+#: Sightings from farther than this [m] make tracks of their own, leads (places to look
+#: from) that are never confirmed: merged into tracks seen from nearer, far sightings of
+#: shaded ground or of another rock (the merging tolerance grows with range) made tracks
+#: one near sighting then confirmed 6-10 m from any rock of their colour (on Mars).
 LEAD_ONLY_BEYOND_M = 12.0
 #: Ground the camera has looked at out to this range [m] has been searched: a painted rock
 #: there would have been seen, and a lead is looked at from near (navigator). A painted
@@ -308,13 +308,18 @@ class Track:
     lead_sightings: int = 0
 
     def confirmed(self, min_sightings: int) -> bool:
-        """Seen `min_sightings` times within LEAD_ONLY_BEYOND_M, once at least near
-        enough to place it (a lead looked at from its standoff has a few near sightings:
-        one places it). Two near sightings were measured and left out (docs/benchmarks.md):
-        the arm's misses at no rock fell by 40%, and the rocks confirmed by 10% (a rock
-        seen once near, at the edge of the view, then stayed a lead)."""
-        near_enough = self.sightings - self.lead_sightings
-        return near_enough >= min_sightings and self.near_sightings >= 1
+        """Seen `min_sightings` times, once at least near enough to place it (a lead
+        looked at from its standoff has a few near sightings: one places it). Two near
+        sightings were measured and left out (docs/benchmarks.md): the arm's misses at
+        no rock fell by 40%, and the rocks confirmed by 10% (a rock seen once near, at the
+        edge of the view, then stayed a lead). A track seen only from afar
+        (LEAD_ONLY_BEYOND_M) has no near sighting: it is never confirmed."""
+        return self.sightings >= min_sightings and self.near_sightings >= 1
+
+    @property
+    def far_only(self) -> bool:
+        """Seen only from beyond LEAD_ONLY_BEYOND_M: a lead, never more."""
+        return self.lead_sightings == self.sightings
 
 
 @dataclass
@@ -335,9 +340,13 @@ class Tracker:
         lead_only = int(rng > LEAD_ONLY_BEYOND_M)
         w = 1.0 / max(rng, 0.5) ** 2
         for t in self.tracks:
-            # Either may be the one that errs: the farther seen sets the tolerance.
+            # Either may be the one that errs: the farther seen sets the tolerance. Far
+            # sightings make tracks of their own: merged into a track seen from nearer,
+            # their tolerance took in sightings of other rocks and shaded ground.
             tolerance = MERGE_M + MERGE_PER_M * max(rng, t.min_range_m)
             if t.colour != colour or math.dist((t.x, t.y), xy) > tolerance:
+                continue
+            if t.far_only != bool(lead_only):
                 continue
             t.sightings += 1
             t.confidence = max(t.confidence, confidence)
@@ -393,5 +402,16 @@ class Tracker:
         live = [
             t for t in self.tracks
             if t.state == "seen" and t.sightings >= min_sightings and not t.confirmed(min_sightings)
+            and not (t.far_only and self._seen_nearer(t))
         ]  # fmt: skip
         return max(live, key=lambda t: self._value(t, robot_xy), default=None)
+
+    def _seen_nearer(self, far: Track) -> bool:
+        """A track of the far track's colour, seen from nearer, lies within its tolerance:
+        the rock it was seen as is tracked already."""
+        tolerance = MERGE_M + MERGE_PER_M * far.min_range_m
+        return any(
+            t.colour == far.colour and not t.far_only
+            and math.dist((t.x, t.y), (far.x, far.y)) <= tolerance
+            for t in self.tracks
+        )  # fmt: skip

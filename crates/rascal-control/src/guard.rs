@@ -30,6 +30,20 @@ impl Default for GuardConfig {
     }
 }
 
+/// A footprint comes nearer a cell when its distance to the cell's centre falls by more
+/// than this [m] (far less than a tick's motion at a crawl, far more than the jitter of a
+/// straight motion's heading).
+const NEARER_M: f64 = 1e-3;
+
+/// The distance [m] from `point` to the rectangle of half-extents `half` (along, across)
+/// at `pose`: negative inside, by the depth to its nearest edge.
+fn signed_distance(pose: &Pose2, half: (f64, f64), point: (f64, f64)) -> f64 {
+    let (s, c) = pose.heading.sin_cos();
+    let (dx, dy) = (point.0 - pose.x, point.1 - pose.y);
+    let (along, across) = ((c * dx + s * dy).abs() - half.0, (-s * dx + c * dy).abs() - half.1);
+    if along <= 0.0 && across <= 0.0 { along.max(across) } else { along.max(0.0).hypot(across.max(0.0)) }
+}
+
 /// Longest braking path followed [s] (a rover at full speed stops in about 1 s).
 const BRAKING_HORIZON_S: f64 = 3.0;
 /// Step of the response model inside a braking step, and of the velocity tracking [s].
@@ -117,15 +131,33 @@ impl Guard {
 
     /// Holding `cmd` for one tick and then braking puts the footprint on a lethal cell it
     /// is not on at `pose`, or the footprint grown by the margin on one that the grown
-    /// footprint is not on there (cells already under it are forgiven for leaving them).
+    /// footprint is not on there (cells already under it are forgiven for leaving them),
+    /// coming nearer that cell than it is at `pose`. Which cells a footprint is on is
+    /// sampled every half cell, so a cell along its side comes and goes with a fraction
+    /// of a millimetre of motion: backing straight out along a lethal line at its side,
+    /// the rover was refused every time (moon seed 10 stood 400 s so).
     pub fn command_enters_lethal(&mut self, pose: Pose2, cmd: Velocity, map: &CostmapView<'_>) -> bool {
         let path = self.braking_path(pose, cmd);
+        let margin = self.config.margin_m;
+        let (hl, hw) = (self.model.length_m / 2.0, self.model.width_m / 2.0);
         let (_, real, grown) = self.footprints(map.geometry.resolution_m);
-        let new_cell = |footprint: &Footprint| {
-            let allowed = footprint.cells_under(&pose, map);
-            path.iter().any(|p| footprint.lethal_cells_under(p, map).iter().any(|k| allowed.binary_search(k).is_err()))
+        let g = map.geometry;
+        let centre = |k: usize| {
+            (
+                g.origin.0 + ((k % g.cols) as f64 + 0.5) * g.resolution_m,
+                g.origin.1 + ((k / g.cols) as f64 + 0.5) * g.resolution_m,
+            )
         };
-        new_cell(grown) || new_cell(real)
+        let new_cell = |footprint: &Footprint, half: (f64, f64)| {
+            let allowed = footprint.cells_under(&pose, map);
+            path.iter().any(|p| {
+                footprint.lethal_cells_under(p, map).iter().any(|&k| {
+                    allowed.binary_search(&k).is_err()
+                        && signed_distance(p, half, centre(k)) < signed_distance(&pose, half, centre(k)) - NEARER_M
+                })
+            })
+        };
+        new_cell(grown, (hl + margin, hw + margin)) || new_cell(real, (hl, hw))
     }
 
     /// A lethal cell with its centre within `margin_m` of the circle the footprint's

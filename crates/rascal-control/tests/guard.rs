@@ -128,3 +128,35 @@ fn a_bigger_rover_is_guarded_by_its_own_footprint() {
     assert!(!refused(&mut small, Pose2::default(), cmd, &ahead));
     assert!(refused(&mut large, Pose2::default(), cmd, &ahead));
 }
+
+#[test]
+fn backing_straight_along_a_lethal_line_at_its_side_is_not_refused() {
+    // A lethal line along the rover's side, on the edge of the footprint grown by the
+    // margin, turning off away from it behind; the rover lies diagonal to the grid, so
+    // the line's cells step along its side. Backing straight out comes no nearer any of
+    // them, at any heading the odometry gives; but which cells the grown footprint is on
+    // is sampled every half cell, so along the steps they came and went with a fraction
+    // of a millimetre of motion, and the rover was refused (moon seed 10 stood 400 s).
+    let model = RobotModel::default();
+    let side = model.width_m / 2.0 + GuardConfig::default().margin_m;
+    let heading = std::f64::consts::FRAC_PI_4;
+    let (s, c) = heading.sin_cos();
+    let cells = map_where(|x, y| {
+        let (ahead, left) = (c * x + s * y, -s * x + c * y);
+        let off = side + 2.0 * (-0.3 - ahead).max(0.0); // away behind the rear
+        left > off - 0.02 && left < off + 0.25
+    });
+    let mut refusals = 0;
+    for k in 0..50 {
+        let back = 0.002 * f64::from(k);
+        let h = heading + 0.0003 * f64::from(k % 7) - 0.001;
+        let pose = Pose2 { x: -back * c, y: -back * s, heading: h };
+        let mut backing = guard_moving_at(model, -0.2);
+        refusals += usize::from(refused(&mut backing, pose, Velocity { v: -0.2, omega: 0.0 }, &cells));
+    }
+    assert_eq!(refusals, 0);
+    // Turning its side onto the line is still refused.
+    let mut turning = Guard::new(model, GuardConfig::default());
+    let pose = Pose2 { x: 0.0, y: 0.0, heading };
+    assert!(refused(&mut turning, pose, Velocity { v: 0.0, omega: 1.0 }, &cells));
+}
