@@ -19,6 +19,8 @@ from rascal_nav.navigator import (
     BACK_OUT_MAX_M,
     LEAD_LOOKS,
     LETHAL,
+    LOOK_DETOUR,
+    LOOK_DETOUR_M,
     LOOK_STANDOFF_M,
     NUDGE_TRACK_AHEAD_M,
     SITE_EDGE_SLACK_M,
@@ -385,3 +387,42 @@ def test_a_lead_past_a_long_wall_is_not_looked_at_and_the_rover_explores_instead
         assert looked is not walled
         assert (lead.looks == LEAD_LOOKS) is walled and lead.state == "looked"
         assert walled is (given in nav.views)  # explored instead
+
+
+def test_a_look_whose_plan_grows_round_a_wall_on_the_way_is_withdrawn():
+    """Following the way to look at a lead, the map shows a wall across it: planned again
+    (as a moving sweep plans), the way is longer than the straight line allows
+    (LOOK_DETOUR), so the look is withdrawn, given up as replaced, and the lead looked at
+    no more. On open ground the same plan keeps it."""
+    nav = _navigator(seconds=2.0)
+    robot = nav._test_robot
+    x, y, h = nav.est[1:4]
+    spot = (x + 9.0 * math.cos(h), y + 9.0 * math.sin(h))
+    for _ in range(nav.m["rock_min_sightings"]):
+        lead = nav.tracker.add("purple", spot, 0.99, (x, y), on_map=False)
+    while not (nav.state == "Follow" and nav.goal_ids[nav.machine.goal.id][1] == lead.id):
+        assert nav.t < 60.0, "no look followed"
+        _drive(nav, robot, nav.t + 0.5, t0=nav.t)
+    look, goal = nav.machine.goal.id, (nav.machine.goal.x, nav.machine.goal.y)
+    rows, cols = nav.base.shape
+    _lay(nav, np.full((rows, cols), 10, np.uint8))
+    _, length_m = nav._find_path(goal)
+    assert not nav._withdraw_a_long_look(length_m)
+    # A wall 30 m long across the way, 1.5 m short of the look's place.
+    x, y = nav.est[1:3]
+    d = math.dist((x, y), goal)
+    ux, uy = (goal[0] - x) / d, (goal[1] - y) / d
+    xs = nav.origin[0] + (np.arange(cols) + 0.5) * nav.res - goal[0]
+    ys = nav.origin[1] + (np.arange(rows) + 0.5) * nav.res - goal[1]
+    along = xs[None, :] * ux + ys[:, None] * uy
+    across = -xs[None, :] * uy + ys[:, None] * ux
+    base = np.full((rows, cols), 10, np.uint8)
+    base[(np.abs(along + 1.5) < 0.3) & (np.abs(across) < 15.0)] = LETHAL
+    _lay(nav, base, np.where(base == LETHAL, OBSTACLE, GROUND).astype(np.uint8))
+    _, longer_m = nav._find_path(goal)
+    assert longer_m > LOOK_DETOUR * d + LOOK_DETOUR_M
+    assert nav._withdraw_a_long_look(longer_m)
+    nav._drain()
+    assert nav.goals[look]["outcome"] == "replaced"
+    assert "the look's plan" in nav.goals[look]["reason"]
+    assert lead.looks == LEAD_LOOKS and lead.state == "looked"
