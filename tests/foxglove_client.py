@@ -36,6 +36,11 @@ class FoxgloveClient:
         self.responses: dict[int, object] = {}
         self.parameters: list = []
         self._subs: dict[int, int] = {}  # subscription id -> channel id
+        # What subscribe() asked for (None: nothing yet, True: every topic), kept so that
+        # channels the server advertises later are subscribed to as they come: the
+        # navigator's channels may be advertised after the first subscribe.
+        self._wanted: set | bool | None = None
+        self._lock = threading.Lock()
         self._decoders: dict[int, object] = {}
         self._next = 1
         self._loop = asyncio.new_event_loop()
@@ -88,6 +93,10 @@ class FoxgloveClient:
             if op == "advertise":
                 for c in d["channels"]:
                     self.channels[c["id"]] = c
+                subs = self._subscriptions(d["channels"])
+                if subs:  # (on the loop's own thread: sent, not waited for)
+                    message = json.dumps({"op": "subscribe", "subscriptions": subs})
+                    self._loop.create_task(self.ws.send(message))
             elif op == "advertiseServices":
                 for s in d["services"]:
                     self.services[s["name"]] = s["id"]
@@ -153,19 +162,35 @@ class FoxgloveClient:
         return {c["topic"] for c in self.channels.values()}
 
     def subscribe(self, topics=None):
-        subs = []
-        for cid, c in self.channels.items():
-            if topics is None or c["topic"] in topics:
-                sid = self._next
-                self._next += 1
-                self._subs[sid] = cid
-                subs.append({"id": sid, "channelId": cid})
+        """Subscribes to `topics` (every topic when None), and to those of them the server
+        advertises from now on; a channel already subscribed to is not subscribed again."""
+        with self._lock:
+            self._wanted = True if topics is None else set(topics)
+        subs = self._subscriptions(list(self.channels.values()))
         self._send(json.dumps({"op": "subscribe", "subscriptions": subs}))
         return len(subs)
 
+    def _subscriptions(self, channels) -> list[dict]:
+        """New subscriptions to those of `channels` that subscribe() asked for."""
+        subs = []
+        with self._lock:
+            if self._wanted is None:
+                return subs
+            subscribed = set(self._subs.values())
+            for c in channels:
+                wanted = self._wanted is True or c["topic"] in self._wanted
+                if c["id"] in subscribed or not wanted:
+                    continue
+                sid = self._next
+                self._next += 1
+                self._subs[sid] = c["id"]
+                subs.append({"id": sid, "channelId": c["id"]})
+        return subs
+
     def advertise(self, topic, schema_name, encoding="json") -> int:
-        cid = self._next
-        self._next += 1
+        with self._lock:
+            cid = self._next
+            self._next += 1
         self._send(
             json.dumps(
                 {
@@ -183,8 +208,9 @@ class FoxgloveClient:
         self._send(struct.pack("<BI", 1, channel_id) + data)
 
     def call(self, service: str, timeout=10.0):
-        call = self._next
-        self._next += 1
+        with self._lock:
+            call = self._next
+            self._next += 1
         self._send(struct.pack("<BIII", 2, self.services[service], call, 4) + b"json{}")
         self.wait_for(lambda: call in self.responses, timeout, f"service {service}")
         return self.responses[call]
